@@ -1,0 +1,104 @@
+#pragma once
+// The plain records carried by mmm chunks (formats/SPEC.md). Higher layers convert their own
+// types to and from these; this layer checks bytes, counts and ranges, nothing geometric beyond
+// what the spec defines (the ray directions of a sampling pattern).
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/bytes.hpp"
+#include "core/geometry.hpp"
+#include "formats/container.hpp"
+
+namespace mmm::formats {
+
+inline constexpr ChunkType kPolytopeChunk = chunkType("POLY");
+inline constexpr ChunkType kLibraryHeaderChunk = chunkType("LHDR");
+inline constexpr ChunkType kVersionVectorChunk = chunkType("VVEC");
+
+// Limits every reader enforces (a file declaring more is refused before anything is allocated).
+inline constexpr std::uint32_t kMaxRays = 1u << 20;
+inline constexpr std::uint16_t kMaxRings = 16;
+inline constexpr std::uint32_t kMaxVersionEntries = 1u << 16;
+
+// How a polytope's rays were laid out: cylindrical sample points around the origin (SPEC.md,
+// "Sampling pattern"). Angles in degrees except yaw (radians); heights absolute, metres.
+struct SamplingPattern {
+  float range = 10.0f;   // R_sensor, radius of the outer ring
+  float yaw = 0.0f;      // centre of the horizontal field of view, radians
+  float fov_h = 360.0f;  // horizontal field of view, degrees, (0, 360]
+  float fov_v = 30.0f;   // vertical field of view, degrees, [0, 180)
+  float z_min = -1e3f;   // height band, absolute z
+  float z_max = 1e3f;
+  std::uint16_t rings = 3;  // ring radii range, range/2, range/4, ...
+  std::uint16_t rays_h = 64;
+  std::uint16_t rays_v = 8;
+  float refine_distance = 2.0f;  // what the producer used; the decoder does not need them
+  float refine_angle = 30.0f;
+  std::uint32_t baseRays() const { return std::uint32_t(rings) * rays_h * rays_v; }
+};
+
+struct PolytopeRecord {
+  std::uint32_t robot = 0;
+  std::uint32_t sequence = 0;
+  double stamp = 0.0;
+  Vec3 origin = Vec3::Zero();
+  SamplingPattern pattern;
+  float quantum = 0.01f;  // metres per range unit
+  // Refinement rays, appended after the base rays: each is the mid-point of two earlier rays'
+  // sample offsets, given by their indices.
+  std::vector<std::array<std::uint32_t, 2>> extra;
+  std::vector<std::uint16_t> range;   // per ray, in units of `quantum`
+  std::vector<std::uint8_t> obstacle; // per ray: 1 when the ray stopped at an occupied voxel
+
+  std::uint32_t rayCount() const { return pattern.baseRays() + static_cast<std::uint32_t>(extra.size()); }
+};
+
+// Sample offsets (from the origin, metres) of every ray of `rec`, in ray order: the ray's
+// direction is the offset normalised, its maximum length the offset's norm. Throws DataError
+// (naming `file` and `offset`) when the pattern is degenerate for this origin.
+std::vector<Vec3> sampleOffsets(const PolytopeRecord& rec, const std::string& file = "<record>",
+                                std::uint64_t offset = 0);
+// Ray end points, origin + direction * range * quantum.
+std::vector<Vec3> rayEndPoints(const PolytopeRecord& rec, const std::vector<Vec3>& offsets);
+
+Bytes encodePolytope(const PolytopeRecord& rec);
+PolytopeRecord decodePolytope(const Chunk& chunk, const std::string& file);
+
+struct LibraryHeader {
+  std::uint32_t owner = 0;  // robot id of the robot whose library this is
+  bool bounded = false;     // exploration region given
+  Box3 region;              // meaningful when bounded
+};
+Bytes encodeLibraryHeader(const LibraryHeader& h);
+LibraryHeader decodeLibraryHeader(const Chunk& chunk, const std::string& file);
+
+// What a library holds from which robot: for each robot id, one past the highest sequence number.
+struct VersionEntry {
+  std::uint32_t robot = 0;
+  std::uint32_t next_sequence = 0;
+  bool operator==(const VersionEntry&) const = default;
+};
+using VersionVector = std::vector<VersionEntry>;  // sorted by robot, no duplicates
+Bytes encodeVersionVector(const VersionVector& v);
+VersionVector decodeVersionVector(const Chunk& chunk, const std::string& file);
+
+// A whole polytope file or library file, decoded and checked. Unknown chunk types are skipped
+// and listed in `skipped`.
+struct PolytopeFile {
+  PolytopeRecord polytope;
+  std::vector<std::string> skipped;
+};
+struct LibraryFile {
+  LibraryHeader header;
+  VersionVector versions;
+  std::vector<PolytopeRecord> polytopes;
+  std::vector<std::string> skipped;
+};
+PolytopeFile readPolytopeFile(const Container& c, const std::string& file);
+LibraryFile readLibraryFile(const Container& c, const std::string& file);
+Bytes writePolytopeFile(const PolytopeRecord& p);
+Bytes writeLibraryFile(const LibraryFile& lib);
+
+}  // namespace mmm::formats

@@ -1,0 +1,170 @@
+#include "info/describe.hpp"
+
+#include <sstream>
+
+#include "core/error.hpp"
+#include "formats/container.hpp"
+#include "formats/records.hpp"
+#include "map/map_io.hpp"
+
+namespace mmm::info {
+namespace {
+
+using nlohmann::json;
+namespace fmt = mmm::formats;
+
+json vec(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+json bounds(const Box3& b) {
+  if (b.empty()) return nullptr;
+  return {{"min", vec(b.min)}, {"max", vec(b.max)}};
+}
+
+json polytopeJson(const fmt::PolytopeRecord& p, bool full, Box3& box, std::size_t& obstacle_rays) {
+  const auto offsets = fmt::sampleOffsets(p);
+  const auto ends = fmt::rayEndPoints(p, offsets);
+  box.extend(p.origin);
+  for (const auto& e : ends) box.extend(e);
+  std::size_t obstacles = 0;
+  for (auto o : p.obstacle) obstacles += o;
+  obstacle_rays += obstacles;
+  json j = {{"robot", p.robot}, {"sequence", p.sequence}, {"stamp", p.stamp}, {"origin", vec(p.origin)},
+            {"rays", p.rayCount()}, {"obstacle_rays", obstacles}, {"refinement_rays", p.extra.size()}};
+  if (full) {
+    const auto& s = p.pattern;
+    j["pattern"] = {{"range", s.range}, {"yaw", s.yaw}, {"fov_h", s.fov_h}, {"fov_v", s.fov_v},
+                    {"band", {s.z_min, s.z_max}}, {"rings", s.rings}, {"rays_h", s.rays_h},
+                    {"rays_v", s.rays_v}, {"refine_distance", s.refine_distance},
+                    {"refine_angle", s.refine_angle}};
+    j["quantum"] = p.quantum;
+    j["refinement_parents"] = p.extra;
+    j["range_units"] = p.range;
+    j["obstacle"] = p.obstacle;
+  }
+  return j;
+}
+
+json containerJson(const fmt::Container& c, const std::string& name, bool full) {
+  json j = {{"kind", fmt::kindName(c.kind)},
+            {"version", std::to_string(c.major) + "." + std::to_string(c.minor)},
+            {"bytes", c.size}};
+  json chunks = json::array();
+  for (const auto& ch : c.chunks)
+    chunks.push_back({{"type", fmt::typeName(ch.type)}, {"offset", ch.offset}, {"bytes", ch.payload.size() + fmt::kChunkOverhead}});
+  j["chunks"] = chunks;
+  Box3 box;
+  std::size_t rays = 0, obstacle_rays = 0;
+  json polys = json::array();
+  json skipped = json::array();
+  if (c.kind == fmt::Kind::polytope) {
+    const auto f = fmt::readPolytopeFile(c, name);
+    polys.push_back(polytopeJson(f.polytope, full, box, obstacle_rays));
+    rays += f.polytope.rayCount();
+    skipped = f.skipped;
+  } else if (c.kind == fmt::Kind::library) {
+    const auto f = fmt::readLibraryFile(c, name);
+    for (const auto& p : f.polytopes) {
+      polys.push_back(polytopeJson(p, full, box, obstacle_rays));
+      rays += p.rayCount();
+    }
+    j["owner"] = f.header.owner;
+    j["region"] = f.header.bounded ? bounds(f.header.region) : json(nullptr);
+    json vv = json::array();
+    for (const auto& e : f.versions) vv.push_back({{"robot", e.robot}, {"next_sequence", e.next_sequence}});
+    j["version_vector"] = vv;
+    skipped = f.skipped;
+  } else {
+    // Kinds whose records later versions define: framing is checked, every chunk listed as skipped.
+    for (const auto& ch : c.chunks) skipped.push_back(fmt::typeName(ch.type));
+  }
+  j["counts"] = {{"polytopes", polys.size()}, {"rays", rays}, {"obstacle_rays", obstacle_rays}};
+  j["bounds"] = bounds(box);
+  if (full) j["polytopes"] = polys;
+  j["skipped_chunks"] = skipped;
+  return j;
+}
+
+}  // namespace
+
+json describeFile(ByteSpan bytes, const std::string& name, const DescribeOptions& o) {
+  json j = {{"file", name}, {"bytes", bytes.size()}};
+  if (bytes.empty()) throw DataError(name, 0, "empty file");
+  if (fmt::hasMagic(bytes) || (bytes[0] == 0x89 && bytes.size() < fmt::kMagic.size())) {
+    const auto containers = fmt::parseStream(bytes, name);
+    j["format"] = "mmm";
+    if (containers.size() == 1) {
+      j.update(containerJson(containers[0], name, o.full));
+      j["bytes"] = bytes.size();
+    } else {
+      j["kind"] = "stream";
+      json list = json::array();
+      std::size_t polys = 0;
+      for (const auto& c : containers) {
+        list.push_back(containerJson(c, name, o.full));
+        polys += list.back()["counts"]["polytopes"].get<std::size_t>();
+      }
+      j["counts"] = {{"containers", containers.size()}, {"polytopes", polys}};
+      j["containers"] = list;
+    }
+    return j;
+  }
+  map::MapLoadOptions mo;
+  mo.resolution = o.resolution;
+  const map::MapInfo m = map::describeMap(bytes, name, mo);
+  j["format"] = map::formatName(m.format);
+  j["encoding"] = m.encoding;
+  j["resolution"] = m.resolution;
+  j["bounds"] = bounds(m.bounds);
+  if (m.format == map::MapFormat::pcd || m.format == map::MapFormat::ply) {
+    j["fields"] = m.fields;
+    j["counts"] = {{"points", m.points}, {"non_finite_points", m.nan_points},
+                   {"voxels_occupied", m.voxels_occupied}, {"voxels_free", m.voxels_free}};
+  } else {
+    j["counts"] = {{"nodes", m.nodes}, {"occupied_leaves", m.occupied_leaves}, {"free_leaves", m.free_leaves},
+                   {"voxels_occupied", m.voxels_occupied}, {"voxels_free", m.voxels_free}};
+  }
+  return j;
+}
+
+std::string formatText(const json& d) {
+  std::ostringstream s;
+  auto box = [&](const json& b) {
+    if (b.is_null()) return std::string("none");
+    std::ostringstream t;
+    t << "min " << b["min"].dump() << " max " << b["max"].dump();
+    return t.str();
+  };
+  s << d["file"].get<std::string>() << ": " << d["format"].get<std::string>();
+  if (d["format"] == "mmm") {
+    s << ' ' << d["kind"].get<std::string>();
+    if (d.contains("version")) s << ' ' << d["version"].get<std::string>();
+    s << ", " << d["bytes"] << " bytes\n";
+    auto one = [&](const json& c, const std::string& indent) {
+      for (const auto& ch : c["chunks"]) s << indent << "chunk " << ch["type"].get<std::string>() << " at byte " << ch["offset"] << ", " << ch["bytes"] << " bytes\n";
+      s << indent << "polytopes " << c["counts"]["polytopes"] << ", rays " << c["counts"]["rays"] << " (" << c["counts"]["obstacle_rays"] << " at obstacles)\n";
+      if (c.contains("owner")) s << indent << "owner robot " << c["owner"] << ", region " << box(c["region"]) << ", version vector " << c["version_vector"].dump() << '\n';
+      s << indent << "bounds " << box(c["bounds"]) << '\n';
+      if (!c["skipped_chunks"].empty()) s << indent << "skipped unknown chunks " << c["skipped_chunks"].dump() << '\n';
+      if (c.contains("polytopes"))
+        for (const auto& p : c["polytopes"])
+          s << indent << "polytope robot " << p["robot"] << " seq " << p["sequence"] << " stamp " << p["stamp"] << " origin " << p["origin"].dump() << " rays " << p["rays"] << '\n';
+    };
+    if (d["kind"] == "stream") {
+      s << "  " << d["counts"]["containers"] << " containers\n";
+      for (const auto& c : d["containers"]) {
+        s << "  " << c["kind"].get<std::string>() << ' ' << c["version"].get<std::string>() << ", " << c["bytes"] << " bytes\n";
+        one(c, "    ");
+      }
+    } else {
+      one(d, "  ");
+    }
+  } else {
+    s << " (" << d["encoding"].get<std::string>() << "), " << d["bytes"] << " bytes\n";
+    s << "  resolution " << d["resolution"] << " m\n";
+    for (const auto& [k, v] : d["counts"].items()) s << "  " << k << ' ' << v << '\n';
+    if (d.contains("fields")) s << "  fields " << d["fields"].dump() << '\n';
+    s << "  bounds " << box(d["bounds"]) << '\n';
+  }
+  return s.str();
+}
+
+}  // namespace mmm::info

@@ -1,0 +1,19 @@
+#pragma once
+// Internal to lib/map: the backends, each in its own translation unit so that OctoMap and PCL
+// headers stay out of everything else.
+#include <string>
+#include <vector>
+
+#include "map/map_io.hpp"
+
+namespace mmm::map::detail {
+
+VoxelGrid gridFromOctomap(ByteSpan bytes, const std::string& name, bool binary, const MapLoadOptions& o);
+MapInfo describeOctomap(ByteSpan bytes, const std::string& name, bool binary);
+
+// Reads x, y, z of every point; fills `info` (encoding, fields, counts, bounds).
+std::vector<Eigen::Vector3f> readPointCloud(ByteSpan bytes, const std::string& name, MapFormat f, MapInfo& info);
+
+VoxelGrid gridFromPoints(const std::vector<Eigen::Vector3f>& pts, const std::string& name, const MapLoadOptions& o);
+
+}  // namespace mmm::map::detail

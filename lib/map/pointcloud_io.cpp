@@ -1,0 +1,166 @@
+// Point-cloud backend: PCD (ascii, binary, binary_compressed) and PLY through PCL's readers,
+// voxelised into a ground-truth world; plus the small binary PCD and PLY writers of mmm-world.
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+
+#include <cmath>
+#include <cstring>
+#include <optional>
+
+#include "core/error.hpp"
+#include "core/file_io.hpp"
+#include "map/detail.hpp"
+
+namespace mmm::map::detail {
+namespace {
+
+struct FieldRef {
+  std::uint32_t offset = 0;
+  std::uint8_t type = 0;
+};
+
+std::optional<FieldRef> field(const pcl::PCLPointCloud2& c, const char* name) {
+  for (const auto& f : c.fields)
+    if (f.name == name && f.count >= 1 &&
+        (f.datatype == pcl::PCLPointField::FLOAT32 || f.datatype == pcl::PCLPointField::FLOAT64))
+      return FieldRef{f.offset, f.datatype};
+  return std::nullopt;
+}
+
+double readField(const std::uint8_t* p, const FieldRef& f) {
+  if (f.type == pcl::PCLPointField::FLOAT32) {
+    float v;
+    std::memcpy(&v, p + f.offset, 4);
+    return v;
+  }
+  double v;
+  std::memcpy(&v, p + f.offset, 8);
+  return v;
+}
+
+std::string plyFormatLine(ByteSpan b) {
+  const std::string head(reinterpret_cast<const char*>(b.data()), std::min<std::size_t>(b.size(), 4096));
+  const auto at = head.find("\nformat ");
+  if (at == std::string::npos) return "";
+  const auto end = head.find_first_of("\r\n", at + 1);
+  return head.substr(at + 8, end == std::string::npos ? std::string::npos : end - at - 8);
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3f> readPointCloud(ByteSpan bytes, const std::string& name, MapFormat f, MapInfo& info) {
+  // PCL reads only named files: spool what we hold (stdin or not) into one, with the right suffix.
+  TempFile spool(bytes, f == MapFormat::pcd ? ".pcd" : ".ply");
+  pcl::PCLPointCloud2 cloud;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version = 0;
+  int rc = -1;
+  try {
+    if (f == MapFormat::pcd) {
+      pcl::PCDReader reader;
+      int data_type = 0;
+      unsigned int data_idx = 0;
+      if (reader.readHeader(spool.path(), cloud, origin, orientation, version, data_type, data_idx) < 0)
+        throw DataError(name, "PCL cannot read the PCD header");
+      info.encoding = data_type == 0 ? "ascii" : data_type == 1 ? "binary" : "binary_compressed";
+      rc = reader.read(spool.path(), cloud, origin, orientation, version);
+    } else {
+      info.encoding = plyFormatLine(bytes);
+      pcl::PLYReader reader;
+      rc = reader.read(spool.path(), cloud, origin, orientation, version);
+    }
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw DataError(name, std::string("PCL cannot read the file: ") + e.what());
+  }
+  if (rc < 0) throw DataError(name, std::string("PCL cannot read the ") + (f == MapFormat::pcd ? "PCD" : "PLY") + " file");
+  for (const auto& fl : cloud.fields) info.fields.push_back(fl.name);
+  const auto fx = field(cloud, "x"), fy = field(cloud, "y"), fz = field(cloud, "z");
+  if (!fx || !fy || !fz) throw DataError(name, "the cloud has no float x, y and z fields");
+  const std::uint64_t n = std::uint64_t(cloud.width) * cloud.height;
+  if (n * cloud.point_step > cloud.data.size()) throw DataError(name, "the cloud's data is shorter than its header says");
+  std::vector<Eigen::Vector3f> pts;
+  pts.reserve(n);
+  for (std::uint64_t i = 0; i < n; ++i) {
+    const std::uint8_t* p = cloud.data.data() + i * cloud.point_step;
+    const Vec3 v(readField(p, *fx), readField(p, *fy), readField(p, *fz));
+    if (!v.allFinite() || v.cwiseAbs().maxCoeff() > 1e7) {
+      ++info.nan_points;
+      continue;
+    }
+    pts.push_back(v.cast<float>());
+    info.bounds.extend(v);
+  }
+  info.points = pts.size();
+  return pts;
+}
+
+VoxelGrid gridFromPoints(const std::vector<Eigen::Vector3f>& pts, const std::string& name, const MapLoadOptions& o) {
+  if (pts.empty()) throw DataError(name, "the cloud has no finite points");
+  if (!(o.resolution > 0) || !std::isfinite(o.resolution)) throw UsageError("--resolution must be a positive number");
+  const double res = o.resolution;
+  Eigen::Array3d lo = Eigen::Array3d::Constant(1e300), hi = Eigen::Array3d::Constant(-1e300);
+  for (const auto& p : pts) {
+    lo = lo.min(p.cast<double>().array());
+    hi = hi.max(p.cast<double>().array());
+  }
+  const Eigen::Array3d first = (lo / res).floor(), last = (hi / res).floor();
+  const Eigen::Array3d dims_d = last - first + 1;
+  const double count = dims_d.prod();
+  if (count > double(o.max_voxels))
+    throw DataError(name, "the cloud's bounding box needs " + std::to_string(std::uint64_t(count)) + " voxels at " +
+                              std::to_string(res) + " m, more than the limit of " + std::to_string(o.max_voxels) +
+                              "; use a coarser --resolution");
+  const Vec3 origin = (first * res).matrix();
+  VoxelGrid grid(origin, res, dims_d.cast<int>().matrix(), Occupancy::free);
+  for (const auto& p : pts) {
+    Index3 i = grid.indexOf(p.cast<double>());
+    i = i.cwiseMax(Index3::Zero()).cwiseMin(grid.dims() - Index3::Ones());  // float rounding at the far faces
+    grid.set(i, Occupancy::occupied);
+  }
+  grid.inflate(o.inflate);
+  return grid;
+}
+
+}  // namespace mmm::map::detail
+
+namespace mmm::map {
+
+std::vector<Eigen::Vector3f> occupiedCentres(const VoxelGrid& grid) {
+  std::vector<Eigen::Vector3f> out;
+  Index3 i;
+  for (i.z() = 0; i.z() < grid.dims().z(); ++i.z())
+    for (i.y() = 0; i.y() < grid.dims().y(); ++i.y())
+      for (i.x() = 0; i.x() < grid.dims().x(); ++i.x())
+        if (grid.cells()[grid.linear(i)] == std::uint8_t(Occupancy::occupied)) out.push_back(grid.centre(i).cast<float>());
+  return out;
+}
+
+Bytes writePcdBinary(const std::vector<Eigen::Vector3f>& points, const std::string& comment) {
+  std::string h = "# .PCD v0.7 - Point Cloud Data file format\n";
+  if (!comment.empty()) h += "# " + comment + "\n";
+  const std::string n = std::to_string(points.size());
+  h += "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " + n +
+       "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + n + "\nDATA binary\n";
+  Bytes out(h.begin(), h.end());
+  ByteWriter w(out);
+  for (const auto& p : points)
+    for (int a = 0; a < 3; ++a) w.put(p[a]);
+  return out;
+}
+
+Bytes writePlyPoints(const std::vector<Eigen::Vector3f>& points, const std::string& comment) {
+  std::string h = "ply\nformat binary_little_endian 1.0\n";
+  if (!comment.empty()) h += "comment " + comment + "\n";
+  h += "element vertex " + std::to_string(points.size()) + "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  Bytes out(h.begin(), h.end());
+  ByteWriter w(out);
+  for (const auto& p : points)
+    for (int a = 0; a < 3; ++a) w.put(p[a]);
+  return out;
+}
+
+}  // namespace mmm::map
