@@ -1,1 +1,24 @@
+include(GoogleTest)
 
+# mmm_test(NAME LABELS lib...): one GoogleTest program, its tests discovered, labelled for ctest -L.
+function(mmm_test name labels)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE GTest::gtest_main ${ARGN})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE MMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             MMM_TOOLS_DIR="$<TARGET_FILE_DIR:mmm-info>")
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 120)
+endfunction()
+
+mmm_test(test_core unit mmm_core)
+mmm_test(test_container format mmm_info)
+mmm_test(test_samples format mmm_info)
+mmm_test(test_map unit mmm_world octomap octomath pcl_common pcl_io)
+target_include_directories(test_map SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
+mmm_test(test_world unit mmm_world octomap octomath)
+target_include_directories(test_world SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+mmm_test(test_tools tool mmm_formats nlohmann_json::nlohmann_json)
+
+# Tool tests run the binaries: build them first.
+add_dependencies(test_samples mmm-info)
+add_dependencies(test_tools mmm-info mmm-world)

@@ -4,7 +4,9 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 
+#include <charconv>
 #include <cmath>
+#include <sstream>
 #include <cstring>
 #include <optional>
 
@@ -47,6 +49,90 @@ std::string plyFormatLine(ByteSpan b) {
   return head.substr(at + 8, end == std::string::npos ? std::string::npos : end - at - 8);
 }
 
+// PCL trusts the header's point count: its readHeader already allocates what WIDTH x HEIGHT
+// declares (40 s and gigabytes for a 100-byte file). So the header is read here first and the
+// declared size checked against the bytes actually present before PCL sees the file.
+void checkPcdHeader(ByteSpan b, const std::string& name) {
+  const std::string text(reinterpret_cast<const char*>(b.data()), std::min<std::size_t>(b.size(), 1 << 16));
+  std::size_t p = 0;
+  std::vector<std::string> fields;
+  std::vector<std::uint64_t> sizes, counts;
+  std::uint64_t width = 0, height = 1, points = 0;
+  bool have_points = false;
+  std::string data;
+  std::size_t data_at = 0;
+  auto numbers = [&](std::istringstream& in, std::vector<std::uint64_t>& out, std::size_t at) {
+    std::string tok;
+    while (in >> tok) {
+      std::uint64_t v = 0;
+      auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
+      if (r.ec != std::errc() || r.ptr != tok.data() + tok.size() || v > (1u << 20))
+        throw DataError(name, at, "PCD header: '" + tok + "' is not a valid count");
+      out.push_back(v);
+    }
+  };
+  while (data.empty()) {
+    const std::size_t end = text.find('\n', p);
+    if (end == std::string::npos) throw DataError(name, p, "truncated: PCD header has no DATA line");
+    std::istringstream line(text.substr(p, end - p));
+    const std::size_t at = p;
+    p = end + 1;
+    std::string key;
+    if (!(line >> key) || key[0] == '#') continue;
+    if (key == "FIELDS") {
+      std::string f;
+      while (line >> f) fields.push_back(f);
+    } else if (key == "SIZE") {
+      numbers(line, sizes, at);
+    } else if (key == "COUNT") {
+      numbers(line, counts, at);
+    } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
+      std::vector<std::uint64_t> v;
+      std::string tok;
+      line >> tok;
+      std::uint64_t x = 0;
+      auto r = std::from_chars(tok.data(), tok.data() + tok.size(), x);
+      if (r.ec != std::errc() || r.ptr != tok.data() + tok.size()) throw DataError(name, at, "PCD header: bad " + key);
+      (key == "WIDTH" ? width : key == "HEIGHT" ? height : points) = x;
+      have_points |= key == "POINTS";
+    } else if (key == "DATA") {
+      line >> data;
+      data_at = p;
+    }
+  }
+  if (fields.empty() || sizes.size() != fields.size()) throw DataError(name, "PCD header: FIELDS and SIZE do not match");
+  if (counts.empty()) counts.assign(fields.size(), 1);
+  if (counts.size() != fields.size()) throw DataError(name, "PCD header: FIELDS and COUNT do not match");
+  std::uint64_t step = 0;
+  for (std::size_t i = 0; i < fields.size(); ++i) step += sizes[i] * counts[i];
+  const std::uint64_t n = have_points ? points : width * height;
+  if (width > (1u << 28) || height > (1u << 28) || n > (std::uint64_t(1) << 28) || (have_points && points != width * height))
+    throw DataError(name, "PCD header declares " + std::to_string(width) + " x " + std::to_string(height) +
+                              " points (POINTS " + std::to_string(points) + "): inconsistent or more than the limit");
+  if (step == 0 || step > 4096) throw DataError(name, "PCD header: bad point size");
+  const std::uint64_t left = b.size() - std::min<std::uint64_t>(b.size(), data_at);
+  const std::uint64_t want = n * step;
+  if (data == "binary" && want > left)
+    throw DataError(name, data_at, "truncated: PCD header declares " + std::to_string(n) + " points (" +
+                                       std::to_string(want) + " bytes), " + std::to_string(left) + " present");
+  if (data == "binary_compressed") {
+    if (left < 8) throw DataError(name, data_at, "truncated: compressed PCD block header missing");
+    std::uint32_t packed, unpacked;
+    std::memcpy(&packed, b.data() + data_at, 4);
+    std::memcpy(&unpacked, b.data() + data_at + 4, 4);
+    if (packed > left - 8)
+      throw DataError(name, data_at, "truncated: compressed PCD block of " + std::to_string(packed) + " bytes, " +
+                                         std::to_string(left - 8) + " present");
+    if (unpacked != want)
+      throw DataError(name, data_at + 4, "compressed PCD block unpacks to " + std::to_string(unpacked) +
+                                             " bytes, the header needs " + std::to_string(want));
+  }
+  if (data == "ascii" && n * fields.size() * 2 > left + 1)
+    throw DataError(name, data_at, "truncated: PCD header declares " + std::to_string(n) + " points, the text is too short");
+  if (data != "ascii" && data != "binary" && data != "binary_compressed")
+    throw DataError(name, data_at, "PCD DATA '" + data + "' is not ascii, binary or binary_compressed");
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector3f> readPointCloud(ByteSpan bytes, const std::string& name, MapFormat f, MapInfo& info) {
@@ -59,6 +145,7 @@ std::vector<Eigen::Vector3f> readPointCloud(ByteSpan bytes, const std::string& n
   int rc = -1;
   try {
     if (f == MapFormat::pcd) {
+      checkPcdHeader(bytes, name);
       pcl::PCDReader reader;
       int data_type = 0;
       unsigned int data_idx = 0;

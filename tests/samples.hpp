@@ -1,0 +1,72 @@
+#pragma once
+// The records behind the golden files in formats/samples/. test_samples regenerates the files from
+// these and compares bytes; MMM_WRITE_SAMPLES=1 rewrites them (after a deliberate format change).
+#include "formats/container.hpp"
+#include "formats/records.hpp"
+
+namespace mmm::test {
+
+inline formats::PolytopeRecord samplePolytope(std::uint32_t robot, std::uint32_t seq, const Vec3& origin) {
+  formats::PolytopeRecord p;
+  p.robot = robot;
+  p.sequence = seq;
+  p.stamp = 12.5 + seq;
+  p.origin = origin;
+  p.pattern.range = 4.0f;
+  p.pattern.yaw = 0.0f;
+  p.pattern.fov_h = 360.0f;
+  p.pattern.fov_v = 30.0f;
+  p.pattern.z_min = float(origin.z() - 0.9);
+  p.pattern.z_max = float(origin.z() + 1.0);
+  p.pattern.rings = 2;
+  p.pattern.rays_h = 8;
+  p.pattern.rays_v = 3;
+  p.quantum = 0.01f;
+  p.extra = {{0, 3}, {3, 6}};
+  const auto offs = formats::sampleOffsets(p);
+  for (std::size_t i = 0; i < offs.size(); ++i) {
+    const bool hit = (i % 5) == 1;
+    const double len = offs[i].norm() * (hit ? 0.6 : 1.0);
+    p.range.push_back(std::uint16_t(std::lround(len / p.quantum)));
+    p.obstacle.push_back(hit ? 1 : 0);
+  }
+  return p;
+}
+
+inline formats::LibraryFile sampleLibrary() {
+  formats::LibraryFile lib;
+  lib.header.owner = 1;
+  lib.header.bounded = true;
+  lib.header.region.min = Vec3(-5, -5, 0);
+  lib.header.region.max = Vec3(15, 10, 3);
+  lib.polytopes = {samplePolytope(1, 0, Vec3(0, 0, 1)), samplePolytope(2, 0, Vec3(3, 1, 1))};
+  lib.versions = {{1, 1}, {2, 1}};
+  return lib;
+}
+
+// The golden files: name -> bytes.
+inline std::vector<std::pair<std::string, Bytes>> goldenSamples() {
+  std::vector<std::pair<std::string, Bytes>> out;
+  out.emplace_back("polytope.mmm", formats::writePolytopeFile(samplePolytope(1, 0, Vec3(0, 0, 1))));
+  out.emplace_back("library.mmm", formats::writeLibraryFile(sampleLibrary()));
+  {
+    // A library with a chunk type this reader does not know: it must be skipped, not refused.
+    const auto lib = sampleLibrary();
+    formats::ContainerWriter w(formats::Kind::library, 7);
+    w.add(formats::kLibraryHeaderChunk, formats::encodeLibraryHeader(lib.header));
+    const std::string note = "a chunk from a later minor version";
+    w.add(formats::chunkType("xNTE"), ByteSpan(reinterpret_cast<const std::uint8_t*>(note.data()), note.size()));
+    w.add(formats::kVersionVectorChunk, formats::encodeVersionVector(lib.versions));
+    w.add(formats::kPolytopeChunk, formats::encodePolytope(lib.polytopes[0]));
+    out.emplace_back("library-unknown-chunk.mmm", w.finish());
+  }
+  {
+    Bytes s = formats::writePolytopeFile(samplePolytope(3, 0, Vec3(1, 2, 1)));
+    const Bytes b = formats::writePolytopeFile(samplePolytope(3, 1, Vec3(2, 2, 1)));
+    s.insert(s.end(), b.begin(), b.end());
+    out.emplace_back("stream.mmm", s);
+  }
+  return out;
+}
+
+}  // namespace mmm::test

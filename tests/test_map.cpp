@@ -1,0 +1,284 @@
+// Map layer: ray casting against brute-force sampling, inflation against brute force, OctoMap and
+// PCL inputs against those libraries' own readers, and our .bt/.pcd/.ply writers read back by them.
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
+
+#include <random>
+#include <set>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/file_io.hpp"
+#include "map/map_io.hpp"
+#include "support.hpp"
+#include "world/world.hpp"
+
+namespace mmm {
+namespace {
+
+using map::Index3;
+using map::Occupancy;
+using map::VoxelGrid;
+
+VoxelGrid randomGrid(std::uint64_t seed, const Index3& dims, double p_occ, double p_unknown, double res = 0.1) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  VoxelGrid g(Vec3(-1.0, 2.0, -0.5), res, dims, Occupancy::free);
+  for (auto& c : g.cells()) {
+    const double x = u(rng);
+    c = std::uint8_t(x < p_occ ? Occupancy::occupied : x < p_occ + p_unknown ? Occupancy::unknown : Occupancy::free);
+  }
+  return g;
+}
+
+Occupancy treeState(const octomap::OcTree& t, const Vec3& p) {
+  const octomap::OcTreeNode* n = t.search(p.x(), p.y(), p.z());
+  if (!n) return Occupancy::unknown;
+  return t.isNodeOccupied(n) ? Occupancy::occupied : Occupancy::free;
+}
+
+std::unique_ptr<octomap::OcTree> readBt(ByteSpan b) {
+  std::string s(reinterpret_cast<const char*>(b.data()), b.size());
+  std::istringstream in(s);
+  auto t = std::make_unique<octomap::OcTree>(0.1);
+  EXPECT_TRUE(t->readBinary(in));
+  return t;
+}
+
+TEST(RayCast, AgreesWithBruteForceSampling) {
+  const VoxelGrid g = randomGrid(7, Index3(30, 25, 12), 0.02, 0.01);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  const Box3 b = g.bounds();
+  int checked = 0;
+  for (int i = 0; i < 300; ++i) {
+    Vec3 from;
+    for (int a = 0; a < 3; ++a) from[a] = b.min[a] + (0.1 + 0.8 * u(rng)) * (b.max[a] - b.min[a]);
+    if (g.state(from) != Occupancy::free) continue;
+    Vec3 dir(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+    dir.normalize();
+    const double len = 0.2 + 3.0 * u(rng);
+    const auto hit = g.castRay(from, dir, len);
+    // Brute force: nothing but free space before the reported distance...
+    const double step = g.resolution() / 400;
+    for (double t = 0; t < hit.distance - 1e-6; t += step)
+      ASSERT_EQ(g.state(from + t * dir), Occupancy::free) << "ray " << i << " passes a non-free voxel at " << t;
+    if (hit.stop == Occupancy::free) {
+      EXPECT_DOUBLE_EQ(hit.distance, len);
+    } else {
+      // ...and just past it, the state the ray reports.
+      EXPECT_EQ(g.state(from + (hit.distance + 1e-7) * dir), hit.stop) << "ray " << i;
+      EXPECT_LE(hit.distance, len);
+    }
+    ++checked;
+  }
+  EXPECT_GT(checked, 250);
+}
+
+TEST(RayCast, LeavingTheGridIsUnknownAndStartingInAnObstacleStopsAtOnce) {
+  VoxelGrid g(Vec3::Zero(), 0.5, Index3(4, 4, 4), Occupancy::free);
+  g.set(Index3(3, 2, 2), Occupancy::occupied);  // x in [1.5, 2.0)
+  auto h = g.castRay(Vec3(1.1, 1.1, 1.1), Vec3::UnitX(), 10.0);
+  EXPECT_EQ(h.stop, Occupancy::occupied);
+  EXPECT_NEAR(h.distance, 0.4, 1e-12);
+  h = g.castRay(Vec3(1.1, 1.1, 1.1), Vec3::UnitZ(), 10.0);
+  EXPECT_EQ(h.stop, Occupancy::unknown);
+  EXPECT_NEAR(h.distance, 0.9, 1e-12);
+  h = g.castRay(Vec3(1.1, 1.1, 1.1), Vec3::UnitZ(), 0.5);
+  EXPECT_EQ(h.stop, Occupancy::free);
+  EXPECT_DOUBLE_EQ(h.distance, 0.5);
+  h = g.castRay(Vec3(1.75, 1.25, 1.25), Vec3::UnitY(), 1.0);
+  EXPECT_EQ(h.stop, Occupancy::occupied);
+  EXPECT_DOUBLE_EQ(h.distance, 0.0);
+  h = g.castRay(Vec3(-1, 1, 1), Vec3::UnitX(), 5.0);
+  EXPECT_EQ(h.stop, Occupancy::unknown);
+  EXPECT_DOUBLE_EQ(h.distance, 0.0);
+}
+
+TEST(Inflate, AgreesWithBruteForce) {
+  const VoxelGrid g = randomGrid(3, Index3(20, 18, 9), 0.01, 0.05);
+  VoxelGrid inf = g;
+  inf.inflate(0.25);
+  Index3 i;
+  for (i.z() = 0; i.z() < g.dims().z(); ++i.z())
+    for (i.y() = 0; i.y() < g.dims().y(); ++i.y())
+      for (i.x() = 0; i.x() < g.dims().x(); ++i.x()) {
+        bool near = false;
+        Index3 j;
+        for (j.z() = 0; j.z() < g.dims().z() && !near; ++j.z())
+          for (j.y() = 0; j.y() < g.dims().y() && !near; ++j.y())
+            for (j.x() = 0; j.x() < g.dims().x() && !near; ++j.x())
+              near = g.at(j) == Occupancy::occupied && (g.centre(i) - g.centre(j)).norm() <= 0.25 + 1e-9;
+        ASSERT_EQ(inf.at(i), near ? Occupancy::occupied : g.at(i)) << i.transpose();
+      }
+}
+
+TEST(OctomapInput, GridMatchesOctomapsOwnTreeOnTheRealScan) {
+  MMM_REQUIRE_DATA("fr_078_tidyup.bt");
+  const auto path = (test::dataDir() / "fr_078_tidyup.bt").string();
+  const VoxelGrid g = map::loadMap(path);
+  EXPECT_DOUBLE_EQ(g.resolution(), 0.05);
+  octomap::OcTree t(0.05);
+  ASSERT_TRUE(t.readBinary(path));
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  const Box3 b = g.bounds();
+  int counts[3] = {0, 0, 0};
+  for (int i = 0; i < 50000; ++i) {
+    Vec3 p;
+    for (int a = 0; a < 3; ++a) p[a] = b.min[a] + u(rng) * (b.max[a] - b.min[a]);
+    const Occupancy s = treeState(t, p);
+    ASSERT_EQ(g.state(p), s) << p.transpose();
+    counts[int(s)]++;
+  }
+  // The scan has all three states in its box.
+  EXPECT_GT(counts[0], 1000);
+  EXPECT_GT(counts[1], 1000);
+  EXPECT_GT(counts[2], 100);
+}
+
+TEST(OctomapOutput, OurBtWriterIsReadBackExactlyByOctomap) {
+  // Unknown regions, pruned uniform blocks and single voxels in one grid; an odd origin on the lattice.
+  VoxelGrid g = randomGrid(9, Index3(37, 21, 13), 0.02, 0.0);
+  for (int z = 0; z < 13; ++z)
+    for (int y = 0; y < 21; ++y)
+      for (int x = 20; x < 37; ++x)
+        if (y > 10 || z < 4) g.set(Index3(x, y, z), Occupancy::unknown);
+  const Bytes b = map::writeOctomapBinary(g);
+  auto t = readBt(b);
+  Index3 i;
+  for (i.z() = 0; i.z() < g.dims().z(); ++i.z())
+    for (i.y() = 0; i.y() < g.dims().y(); ++i.y())
+      for (i.x() = 0; i.x() < g.dims().x(); ++i.x()) ASSERT_EQ(treeState(*t, g.centre(i)), g.at(i)) << i.transpose();
+  // Nothing outside the grid is known.
+  EXPECT_EQ(treeState(*t, g.bounds().max + Vec3::Constant(0.05)), Occupancy::unknown);
+  EXPECT_EQ(treeState(*t, g.bounds().min - Vec3::Constant(0.05)), Occupancy::unknown);
+  // And our own loader reads it back to the same cells.
+  const VoxelGrid back = map::loadMapBytes(b, "g.bt");
+  Index3 off = ((g.origin() - back.origin()) / g.resolution()).array().round().cast<int>();
+  for (i.z() = 0; i.z() < g.dims().z(); ++i.z())
+    for (i.y() = 0; i.y() < g.dims().y(); ++i.y())
+      for (i.x() = 0; i.x() < g.dims().x(); ++i.x()) ASSERT_EQ(back.at(i + off), g.at(i));
+}
+
+TEST(OctomapInput, FullOtFilesWrittenByOctomapAreRead) {
+  world::WorldSpec s;
+  s.size = Vec3(8, 6, 2);
+  s.obstacles = 6;
+  s.start_clear = 1.0;
+  const auto w = world::generateWorld(s);
+  auto t = readBt(map::writeOctomapBinary(w.grid));
+  std::ostringstream os;
+  ASSERT_TRUE(t->write(os));
+  const std::string ot = os.str();
+  const VoxelGrid g = map::loadMapBytes(ByteSpan(reinterpret_cast<const std::uint8_t*>(ot.data()), ot.size()), "w.ot");
+  EXPECT_EQ(g.dims(), w.grid.dims());
+  EXPECT_EQ(g.cells(), w.grid.cells());
+}
+
+TEST(OctomapInput, CorruptedTreesFailCleanly) {
+  world::WorldSpec s;
+  s.size = Vec3(6, 5, 2);
+  s.obstacles = 4;
+  s.start_clear = 1.0;
+  const Bytes good = map::writeOctomapBinary(world::generateWorld(s).grid);
+  // Every truncation inside the data is refused.
+  const std::size_t data_at = std::string(good.begin(), good.end()).find("data\n") + 5;
+  for (std::size_t n = 0; n < good.size(); n += 7)
+    EXPECT_THROW(map::loadMapBytes(ByteSpan(good.data(), n), "t.bt"), DataError) << n;
+  // Random corruption: either a clean error or a valid tree (a flipped free/occupied bit is a valid
+  // map), never a crash or a hang.
+  std::mt19937_64 rng(1);
+  int errors = 0;
+  for (int i = 0; i < 400; ++i) {
+    Bytes b = good;
+    const std::size_t at = data_at + rng() % (b.size() - data_at);
+    b[at] = std::uint8_t(rng());
+    try {
+      map::loadMapBytes(b, "c.bt");
+    } catch (const DataError&) {
+      ++errors;
+    }
+  }
+  EXPECT_GT(errors, 0);
+  // An endless chain of inner nodes must not recurse without bound.
+  std::string deep = "# Octomap OcTree binary file\nid OcTree\nsize 100\nres 0.1\ndata\n";
+  deep += std::string(400, '\xff');
+  EXPECT_THROW(map::loadMapBytes(ByteSpan(reinterpret_cast<const std::uint8_t*>(deep.data()), deep.size()), "d.bt"),
+               DataError);
+}
+
+TEST(PointCloudInput, RealCloudsVoxeliseToTheirPoints) {
+  for (const char* f : {"office_surface.pcd", "pillar.pcd", "room_scan1.pcd", "room_scan2.pcd"}) {
+    if (!test::fs::exists(test::dataDir() / f)) GTEST_SKIP() << "shared data missing: " << f;
+    const auto path = (test::dataDir() / f).string();
+    const VoxelGrid g = map::loadMap(path);
+    // Independent reference: PCL's templated reader and our own set of voxel indices.
+    pcl::PointCloud<pcl::PointXYZ> cloud;
+    ASSERT_EQ(pcl::io::loadPCDFile(path, cloud), 0);
+    std::set<std::tuple<long, long, long>> voxels;
+    for (const auto& p : cloud) {
+      const long x = long(std::floor(double(p.x) / 0.1)), y = long(std::floor(double(p.y) / 0.1)),
+                 z = long(std::floor(double(p.z) / 0.1));
+      voxels.insert({x, y, z});
+      ASSERT_EQ(g.state(Vec3(p.x, p.y, p.z)), Occupancy::occupied) << f;
+    }
+    EXPECT_EQ(g.count(Occupancy::occupied), voxels.size()) << f;
+    EXPECT_EQ(g.count(Occupancy::unknown), 0u) << f;
+    EXPECT_EQ(g.count(Occupancy::free), g.voxelCount() - voxels.size()) << f;
+  }
+}
+
+TEST(PointCloudInput, StdinBytesLoadLikeTheFile) {
+  MMM_REQUIRE_DATA("room_scan1.pcd");
+  const auto path = (test::dataDir() / "room_scan1.pcd").string();
+  const Bytes b = readInput(path);
+  const VoxelGrid a = map::loadMap(path), s = map::loadMapBytes(b, "<stdin>");
+  EXPECT_EQ(a.cells(), s.cells());
+  EXPECT_EQ(a.origin(), s.origin());
+}
+
+TEST(PointCloudOutput, PcdAndPlyWorldsReadBackToTheSameGrid) {
+  world::WorldSpec s;
+  s.size = Vec3(7, 5, 2);
+  s.obstacles = 5;
+  s.start_clear = 1.0;
+  const auto w = world::generateWorld(s);
+  const auto pts = map::occupiedCentres(w.grid);
+  for (const char* name : {"w.pcd", "w.ply"}) {
+    const Bytes b = std::string(name) == "w.pcd" ? map::writePcdBinary(pts) : map::writePlyPoints(pts);
+    map::MapLoadOptions o;
+    o.resolution = s.resolution;
+    const VoxelGrid g = map::loadMapBytes(b, name, o);
+    EXPECT_EQ(g.dims(), w.grid.dims()) << name;
+    EXPECT_TRUE(g.origin().isApprox(w.grid.origin())) << name;
+    EXPECT_EQ(g.cells(), w.grid.cells()) << name;
+  }
+}
+
+TEST(PointCloudInput, BadCloudsFailCleanly) {
+  const std::string garbage = "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+                              "WIDTH 1000000000\nHEIGHT 1\nPOINTS 1000000000\nDATA binary\nabc";
+  EXPECT_THROW(map::loadMapBytes(ByteSpan(reinterpret_cast<const std::uint8_t*>(garbage.data()), garbage.size()), "g.pcd"),
+               DataError);
+  const std::string nanply = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                             "property float z\nend_header\nnan 0 0\ninf 1 1\n";
+  EXPECT_THROW(map::loadMapBytes(ByteSpan(reinterpret_cast<const std::uint8_t*>(nanply.data()), nanply.size()), "n.ply"),
+               DataError);
+  EXPECT_THROW(map::loadMapBytes(ByteSpan(), "e.pcd"), DataError);
+  const std::string text = "hello";
+  EXPECT_THROW(map::loadMapBytes(ByteSpan(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()), "x.txt"),
+               DataError);
+}
+
+TEST(PointCloudInput, HugeBoundingBoxesAreRefusedNotAllocated) {
+  const std::vector<Eigen::Vector3f> pts = {{0, 0, 0}, {9000, 9000, 100}};
+  map::MapLoadOptions o;
+  o.resolution = 0.05;
+  EXPECT_THROW(map::loadMapBytes(map::writePcdBinary(pts), "huge.pcd", o), DataError);
+}
+
+}  // namespace
+}  // namespace mmm

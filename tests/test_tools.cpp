@@ -1,0 +1,196 @@
+// The built tools as a user runs them: --help/--version, exit codes, stdin, JSON, the shared data.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <random>
+
+#include "samples.hpp"
+#include "support.hpp"
+
+namespace mmm {
+namespace {
+
+using test::run;
+using test::toolPath;
+
+const std::vector<std::string> kTools = {"mmm-info", "mmm-world"};
+const test::fs::path kSamples = test::fs::path(MMM_SOURCE_DIR) / "formats" / "samples";
+
+TEST(Tools, HelpAndVersionGoToStdoutWithExitZero) {
+  for (const auto& t : kTools) {
+    auto r = run(toolPath(t) + " --help");
+    EXPECT_EQ(r.code, 0) << t;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << t;
+    EXPECT_NE(r.out.find("--version"), std::string::npos) << t;
+    EXPECT_EQ(r.err, "") << t;
+    r = run(toolPath(t) + " --version");
+    EXPECT_EQ(r.code, 0) << t;
+    EXPECT_EQ(r.out, t + " " + MMM_VERSION + "\n");
+    EXPECT_EQ(r.err, "");
+  }
+}
+
+TEST(Tools, BadUsageIsExit64WithTheToolsName) {
+  for (const auto& t : kTools) {
+    const auto r = run(toolPath(t) + " --no-such-option");
+    EXPECT_EQ(r.code, 64) << t;
+    EXPECT_EQ(r.err.rfind(t + ": error: ", 0), 0u) << r.err;
+    EXPECT_EQ(r.out, "");
+  }
+  EXPECT_EQ(run(toolPath("mmm-info")).code, 64);
+  EXPECT_EQ(run(toolPath("mmm-world") + " --size 1x2 -o /tmp/x.bt").code, 64);
+  EXPECT_EQ(run(toolPath("mmm-world") + " --size 100x100x3 -o /tmp/x.txt").code, 64);
+  EXPECT_EQ(run(toolPath("mmm-world") + " --size nanx100x3 -o /tmp/x.bt").code, 64);
+}
+
+TEST(MmmInfo, MissingInputIs66AndCorruptInputIs65) {
+  auto r = run(toolPath("mmm-info") + " /nonexistent/file.mmm");
+  EXPECT_EQ(r.code, 66);
+  EXPECT_NE(r.err.find("/nonexistent/file.mmm"), std::string::npos);
+  test::TempDir d;
+  const auto samples = test::goldenSamples();
+  Bytes b = samples[0].second;
+  b[40] ^= 4;
+  test::spit(d / "bad.mmm", b);
+  r = run(toolPath("mmm-info") + " --json " + (d / "bad.mmm"));
+  EXPECT_EQ(r.code, 65);
+  EXPECT_EQ(r.out, "");  // nothing half-printed
+  EXPECT_NE(r.err.find("bad.mmm: byte "), std::string::npos) << r.err;
+  test::spit(d / "empty.mmm", ByteSpan());
+  EXPECT_EQ(run(toolPath("mmm-info") + " " + (d / "empty.mmm")).code, 65);
+}
+
+TEST(MmmInfo, EveryTruncationAndSeededCorruptionExits65) {
+  test::TempDir d;
+  const auto samples = test::goldenSamples();
+  const Bytes& poly = samples[0].second;
+  for (std::size_t n = 0; n < poly.size(); n += 3) {
+    test::spit(d / "t.mmm", ByteSpan(poly.data(), n));
+    const auto r = run(toolPath("mmm-info") + " --json " + (d / "t.mmm"));
+    ASSERT_EQ(r.code, 65) << "truncated to " << n << ": " << r.err;
+  }
+  std::mt19937_64 rng(42);
+  for (int i = 0; i < 200; ++i) {
+    Bytes b = samples[rng() % samples.size()].second;
+    b[rng() % b.size()] ^= std::uint8_t(1u << (rng() % 8));
+    test::spit(d / "f.mmm", b);
+    const auto r = run(toolPath("mmm-info") + " " + (d / "f.mmm"));
+    ASSERT_EQ(r.code, 65) << "flip " << i << ": " << r.err;
+  }
+}
+
+TEST(MmmInfo, ReadsFromStdin) {
+  const auto r = run("cat " + (kSamples / "library.mmm").string() + " | " + toolPath("mmm-info") + " --json -");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["kind"], "library");
+  EXPECT_EQ(j["file"], "<stdin>");
+  EXPECT_EQ(j["counts"]["polytopes"], 2);
+}
+
+TEST(MmmInfo, SeveralFilesGiveAnArray) {
+  const auto r = run(toolPath("mmm-info") + " --json polytope.mmm stream.mmm", kSamples.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.is_array());
+  EXPECT_EQ(j[1]["kind"], "stream");
+  EXPECT_EQ(j[1]["counts"]["polytopes"], 2);
+  const auto text = run(toolPath("mmm-info") + " polytope.mmm stream.mmm", kSamples.string());
+  EXPECT_EQ(text.code, 0);
+  EXPECT_NE(text.out.find("polytope.mmm: mmm polytope 1.0"), std::string::npos) << text.out;
+}
+
+struct DataCase {
+  std::string file, format, encoding;
+  double resolution;
+  std::size_t points;      // clouds
+  std::size_t occupied;    // trees: leaves
+  std::size_t free;
+  Vec3 extent;             // from ../shared/data/README.md
+};
+
+TEST(MmmInfo, ReadsEveryFileOfTheSharedDataWithTheRightFigures) {
+  const std::vector<DataCase> cases = {
+      {"fr_078_tidyup.bt", "octomap-bt", "OcTree", 0.05, 0, 234303, 929598, Vec3(12.8, 14.0, 4.7)},
+      {"office_surface.pcd", "pcd", "ascii", 0.1, 118787, 0, 0, Vec3(19.4, 28.5, 3.2)},
+      {"pillar.pcd", "pcd", "ascii", 0.1, 144640, 0, 0, Vec3(14.5, 27.4, 3.9)},
+      {"room_scan1.pcd", "pcd", "binary_compressed", 0.1, 112586, 0, 0, Vec3(29.3, 14.5, 3.1)},
+      {"room_scan2.pcd", "pcd", "binary_compressed", 0.1, 112624, 0, 0, Vec3(24.9, 21.0, 3.6)},
+  };
+  for (const auto& c : cases) {
+    if (!test::fs::exists(test::dataDir() / c.file)) GTEST_SKIP() << "shared data missing: " << c.file;
+    const auto r = run(toolPath("mmm-info") + " --json " + (test::dataDir() / c.file).string());
+    ASSERT_EQ(r.code, 0) << c.file << ": " << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["format"], c.format) << c.file;
+    EXPECT_EQ(j["encoding"], c.encoding) << c.file;
+    EXPECT_DOUBLE_EQ(j["resolution"].get<double>(), c.resolution) << c.file;
+    if (c.points) {
+      EXPECT_EQ(j["counts"]["points"], c.points) << c.file;
+      // The README rounds the scans to "~112,600 points".
+      EXPECT_EQ(j["fields"], nlohmann::json::array({"x", "y", "z"}));
+    } else {
+      EXPECT_EQ(j["counts"]["occupied_leaves"], c.occupied);
+      EXPECT_EQ(j["counts"]["free_leaves"], c.free);
+    }
+    for (int a = 0; a < 3; ++a) {
+      const double ext = j["bounds"]["max"][a].get<double>() - j["bounds"]["min"][a].get<double>();
+      EXPECT_NEAR(ext, c.extent[a], 0.06) << c.file << " axis " << a;
+    }
+  }
+}
+
+TEST(MmmInfo, DescribesMapsFromStdin) {
+  MMM_REQUIRE_DATA("fr_078_tidyup.bt");
+  for (const char* f : {"fr_078_tidyup.bt", "room_scan1.pcd"}) {
+    const auto r = run(toolPath("mmm-info") + " --json - < " + (test::dataDir() / f).string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["file"], "<stdin>");
+  }
+}
+
+TEST(MmmWorld, SameArgumentsSameBytesAndAValidSummary) {
+  test::TempDir d;
+  const std::string args = " --size 30x20x3 --obstacles 20 --seed 9 ";
+  for (const char* ext : {"bt", "pcd", "ply"}) {
+    const std::string a = d / (std::string("a.") + ext), b = d / (std::string("b.") + ext);
+    ASSERT_EQ(run(toolPath("mmm-world") + args + "-o " + a + " --json " + (d / "s.json")).code, 0);
+    ASSERT_EQ(run(toolPath("mmm-world") + args + "-o " + b).code, 0);
+    EXPECT_EQ(test::slurpBytes(a), test::slurpBytes(b)) << ext;
+    const auto s = nlohmann::json::parse(test::slurp(d / "s.json"));
+    EXPECT_EQ(s["tool"], "mmm-world");
+    EXPECT_EQ(s["counts"]["pillars"].get<double>() + s["counts"]["boxes"].get<double>() +
+                  s["counts"]["obstacles_skipped"].get<double>(),
+              20);
+    // mmm-info reads what mmm-world wrote.
+    const auto info = run(toolPath("mmm-info") + " --json " + a);
+    ASSERT_EQ(info.code, 0) << info.err;
+    const auto j = nlohmann::json::parse(info.out);
+    EXPECT_EQ(j["counts"]["voxels_occupied"].get<double>(), s["counts"]["voxels_occupied"].get<double>()) << ext;
+  }
+  const std::string c = d / "c.bt";
+  ASSERT_EQ(run(toolPath("mmm-world") + " --size 30x20x3 --obstacles 20 --seed 10 -o " + c).code, 0);
+  EXPECT_NE(test::slurpBytes(d / "a.bt"), test::slurpBytes(c));
+}
+
+TEST(MmmWorld, StdoutNeedsAFormatAndUnwritableOutputIs73) {
+  test::TempDir d;
+  auto r = run(toolPath("mmm-world") + " --size 20x20x3 -o - --format bt | " + toolPath("mmm-info") + " --json -");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(run(toolPath("mmm-world") + " --size 20x20x3 -o -").code, 64);
+  r = run(toolPath("mmm-world") + " --size 20x20x3 -o /nonexistent-dir/w.bt");
+  EXPECT_EQ(r.code, 73);
+  EXPECT_NE(r.err.find("/nonexistent-dir/w.bt"), std::string::npos);
+  // A failed call leaves the previous output as it was.
+  const std::string w = d / "w.bt";
+  ASSERT_EQ(run(toolPath("mmm-world") + " --size 20x20x3 -o " + w).code, 0);
+  const Bytes before = test::slurpBytes(w);
+  EXPECT_EQ(run(toolPath("mmm-world") + " --size 20x20x3 --resolution 0 -o " + w).code, 64);
+  EXPECT_EQ(test::slurpBytes(w), before);
+  std::size_t files = 0;
+  for (auto& e : test::fs::directory_iterator(d.path)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1u);
+}
+
+}  // namespace
+}  // namespace mmm
