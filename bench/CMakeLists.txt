@@ -1,1 +1,8 @@
+# Google Benchmark programs; results go into BENCHMARKS.md with the command that produced them.
+function(mmm_bench name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE benchmark::benchmark ${ARGN})
+  target_compile_definitions(${name} PRIVATE MMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endfunction()
 
+mmm_bench(bench_raycast mmm_world)

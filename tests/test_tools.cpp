@@ -30,6 +30,16 @@ TEST(Tools, HelpAndVersionGoToStdoutWithExitZero) {
   }
 }
 
+TEST(Tools, ReadmeShowsEachToolsHelpVerbatim) {
+  const std::string readme = test::slurp(test::fs::path(MMM_SOURCE_DIR) / "README.md");
+  for (const auto& t : kTools) {
+    const auto r = run(toolPath(t) + " --help");
+    const std::string block = "<!-- help:" + t + " -->\n```\n" + r.out + "```\n<!-- /help -->";
+    EXPECT_NE(readme.find(block), std::string::npos)
+        << "README.md's --help block for " << t << " is stale: run scripts/update-readme-help.sh";
+  }
+}
+
 TEST(Tools, BadUsageIsExit64WithTheToolsName) {
   for (const auto& t : kTools) {
     const auto r = run(toolPath(t) + " --no-such-option");

@@ -139,12 +139,16 @@ std::unique_ptr<octomap::OcTree> readTree(ByteSpan b, const std::string& name, b
     throw DataError(name, 0, "OctoMap tree type '" + h.id + "' is not supported (only OcTree)");
   SpanBuf buf(b);
   std::istream in(&buf);
-  // liboctomap announces "Reading binary octree type ..." on std::cout; stdout carries our data.
-  struct MuteCout {
-    std::streambuf* saved = std::cout.rdbuf(nullptr);
-    ~MuteCout() {
-      std::cout.rdbuf(saved);
+  // liboctomap announces what it reads on std::cout and std::cerr; stdout carries our data, and
+  // the stream was checked above, so its messages would only repeat ours.
+  struct Mute {
+    std::streambuf* out = std::cout.rdbuf(nullptr);
+    std::streambuf* err = std::cerr.rdbuf(nullptr);
+    ~Mute() {
+      std::cout.rdbuf(out);
       std::cout.clear();
+      std::cerr.rdbuf(err);
+      std::cerr.clear();
     }
   } mute;
   std::unique_ptr<octomap::OcTree> tree;
@@ -215,8 +219,11 @@ MapInfo describeOctomap(ByteSpan bytes, const std::string& name, bool binary) {
     double x0, y0, z0, x1, y1, z1;
     tree->getMetricMin(x0, y0, z0);
     tree->getMetricMax(x1, y1, z1);
-    info.bounds.min = Vec3(x0, y0, z0);
-    info.bounds.max = Vec3(x1, y1, z1);
+    // Node bounds lie on the voxel lattice: snap away the rounding of OctoMap's key arithmetic.
+    const double r = info.resolution;
+    auto snap = [r](double v) { return std::round(std::round(v / r) * r * 1e9) / 1e9; };
+    info.bounds.min = Vec3(snap(x0), snap(y0), snap(z0));
+    info.bounds.max = Vec3(snap(x1), snap(y1), snap(z1));
     const VoxelGrid g = gridFromTree(*tree, name, MapLoadOptions{});
     info.voxels_occupied = g.count(Occupancy::occupied);
     info.voxels_free = g.count(Occupancy::free);
