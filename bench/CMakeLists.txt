@@ -6,3 +6,4 @@ function(mmm_bench name)
 endfunction()
 
 mmm_bench(bench_raycast mmm_world)
+mmm_bench(bench_star mmm_freespace mmm_world)

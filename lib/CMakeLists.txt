@@ -20,7 +20,24 @@ add_library(mmm_world STATIC world/world.cpp)
 add_library(mmm::world ALIAS mmm_world)
 target_link_libraries(mmm_world PUBLIC mmm_map)
 
-# What mmm-info reports: sits above formats and map, below nothing else.
+
+# Star-convex free space (paper III-A). CGAL is PRIVATE to convex_hull.cpp's target: it exports
+# -frounding-math, which nothing else should inherit.
+add_library(mmm_freespace STATIC freespace/cast_polytope.cpp freespace/star_convex_polytope.cpp freespace/convex_hull.cpp freespace/convex_hull_qhull.cpp)
+add_library(mmm::freespace ALIAS mmm_freespace)
+target_link_libraries(mmm_freespace PUBLIC mmm_formats mmm_map PRIVATE CGAL::CGAL Qhull::qhull_r)
+
+# Frontier facets (paper III-B); the Environment Library and MeshTable join it in issue 4.
+add_library(mmm_frontier STATIC frontier/frontier_rule.cpp)
+add_library(mmm::frontier ALIAS mmm_frontier)
+target_link_libraries(mmm_frontier PUBLIC mmm_freespace)
+
+# Exports for viewers: our PLY writer, assimp for OBJ and glTF (PRIVATE: only this layer sees it).
+add_library(mmm_export STATIC export/mesh_export.cpp export/assimp_export.cpp)
+add_library(mmm::export ALIAS mmm_export)
+target_link_libraries(mmm_export PUBLIC mmm_frontier PRIVATE assimp::assimp)
+
+# What mmm-info reports: a reporting layer over formats, map and freespace (it rebuilds meshes to count them).
 add_library(mmm_info STATIC info/describe.cpp)
 add_library(mmm::info ALIAS mmm_info)
-target_link_libraries(mmm_info PUBLIC mmm_formats mmm_map)
+target_link_libraries(mmm_info PUBLIC mmm_formats mmm_map mmm_freespace)

@@ -26,8 +26,8 @@ inline formats::PolytopeRecord samplePolytope(std::uint32_t robot, std::uint32_t
   const auto offs = formats::sampleOffsets(p);
   for (std::size_t i = 0; i < offs.size(); ++i) {
     const bool hit = (i % 5) == 1;
-    const double len = offs[i].norm() * (hit ? 0.6 : 1.0);
-    p.range.push_back(std::uint16_t(std::lround(len / p.quantum)));
+    const double len = formats::maxRayLength(p, offs[i].normalized()) * (hit ? 0.6 : 1.0);
+    p.range.push_back(std::uint16_t(std::floor(len / p.quantum)));
     p.obstacle.push_back(hit ? 1 : 0);
   }
   return p;

@@ -42,7 +42,9 @@ TEST(World, ObstaclesArePlacedAndTheStartIsClear) {
   for (double z = 0.15; z < s.size.z() - 0.15; z += 0.1)
     for (double y = -r; y <= r; y += 0.05)
       for (double x = -r; x <= r; x += 0.05) {
-        if (x * x + y * y < r * r) ASSERT_EQ(w.grid.state(Vec3(w.start.x() + x, w.start.y() + y, z)), Occupancy::free);
+        if (x * x + y * y < r * r) {
+          ASSERT_EQ(w.grid.state(Vec3(w.start.x() + x, w.start.y() + y, z)), Occupancy::free);
+        }
       }
 }
 

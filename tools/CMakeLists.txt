@@ -7,3 +7,5 @@ endfunction()
 
 mmm_tool(mmm-info mmm_info)
 mmm_tool(mmm-world mmm_world)
+mmm_tool(mmm-star mmm_freespace)
+mmm_tool(mmm-export mmm_export)

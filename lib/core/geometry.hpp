@@ -1,6 +1,7 @@
 #pragma once
 // Geometry types shared by every layer: Eigen vectors in metres, world frame, z up.
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <limits>
 

@@ -1,6 +1,7 @@
 #include "formats/records.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "core/error.hpp"
 
@@ -60,6 +61,14 @@ std::vector<Vec3> sampleOffsets(const PolytopeRecord& rec, const std::string& fi
     out.push_back(mid);
   }
   return out;
+}
+
+double maxRayLength(const PolytopeRecord& rec, const Vec3& d) {
+  const double horizontal = std::hypot(d.x(), d.y());
+  double len = horizontal > 0 ? double(rec.pattern.range) / horizontal : std::numeric_limits<double>::infinity();
+  if (d.z() > 0) len = std::min(len, (double(rec.pattern.z_max) - rec.origin.z()) / d.z());
+  if (d.z() < 0) len = std::min(len, (double(rec.pattern.z_min) - rec.origin.z()) / d.z());
+  return std::max(len, 0.0);
 }
 
 std::vector<Vec3> rayEndPoints(const PolytopeRecord& rec, const std::vector<Vec3>& offsets) {
@@ -169,7 +178,7 @@ PolytopeRecord decodePolytope(const Chunk& chunk, const std::string& file) {
   // A stored range may not exceed its ray's maximum length (plus one quantum of rounding).
   const std::vector<Vec3> offsets = sampleOffsets(rec, file, chunk.payload_offset);
   for (std::uint32_t i = 0; i < n; ++i)
-    if (double(rec.range[i]) * rec.quantum > offsets[i].norm() + rec.quantum)
+    if (double(rec.range[i]) * rec.quantum > maxRayLength(rec, offsets[i].normalized()) + rec.quantum)
       r.fail(ranges_at + 2 * i, "range of ray " + std::to_string(i) + " exceeds its sample distance");
   return rec;
 }

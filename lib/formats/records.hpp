@@ -55,11 +55,14 @@ struct PolytopeRecord {
   std::uint32_t rayCount() const { return pattern.baseRays() + static_cast<std::uint32_t>(extra.size()); }
 };
 
-// Sample offsets (from the origin, metres) of every ray of `rec`, in ray order: the ray's
-// direction is the offset normalised, its maximum length the offset's norm. Throws DataError
-// (naming `file` and `offset`) when the pattern is degenerate for this origin.
+// Sample offsets (from the origin, metres) of every ray of `rec`, in ray order; a ray's direction
+// is its offset normalised. Throws DataError (naming `file` and `offset`) when the pattern is
+// degenerate for this origin.
 std::vector<Vec3> sampleOffsets(const PolytopeRecord& rec, const std::string& file = "<record>",
                                 std::uint64_t offset = 0);
+// Maximum length of a ray of direction `dir` (unit): to the boundary of the sensor region, the
+// cylinder of radius `range` cut by the band (SPEC.md, "Sampling pattern").
+double maxRayLength(const PolytopeRecord& rec, const Vec3& dir);
 // Ray end points, origin + direction * range * quantum.
 std::vector<Vec3> rayEndPoints(const PolytopeRecord& rec, const std::vector<Vec3>& offsets);
 

@@ -5,6 +5,7 @@
 #include "core/error.hpp"
 #include "formats/container.hpp"
 #include "formats/records.hpp"
+#include "freespace/star_convex_polytope.hpp"
 #include "map/map_io.hpp"
 
 namespace mmm::info {
@@ -19,7 +20,10 @@ json bounds(const Box3& b) {
   return {{"min", vec(b.min)}, {"max", vec(b.max)}};
 }
 
-json polytopeJson(const fmt::PolytopeRecord& p, bool full, Box3& box, std::size_t& obstacle_rays) {
+json polytopeJson(const fmt::PolytopeRecord& p, bool full, Box3& box, std::size_t& obstacle_rays,
+                  const std::string& name) {
+  // The mesh every reader rebuilds: its counts are what an export holds.
+  const auto mesh = freespace::buildPolytope(p, name);
   const auto offsets = fmt::sampleOffsets(p);
   const auto ends = fmt::rayEndPoints(p, offsets);
   box.extend(p.origin);
@@ -28,7 +32,8 @@ json polytopeJson(const fmt::PolytopeRecord& p, bool full, Box3& box, std::size_
   for (auto o : p.obstacle) obstacles += o;
   obstacle_rays += obstacles;
   json j = {{"robot", p.robot}, {"sequence", p.sequence}, {"stamp", p.stamp}, {"origin", vec(p.origin)},
-            {"rays", p.rayCount()}, {"obstacle_rays", obstacles}, {"refinement_rays", p.extra.size()}};
+            {"rays", p.rayCount()}, {"obstacle_rays", obstacles}, {"refinement_rays", p.extra.size()},
+            {"vertices", mesh.usedVertices().size()}, {"facets", mesh.facets.size()}, {"volume", mesh.volume()}};
   if (full) {
     const auto& s = p.pattern;
     j["pattern"] = {{"range", s.range}, {"yaw", s.yaw}, {"fov_h", s.fov_h}, {"fov_v", s.fov_v},
@@ -57,13 +62,13 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
   json skipped = json::array();
   if (c.kind == fmt::Kind::polytope) {
     const auto f = fmt::readPolytopeFile(c, name);
-    polys.push_back(polytopeJson(f.polytope, full, box, obstacle_rays));
+    polys.push_back(polytopeJson(f.polytope, full, box, obstacle_rays, name));
     rays += f.polytope.rayCount();
     skipped = f.skipped;
   } else if (c.kind == fmt::Kind::library) {
     const auto f = fmt::readLibraryFile(c, name);
     for (const auto& p : f.polytopes) {
-      polys.push_back(polytopeJson(p, full, box, obstacle_rays));
+      polys.push_back(polytopeJson(p, full, box, obstacle_rays, name));
       rays += p.rayCount();
     }
     j["owner"] = f.header.owner;
@@ -76,7 +81,13 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
     // Kinds whose records later versions define: framing is checked, every chunk listed as skipped.
     for (const auto& ch : c.chunks) skipped.push_back(fmt::typeName(ch.type));
   }
-  j["counts"] = {{"polytopes", polys.size()}, {"rays", rays}, {"obstacle_rays", obstacle_rays}};
+  std::size_t vertices = 0, facets = 0;
+  for (const auto& p : polys) {
+    vertices += p["vertices"].get<std::size_t>();
+    facets += p["facets"].get<std::size_t>();
+  }
+  j["counts"] = {{"polytopes", polys.size()}, {"rays", rays}, {"obstacle_rays", obstacle_rays},
+                 {"vertices", vertices}, {"facets", facets}};
   j["bounds"] = bounds(box);
   if (full) j["polytopes"] = polys;
   j["skipped_chunks"] = skipped;
@@ -140,7 +151,7 @@ std::string formatText(const json& d) {
     s << ", " << d["bytes"] << " bytes\n";
     auto one = [&](const json& c, const std::string& indent) {
       for (const auto& ch : c["chunks"]) s << indent << "chunk " << ch["type"].get<std::string>() << " at byte " << ch["offset"] << ", " << ch["bytes"] << " bytes\n";
-      s << indent << "polytopes " << c["counts"]["polytopes"] << ", rays " << c["counts"]["rays"] << " (" << c["counts"]["obstacle_rays"] << " at obstacles)\n";
+      s << indent << "polytopes " << c["counts"]["polytopes"] << ", rays " << c["counts"]["rays"] << " (" << c["counts"]["obstacle_rays"] << " at obstacles), mesh " << c["counts"]["vertices"] << " vertices, " << c["counts"]["facets"] << " facets\n";
       if (c.contains("owner")) s << indent << "owner robot " << c["owner"] << ", region " << box(c["region"]) << ", version vector " << c["version_vector"].dump() << '\n';
       s << indent << "bounds " << box(c["bounds"]) << '\n';
       if (!c["skipped_chunks"].empty()) s << indent << "skipped unknown chunks " << c["skipped_chunks"].dump() << '\n';

@@ -1,0 +1,66 @@
+#include "export/mesh_export.hpp"
+
+#include "core/error.hpp"
+
+namespace mmm::exporter {
+namespace {
+constexpr Rgb kFrontier{235, 130, 35}, kSurface{128, 128, 128}, kOther{110, 170, 225};
+constexpr Rgb kObstacleVertex{200, 55, 55}, kFreeVertex{60, 180, 90};
+}  // namespace
+
+ExportMesh polytopeMesh(const freespace::StarConvexPolytope& p, const frontier::FrontierRule& rule) {
+  ExportMesh m;
+  const auto used = p.usedVertices();
+  std::vector<std::uint32_t> remap(p.vertices.size(), 0);
+  std::vector<float> obstacle;
+  for (std::uint32_t i = 0; i < used.size(); ++i) {
+    remap[used[i]] = i;
+    m.vertices.push_back(p.vertices[used[i]]);
+    const bool obs = p.obstacle[used[i]] != 0;
+    m.vertex_colour.push_back(obs ? kObstacleVertex : kFreeVertex);
+    obstacle.push_back(obs ? 1.f : 0.f);
+  }
+  m.vertex_scalars.emplace_back("obstacle", std::move(obstacle));
+  const auto kinds = frontier::classifyFacets(p, rule);
+  std::vector<float> face_obstacle, face_frontier;
+  for (std::size_t i = 0; i < p.facets.size(); ++i) {
+    const auto& f = p.facets[i];
+    m.faces.push_back({remap[f[0]], remap[f[1]], remap[f[2]]});
+    const bool all_obs = p.obstacle[f[0]] && p.obstacle[f[1]] && p.obstacle[f[2]];
+    const bool frontier = kinds[i] == frontier::FacetKind::frontier;
+    face_obstacle.push_back(all_obs ? 1.f : 0.f);
+    face_frontier.push_back(frontier ? 1.f : 0.f);
+    m.face_colour.push_back(frontier ? kFrontier : kinds[i] == frontier::FacetKind::surface ? kSurface : kOther);
+  }
+  m.face_scalars.emplace_back("obstacle", std::move(face_obstacle));
+  m.face_scalars.emplace_back("frontier", std::move(face_frontier));
+  return m;
+}
+
+Bytes writePly(const ExportMesh& m, const std::string& comment) {
+  std::string h = "ply\nformat binary_little_endian 1.0\n";
+  if (!comment.empty()) h += "comment " + comment + "\n";
+  h += "element vertex " + std::to_string(m.vertices.size()) +
+       "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n";
+  for (const auto& [name, v] : m.vertex_scalars) h += "property float scalar_" + name + "\n";
+  h += "element face " + std::to_string(m.faces.size()) +
+       "\nproperty list uchar int vertex_indices\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n";
+  for (const auto& [name, v] : m.face_scalars) h += "property float scalar_" + name + "\n";
+  h += "end_header\n";
+  Bytes out(h.begin(), h.end());
+  ByteWriter w(out);
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+    for (int a = 0; a < 3; ++a) w.put(float(m.vertices[i][a]));
+    for (auto c : m.vertex_colour[i]) w.put(c);
+    for (const auto& [name, v] : m.vertex_scalars) w.put(v[i]);
+  }
+  for (std::size_t i = 0; i < m.faces.size(); ++i) {
+    w.put<std::uint8_t>(3);
+    for (auto v : m.faces[i]) w.put(std::int32_t(v));
+    for (auto c : m.face_colour[i]) w.put(c);
+    for (const auto& [name, v] : m.face_scalars) w.put(v[i]);
+  }
+  return out;
+}
+
+}  // namespace mmm::exporter

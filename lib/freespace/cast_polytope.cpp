@@ -1,0 +1,149 @@
+#include "freespace/cast_polytope.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "core/error.hpp"
+
+namespace mmm::freespace {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+void check(bool ok, const std::string& what) {
+  if (!ok) throw UsageError(what);
+}
+
+std::string posText(const Vec3& p) {
+  char b[96];
+  std::snprintf(b, sizeof b, "%g,%g,%g", p.x(), p.y(), p.z());
+  return b;
+}
+
+}  // namespace
+
+void validateOptions(const StarOptions& o) {
+  check(std::isfinite(o.range) && o.range >= 0.1 && o.range <= 100, "--range must be between 0.1 and 100 m");
+  check(std::isfinite(o.fov_h) && o.fov_h > 0 && o.fov_h <= 360, "--fov-h must be in (0, 360] degrees");
+  check(std::isfinite(o.fov_v) && o.fov_v > 0 && o.fov_v < 179, "--fov-v must be in (0, 179) degrees");
+  check(o.rings >= 1 && o.rings <= 8, "--rings must be between 1 and 8");
+  check(o.rays_h >= 3 && o.rays_h <= 4096, "--rays-h must be between 3 and 4096");
+  check(o.rays_v >= 2 && o.rays_v <= 512, "--rays-v must be between 2 and 512");
+  check(std::int64_t(o.rings) * o.rays_h * o.rays_v <= 200000, "--rings x --rays-h x --rays-v must be at most 200,000 rays");
+  check(std::isfinite(o.refine_distance) && o.refine_distance >= 0.05 && o.refine_distance <= 1000,
+        "--refine-distance must be between 0.05 and 1000 m");
+  check(std::isfinite(o.refine_angle) && o.refine_angle > 0 && o.refine_angle <= 180,
+        "--refine-angle must be in (0, 180] degrees");
+  check(o.refine_depth >= 0 && o.refine_depth <= 12, "--refine-depth must be between 0 and 12");
+  check(std::isfinite(o.quantum) && o.quantum >= 0.001 && o.quantum <= 0.1, "--quantum must be between 0.001 and 0.1 m");
+  check(o.range / o.quantum < 65000, "--range / --quantum must stay below 65,000 (ranges are 16-bit)");
+  if (o.band) {
+    check(std::isfinite(o.band->first) && std::isfinite(o.band->second), "--band must be two finite heights");
+    check(o.band->first < o.band->second, "--band: z_min must be below z_max");
+  }
+}
+
+formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::string& map_name, const Vec3& position,
+                                     double yaw, const StarOptions& o, const PolytopeId& id, CastStats* stats) {
+  validateOptions(o);
+  if (!position.allFinite() || !std::isfinite(yaw)) throw UsageError("the pose has a NaN or infinite number");
+  const map::Occupancy here = grid.state(position);
+  if (!grid.bounds().contains(position))
+    throw Error(ExitCode::data, map_name + ": pose " + posText(position) + " lies outside the map");
+  if (here == map::Occupancy::occupied)
+    throw Error(ExitCode::data, map_name + ": pose " + posText(position) + " is inside an obstacle");
+  if (here == map::Occupancy::unknown)
+    throw Error(ExitCode::data, map_name + ": pose " + posText(position) + " is in unknown space");
+
+  formats::PolytopeRecord rec;
+  rec.robot = id.robot;
+  rec.sequence = id.sequence;
+  rec.stamp = id.stamp;
+  rec.origin = position;
+  rec.quantum = float(o.quantum);
+  auto& p = rec.pattern;
+  p.range = float(o.range);
+  p.yaw = float(std::remainder(yaw, 2 * kPi));
+  p.fov_h = float(o.fov_h);
+  p.fov_v = float(o.fov_v);
+  const auto band = o.band ? *o.band : std::make_pair(position.z() - 1.0, position.z() + 1.0);
+  if (position.z() < band.first || position.z() > band.second)
+    throw UsageError("--band " + std::to_string(band.first) + "," + std::to_string(band.second) +
+                     " does not contain the robot's height " + std::to_string(position.z()));
+  p.z_min = float(band.first);
+  p.z_max = float(band.second);
+  p.rings = std::uint16_t(o.rings);
+  p.rays_h = std::uint16_t(o.rays_h);
+  p.rays_v = std::uint16_t(o.rays_v);
+  p.refine_distance = float(o.refine_distance);
+  p.refine_angle = float(o.refine_angle);
+
+  std::vector<Vec3> offsets;
+  try {
+    offsets = formats::sampleOffsets(rec, map_name);
+  } catch (const DataError&) {
+    throw UsageError("degenerate sampling: the band does not meet the vertical field of view");
+  }
+  const std::size_t base = offsets.size();
+  std::vector<Vec3> dirs;
+  std::vector<double> dist;
+  std::vector<std::uint8_t> obstacle;
+  dirs.reserve(base * 2);
+  dist.reserve(base * 2);
+  obstacle.reserve(base * 2);
+  std::size_t steps = 0;
+  const double q = o.quantum;
+  auto cast = [&](const Vec3& offset) {
+    const Vec3 d = offset.normalized();
+    const double len = formats::maxRayLength(rec, d);
+    const map::RayHit h = grid.castRay(position, d, len);
+    steps += h.steps;
+    // Floor to the quantum: the stored end point never passes the first non-free voxel.
+    const double units = std::floor(std::min(h.distance, len) / q);
+    dirs.push_back(d);
+    dist.push_back(units * q);
+    obstacle.push_back(h.stop == map::Occupancy::occupied ? 1 : 0);
+    rec.range.push_back(std::uint16_t(units));
+  };
+  for (const Vec3& s : offsets) cast(s);
+
+  // Refinement: bisect neighbouring rays (next azimuth, next height, same ring) whose end points
+  // are more than refine_distance apart or whose directions are more than refine_angle apart.
+  const double cos_limit = std::cos(o.refine_angle * kPi / 180.0);
+  std::vector<std::array<std::uint32_t, 3>> work;  // a, b, depth
+  const bool circle = o.fov_h >= 360.0;
+  for (int r = 0; r < o.rings; ++r)
+    for (int j = 0; j < o.rays_h; ++j)
+      for (int k = 0; k < o.rays_v; ++k) {
+        const std::uint32_t i = std::uint32_t((r * o.rays_h + j) * o.rays_v + k);
+        if (j + 1 < o.rays_h || circle) work.push_back({i, std::uint32_t((r * o.rays_h + (j + 1) % o.rays_h) * o.rays_v + k), 0});
+        if (k + 1 < o.rays_v) work.push_back({i, i + 1, 0});
+      }
+  // Depth-first, in a fixed order, so the same input gives the same rays.
+  std::reverse(work.begin(), work.end());
+  while (!work.empty()) {
+    const auto [a, b, depth] = work.back();
+    work.pop_back();
+    if (int(depth) >= o.refine_depth) continue;
+    const Vec3 pa = dirs[a] * dist[a], pb = dirs[b] * dist[b];
+    if ((pa - pb).norm() <= o.refine_distance && dirs[a].dot(dirs[b]) >= cos_limit) continue;
+    if (rec.range.size() >= formats::kMaxRays) break;
+    const std::uint32_t m = std::uint32_t(rec.range.size());
+    rec.extra.push_back({a, b});
+    const Vec3 mid = 0.5 * (offsets[a] + offsets[b]);  // the decoder's formula, bit for bit
+    cast(mid);
+    offsets.push_back(mid);
+    work.push_back({m, b, depth + 1});
+    work.push_back({a, m, depth + 1});
+  }
+  rec.obstacle = std::move(obstacle);
+  if (stats) {
+    stats->base_rays = base;
+    stats->refinement_rays = rec.extra.size();
+    stats->voxel_steps = steps;
+  }
+  return rec;
+}
+
+}  // namespace mmm::freespace

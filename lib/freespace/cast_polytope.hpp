@@ -1,0 +1,37 @@
+#pragma once
+// Samples one star-convex polytope's rays in a map (paper III-A): rays from the robot toward
+// sample points in cylindrical coordinates stop at the first occupied voxel (an obstacle vertex),
+// the first unknown voxel or the sensor region's boundary (free vertices); neighbouring rays whose
+// end points are far apart are bisected. The result is the compact record of formats/SPEC.md.
+#include <cstdint>
+#include <string>
+
+#include "core/geometry.hpp"
+#include "formats/records.hpp"
+#include "freespace/star_options.hpp"
+#include "map/voxel_grid.hpp"
+
+namespace mmm::freespace {
+
+struct PolytopeId {
+  std::uint32_t robot = 0;
+  std::uint32_t sequence = 0;
+  double stamp = 0.0;
+};
+
+struct CastStats {
+  std::size_t base_rays = 0, refinement_rays = 0, voxel_steps = 0;
+};
+
+// Inputs: the map (named `map_name` in errors), the robot position and yaw (radians), options.
+// Output: the record, with every range floored to the quantum (never past the first non-free voxel).
+// Throws UsageError for options out of bounds or degenerate sampling, and Error(data) naming the
+// map when the position is outside it, in an obstacle or in unknown space.
+formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::string& map_name, const Vec3& position,
+                                     double yaw, const StarOptions& options, const PolytopeId& id,
+                                     CastStats* stats = nullptr);
+
+// Checks the options alone (bounds of every number); throws UsageError naming the option.
+void validateOptions(const StarOptions& options);
+
+}  // namespace mmm::freespace

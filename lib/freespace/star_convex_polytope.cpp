@@ -1,0 +1,105 @@
+#include "freespace/star_convex_polytope.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.hpp"
+#include "freespace/convex_hull.hpp"
+
+namespace mmm::freespace {
+
+StarConvexPolytope buildPolytope(const formats::PolytopeRecord& rec, const std::string& file) {
+  StarConvexPolytope P;
+  P.record = rec;
+  P.origin = rec.origin;
+  const auto offsets = formats::sampleOffsets(rec, file);
+  const std::size_t n = offsets.size();
+  std::vector<Vec3> dirs(n);
+  P.vertices.resize(n + 1);
+  P.obstacle.assign(n + 1, 0);
+  double longest = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    dirs[i] = offsets[i].normalized();
+    const double d = double(rec.range[i]) * rec.quantum;
+    P.vertices[i] = rec.origin + dirs[i] * d;
+    P.obstacle[i] = rec.obstacle[i];
+    longest = std::max(longest, d);
+    P.max_radius = std::max(P.max_radius, d);
+  }
+  P.vertices[n] = rec.origin;
+  // Sphere flip about the origin with a radius larger than every ray: P' = d (2r - |P|). Computed
+  // from the direction, so a ray of range 0 still has its place.
+  const double r = 1.25 * std::max(longest, double(rec.quantum));
+  std::vector<Vec3> flipped(n + 1);
+  for (std::size_t i = 0; i < n; ++i) flipped[i] = dirs[i] * (2 * r - double(rec.range[i]) * rec.quantum);
+  flipped[n] = Vec3::Zero();
+  P.facets = convexHullFacetsQhull(flipped);
+  if (P.facets.size() < 4) throw DataError(file, "degenerate polytope: its rays span no volume (all in one plane?)");
+  for (auto& f : P.facets) std::rotate(f.begin(), std::min_element(f.begin(), f.end()), f.end());
+  std::sort(P.facets.begin(), P.facets.end());
+  if (!(P.volume() > 0)) throw DataError(file, "degenerate polytope: zero volume");
+  return P;
+}
+
+std::vector<std::uint32_t> StarConvexPolytope::usedVertices() const {
+  std::vector<std::uint8_t> used(vertices.size(), 0);
+  for (const auto& f : facets)
+    for (auto v : f) used[v] = 1;
+  std::vector<std::uint32_t> out;
+  for (std::uint32_t i = 0; i < used.size(); ++i)
+    if (used[i]) out.push_back(i);
+  return out;
+}
+
+double StarConvexPolytope::volume() const {
+  double v = 0;
+  for (const auto& f : facets) {
+    const Vec3 a = vertices[f[0]] - origin, b = vertices[f[1]] - origin, c = vertices[f[2]] - origin;
+    v += a.dot(b.cross(c));
+  }
+  return v / 6.0;
+}
+
+bool StarConvexPolytope::contains(const Vec3& p, double eps) const {
+  const Vec3 x = p - origin;
+  for (const auto& f : facets) {
+    if (touchesOrigin(f)) continue;
+    const Vec3 a = vertices[f[0]] - origin, b = vertices[f[1]] - origin, c = vertices[f[2]] - origin;
+    const double det = a.dot(b.cross(c));
+    if (!(det > 0)) continue;
+    // Barycentric coordinates of x in the cone (a, b, c): x = al a + be b + ga c.
+    const double al = x.dot(b.cross(c)) / det, be = a.dot(x.cross(c)) / det, ga = a.dot(b.cross(x)) / det;
+    if (al >= -eps && be >= -eps && ga >= -eps && al + be + ga <= 1 + eps) return true;
+  }
+  return false;
+}
+
+std::vector<Vec3> StarConvexPolytope::sampleInside(std::mt19937_64& rng, std::size_t n) const {
+  std::vector<double> cumulative;
+  std::vector<std::size_t> which;
+  double total = 0;
+  for (std::size_t i = 0; i < facets.size(); ++i) {
+    const auto& f = facets[i];
+    const double v = (vertices[f[0]] - origin).dot((vertices[f[1]] - origin).cross(vertices[f[2]] - origin));
+    if (v <= 0) continue;
+    total += v;
+    cumulative.push_back(total);
+    which.push_back(i);
+  }
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Vec3> out;
+  out.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto it = std::lower_bound(cumulative.begin(), cumulative.end(), u(rng) * total);
+    const auto& f = facets[which[std::min<std::size_t>(it - cumulative.begin(), which.size() - 1)]];
+    // Uniform in a tetrahedron: fold a point of the unit cube into the simplex (Rocchini-Cignoni).
+    double s = u(rng), t = u(rng), w = u(rng);
+    if (s + t > 1) { s = 1 - s; t = 1 - t; }
+    if (t + w > 1) { const double tmp = w; w = 1 - s - t; t = 1 - tmp; }
+    else if (s + t + w > 1) { const double tmp = w; w = s + t + w - 1; s = 1 - t - tmp; }
+    out.push_back(origin + s * (vertices[f[0]] - origin) + t * (vertices[f[1]] - origin) + w * (vertices[f[2]] - origin));
+  }
+  return out;
+}
+
+}  // namespace mmm::freespace

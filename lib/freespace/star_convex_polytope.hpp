@@ -1,0 +1,43 @@
+#pragma once
+// A star-convex polytope rebuilt from its compact record (paper III-A): ray end points flipped
+// through a sphere around the origin, their convex hull (plus the origin), facets mapped back.
+// Every reader of the same record builds the same mesh, facet for facet.
+#include <array>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "core/geometry.hpp"
+#include "formats/records.hpp"
+
+namespace mmm::freespace {
+
+struct StarConvexPolytope {
+  formats::PolytopeRecord record;
+  Vec3 origin = Vec3::Zero();
+  // vertices[i] for i < N is ray i's end point; vertices[N] is the origin.
+  std::vector<Vec3> vertices;
+  std::vector<std::uint8_t> obstacle;  // per vertex: 1 for an obstacle vertex (S_obs); the origin 0
+  // Triangles of the surface, outward (counter-clockwise seen from outside), each rotated so its
+  // smallest index comes first, sorted: a canonical order.
+  std::vector<std::array<std::uint32_t, 3>> facets;
+  double max_radius = 0.0;  // largest distance from the origin to a vertex
+
+  std::uint32_t originIndex() const { return std::uint32_t(vertices.size() - 1); }
+  bool touchesOrigin(const std::array<std::uint32_t, 3>& f) const {
+    return f[0] == originIndex() || f[1] == originIndex() || f[2] == originIndex();
+  }
+  // Vertices used by at least one facet (the others lie inside).
+  std::vector<std::uint32_t> usedVertices() const;
+  double volume() const;
+  // Brute force over every tetrahedron (origin, facet); inclusive of the boundary up to `eps`.
+  bool contains(const Vec3& p, double eps = 1e-9) const;
+  // `n` points uniform in the polytope's volume (a tetrahedron by volume, then uniform inside it).
+  std::vector<Vec3> sampleInside(std::mt19937_64& rng, std::size_t n) const;
+};
+
+// Rebuilds the mesh. Throws DataError (naming `file`) when the rays are degenerate (all in a plane,
+// no volume).
+StarConvexPolytope buildPolytope(const formats::PolytopeRecord& record, const std::string& file = "<polytope>");
+
+}  // namespace mmm::freespace

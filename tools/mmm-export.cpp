@@ -1,0 +1,89 @@
+// mmm-export: polytopes (a polytope file, a stream, or a library) as a mesh for viewers. The format
+// follows the output's extension: .ply (ours, binary, with scalar_* properties), .obj (+ .mtl), .glb.
+#include <filesystem>
+
+#include "core/error.hpp"
+#include "core/file_io.hpp"
+#include "core/tool.hpp"
+#include "export/mesh_export.hpp"
+#include "formats/container.hpp"
+#include "formats/records.hpp"
+
+int main(int argc, char** argv) {
+  mmm::Tool tool("mmm-export", "Export polytopes as a mesh: PLY (binary, with scalar_obstacle, scalar_frontier, "
+                               "scalar_robot, scalar_polytope), OBJ or glTF binary, by the output's extension.");
+  std::string input, output, format;
+  mmm::frontier::FrontierRule rule;
+  auto& cli = tool.cli();
+  cli.add_option("input", input, "A polytope file, a stream of them, or a library (- for stdin)")->required();
+  cli.add_option("-o,--output", output, "Output .ply, .obj or .glb (- for stdout with --format ply)")->required();
+  cli.add_option("--format", format, "Output format when the name does not tell")->check(CLI::IsMember({"ply", "obj", "glb"}));
+  cli.add_option("--d-thr", rule.d_thr, "Frontier rule: an edge longer than this spans a depth discontinuity, metres")
+      ->capture_default_str();
+  cli.add_option("--steep-angle", rule.steep_angle, "Frontier rule: a facet seen this far from face-on is edge-on, degrees")
+      ->capture_default_str();
+  return tool.run(
+      argc, argv,
+      [&] {
+        if (format.empty()) {
+          const std::string ext = mmm::extensionOf(output);
+          if (ext == ".ply" || ext == ".obj" || ext == ".glb") format = ext.substr(1);
+          else throw mmm::UsageError("-o: cannot tell the format from '" + output + "' (.ply, .obj or .glb)");
+        }
+        if (mmm::isStdio(output) && format == "obj") throw mmm::UsageError("OBJ needs a file name for its .mtl");
+        if (!(rule.d_thr > 0) || !(rule.steep_angle > 0 && rule.steep_angle <= 90))
+          throw mmm::UsageError("--d-thr must be positive and --steep-angle in (0, 90]");
+      },
+      [&] {
+        const std::string name = mmm::isStdio(input) ? "<stdin>" : input;
+        const mmm::Bytes bytes = mmm::readInput(input);
+        tool.addInput(name);
+        std::vector<mmm::formats::PolytopeRecord> recs;
+        for (const auto& c : mmm::formats::parseStream(bytes, name)) {
+          if (c.kind == mmm::formats::Kind::polytope) {
+            recs.push_back(mmm::formats::readPolytopeFile(c, name).polytope);
+          } else if (c.kind == mmm::formats::Kind::library) {
+            auto lib = mmm::formats::readLibraryFile(c, name);
+            if (lib.header.bounded) rule.region = lib.header.region;
+            for (auto& p : lib.polytopes) recs.push_back(std::move(p));
+          } else {
+            throw mmm::DataError(name, c.offset, std::string("cannot export a ") + mmm::formats::kindName(c.kind));
+          }
+        }
+        mmm::exporter::ExportMesh all;
+        std::vector<float> robot, polytope;
+        for (std::size_t i = 0; i < recs.size(); ++i) {
+          const auto m = mmm::exporter::polytopeMesh(mmm::freespace::buildPolytope(recs[i], name), rule);
+          const auto base = std::uint32_t(all.vertices.size());
+          all.vertices.insert(all.vertices.end(), m.vertices.begin(), m.vertices.end());
+          all.vertex_colour.insert(all.vertex_colour.end(), m.vertex_colour.begin(), m.vertex_colour.end());
+          for (auto f : m.faces) all.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+          all.face_colour.insert(all.face_colour.end(), m.face_colour.begin(), m.face_colour.end());
+          if (all.vertex_scalars.empty()) {
+            all.vertex_scalars = {{m.vertex_scalars[0].first, {}}};
+            for (const auto& s : m.face_scalars) all.face_scalars.push_back({s.first, {}});
+          }
+          auto& vs = all.vertex_scalars[0].second;
+          vs.insert(vs.end(), m.vertex_scalars[0].second.begin(), m.vertex_scalars[0].second.end());
+          for (std::size_t s = 0; s < m.face_scalars.size(); ++s)
+            all.face_scalars[s].second.insert(all.face_scalars[s].second.end(), m.face_scalars[s].second.begin(),
+                                              m.face_scalars[s].second.end());
+          robot.insert(robot.end(), m.faces.size(), float(recs[i].robot));
+          polytope.insert(polytope.end(), m.faces.size(), float(i));
+        }
+        all.face_scalars.emplace_back("robot", std::move(robot));
+        all.face_scalars.emplace_back("polytope", std::move(polytope));
+        if (format == "ply") {
+          mmm::writeOutput(output, mmm::exporter::writePly(all, "mmm-export " + std::string(mmm::version())));
+        } else {
+          const std::filesystem::path out(output);
+          const std::string mtl = out.stem().string() + ".mtl";
+          const auto res = mmm::exporter::writeWithAssimp(all, format, mtl);
+          if (format == "obj") mmm::writeOutput((out.parent_path() / mtl).string(), res.mtl, false);
+          mmm::writeOutput(output, res.main);
+        }
+        tool.setCount("polytopes", double(recs.size()));
+        tool.setCount("vertices", double(all.vertices.size()));
+        tool.setCount("faces", double(all.faces.size()));
+      });
+}
