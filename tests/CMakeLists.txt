@@ -22,3 +22,4 @@ mmm_test(test_tools tool mmm_formats nlohmann_json::nlohmann_json)
 # Tool tests run the binaries: build them first.
 add_dependencies(test_samples mmm-info)
 add_dependencies(test_tools mmm-info mmm-world)
+mmm_test(test_freespace unit mmm_freespace mmm_world)

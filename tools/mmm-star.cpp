@@ -116,9 +116,9 @@ int main(int argc, char** argv) {
         for (std::size_t i = 0; i < poses.size(); ++i) {
           mmm::freespace::CastStats st;
           const mmm::freespace::PolytopeId id{robot, sequence + std::uint32_t(i), stamp};
-          auto rec = mmm::freespace::castPolytope(grid, map_name, poses[i].p, poses[i].yaw, o, id, &st);
-          // Build the mesh as every reader will, so a degenerate polytope is refused here, not later.
-          const auto poly = mmm::freespace::buildPolytope(rec, map_name);
+          // The mesh comes back as every reader will rebuild it: a degenerate polytope is refused here.
+          mmm::freespace::StarConvexPolytope poly;
+          auto rec = mmm::freespace::castPolytope(grid, map_name, poses[i].p, poses[i].yaw, o, id, &st, &poly);
           volume += poly.volume();
           rays += double(rec.rayCount());
           refinement += double(st.refinement_rays);

@@ -4,7 +4,10 @@
 #include <cmath>
 #include <cstdio>
 
+#include <set>
+
 #include "core/error.hpp"
+#include "freespace/star_convex_polytope.hpp"
 
 namespace mmm::freespace {
 namespace {
@@ -36,6 +39,8 @@ void validateOptions(const StarOptions& o) {
   check(std::isfinite(o.refine_angle) && o.refine_angle > 0 && o.refine_angle <= 180,
         "--refine-angle must be in (0, 180] degrees");
   check(o.refine_depth >= 0 && o.refine_depth <= 12, "--refine-depth must be between 0 and 12");
+  check(o.safety_rounds >= 0 && o.safety_rounds <= 20, "--safety-rounds must be between 0 and 20");
+  check(std::isfinite(o.margin) && o.margin <= 5, "--margin must be at most 5 m (negative: one voxel)");
   check(std::isfinite(o.quantum) && o.quantum >= 0.001 && o.quantum <= 0.1, "--quantum must be between 0.001 and 0.1 m");
   check(o.range / o.quantum < 65000, "--range / --quantum must stay below 65,000 (ranges are 16-bit)");
   if (o.band) {
@@ -45,7 +50,8 @@ void validateOptions(const StarOptions& o) {
 }
 
 formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::string& map_name, const Vec3& position,
-                                     double yaw, const StarOptions& o, const PolytopeId& id, CastStats* stats) {
+                                     double yaw, const StarOptions& o, const PolytopeId& id, CastStats* stats,
+                                     StarConvexPolytope* polytope) {
   validateOptions(o);
   if (!position.allFinite() || !std::isfinite(yaw)) throw UsageError("the pose has a NaN or infinite number");
   const map::Occupancy here = grid.state(position);
@@ -94,13 +100,16 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   obstacle.reserve(base * 2);
   std::size_t steps = 0;
   const double q = o.quantum;
+  const double margin = o.margin < 0 ? grid.resolution() : o.margin;
   auto cast = [&](const Vec3& offset) {
     const Vec3 d = offset.normalized();
     const double len = formats::maxRayLength(rec, d);
     const map::RayHit h = grid.castRay(position, d, len);
     steps += h.steps;
-    // Floor to the quantum: the stored end point never passes the first non-free voxel.
-    const double units = std::floor(std::min(h.distance, len) / q);
+    // Stop `margin` short of the first non-free voxel, floored to the quantum: the stored end point
+    // never passes it, and facets between such points stay clear of voxelised (staircase) surfaces.
+    const double reach = h.stop == map::Occupancy::free ? len : std::max(0.0, h.distance - margin);
+    const double units = std::floor(std::min(reach, len) / q);
     dirs.push_back(d);
     dist.push_back(units * q);
     obstacle.push_back(h.stop == map::Occupancy::occupied ? 1 : 0);
@@ -137,7 +146,47 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     work.push_back({m, b, depth + 1});
     work.push_back({a, m, depth + 1});
   }
-  rec.obstacle = std::move(obstacle);
+  rec.obstacle = obstacle;
+
+  // Safety: a hull edge between two rays is a chord; where the map is shorter than the chord in
+  // the mid direction, the polytope would cut into an obstacle or unknown space. Probe the
+  // mid-point ray of every hull edge that could (an obstacle end or a depth change), add the ones
+  // that fall short as refinement rays, and rebuild, a few rounds at most.
+  const double tol = 0.5 * grid.resolution();
+  std::set<std::pair<std::uint32_t, std::uint32_t>> probed;
+  StarConvexPolytope poly = buildPolytope(rec, map_name);
+  for (int round = 0; round < o.safety_rounds; ++round) {
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> add;
+    for (const auto& f : poly.facets)
+      for (int k = 0; k < 3; ++k) {
+        std::uint32_t a = f[k], b = f[(k + 1) % 3];
+        if (a > b) std::swap(a, b);
+        if (b == poly.originIndex() || !probed.insert({a, b}).second) continue;
+        if (!obstacle[a] && !obstacle[b] && std::abs(dist[a] - dist[b]) <= tol) continue;
+        const Vec3 d = (0.5 * (offsets[a] + offsets[b])).normalized();
+        // Where the chord Pa-Pb meets the ray of direction d (d lies in the plane of the two rays).
+        const Vec3 pa = dirs[a] * dist[a], pb = dirs[b] * dist[b];
+        const Vec3 e = pb - pa;
+        const Vec3 nn = e.cross(d.cross(e));
+        const double denom = d.dot(nn);
+        if (std::abs(denom) < 1e-12) continue;
+        const double chord = pa.dot(nn) / denom;
+        const map::RayHit h = grid.castRay(position, d, std::min(formats::maxRayLength(rec, d), chord));
+        steps += h.steps;
+        if (h.stop != map::Occupancy::free && h.distance < chord - tol) add.push_back({a, b});
+      }
+    if (add.empty()) break;
+    for (const auto& [a, b] : add) {
+      if (rec.range.size() >= formats::kMaxRays) break;
+      rec.extra.push_back({a, b});
+      const Vec3 mid = 0.5 * (offsets[a] + offsets[b]);
+      cast(mid);
+      offsets.push_back(mid);
+    }
+    rec.obstacle = obstacle;
+    poly = buildPolytope(rec, map_name);
+  }
+  if (polytope) *polytope = std::move(poly);
   if (stats) {
     stats->base_rays = base;
     stats->refinement_rays = rec.extra.size();

@@ -24,12 +24,13 @@ struct CastStats {
 };
 
 // Inputs: the map (named `map_name` in errors), the robot position and yaw (radians), options.
-// Output: the record, with every range floored to the quantum (never past the first non-free voxel).
+// Output: the record, with every range floored to the quantum (never past the first non-free voxel),
+// and, when `polytope` is given, the mesh built from it (what buildPolytope(record) returns).
 // Throws UsageError for options out of bounds or degenerate sampling, and Error(data) naming the
 // map when the position is outside it, in an obstacle or in unknown space.
 formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::string& map_name, const Vec3& position,
                                      double yaw, const StarOptions& options, const PolytopeId& id,
-                                     CastStats* stats = nullptr);
+                                     CastStats* stats = nullptr, struct StarConvexPolytope* polytope = nullptr);
 
 // Checks the options alone (bounds of every number); throws UsageError naming the option.
 void validateOptions(const StarOptions& options);

@@ -29,7 +29,7 @@ StarConvexPolytope buildPolytope(const formats::PolytopeRecord& rec, const std::
   P.vertices[n] = rec.origin;
   // Sphere flip about the origin with a radius larger than every ray: P' = d (2r - |P|). Computed
   // from the direction, so a ray of range 0 still has its place.
-  const double r = 1.25 * std::max(longest, double(rec.quantum));
+  const double r = 100.0 * std::max(longest, double(rec.quantum));
   std::vector<Vec3> flipped(n + 1);
   for (std::size_t i = 0; i < n; ++i) flipped[i] = dirs[i] * (2 * r - double(rec.range[i]) * rec.quantum);
   flipped[n] = Vec3::Zero();
