@@ -97,7 +97,7 @@ void BM_HullOnly(benchmark::State& st, const std::string& name, bool qhull) {
   const auto offsets = formats::sampleOffsets(rec);
   std::vector<Vec3> flipped;
   for (std::size_t i = 0; i < offsets.size(); ++i)
-    flipped.push_back(offsets[i].normalized() * (2 * 1.25 * o.range - rec.range[i] * rec.quantum));
+    flipped.push_back(offsets[i].normalized() * (2 * 100.0 * o.range - rec.range[i] * rec.quantum));
   flipped.push_back(Vec3::Zero());
   for (auto _ : st) {
     auto f = qhull ? freespace::convexHullFacetsQhull(flipped) : freespace::convexHullFacets(flipped);

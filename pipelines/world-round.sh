@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# A round on a generated world with the binaries alone: make a seeded world, describe it, and
-# write it as a PLY point cloud (MeshLab, CloudCompare, Blender open it) and an OctoMap .bt.
+# A round on a generated world with the binaries alone: make a seeded world, sample star-convex
+# free-space polytopes along a short path, describe them, and export them as meshes to open in
+# MeshLab, CloudCompare or Blender (frontier facets orange, surfaces grey, obstacle vertices red).
 # Usage: pipelines/world-round.sh OUT_DIR [SEED]
 # Tools are taken from $MMM_BIN (default: build/release/tools), else from PATH.
 set -euo pipefail
@@ -10,7 +11,15 @@ bin=${MMM_BIN:-$(dirname "$0")/../build/release/tools}
 [ -x "$bin/mmm-world" ] && PATH="$bin:$PATH"
 mkdir -p "$out"
 
+# A 50 x 50 x 3 m building; the start (the centre) is kept clear of obstacles.
 mmm-world --preset small --seed "$seed" -o "$out/world.bt" --json "$out/world.json"
-mmm-info "$out/world.bt"
 mmm-world --preset small --seed "$seed" -o "$out/world.ply"
-echo "wrote $out/world.bt and $out/world.ply (open the PLY in MeshLab or CloudCompare)" >&2
+mmm-info "$out/world.bt"
+
+# One robot's first polytopes along a little loop around the start, one map load for all.
+printf '%s\n' 25,25,1 26.5,25,1 26.5,26.5,1 25,26.5,1 > "$out/poses.txt"
+mmm-star --map "$out/world.bt" --poses "$out/poses.txt" --robot 1 -o "$out/polytopes.mmm" --json "$out/star.json"
+mmm-info "$out/polytopes.mmm" | head -4
+mmm-export "$out/polytopes.mmm" -o "$out/polytopes.ply"
+mmm-export "$out/polytopes.mmm" -o "$out/polytopes.obj"
+echo "wrote $out/polytopes.ply (and .obj) beside $out/world.ply: open them together in MeshLab or CloudCompare" >&2

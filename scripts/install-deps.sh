@@ -8,7 +8,8 @@ packages=(
   libeigen3-dev          # linear algebra everywhere
   liboctomap-dev         # .bt/.ot maps
   libpcl-dev             # .pcd/.ply point clouds (pcl_common, pcl_io only)
-  libcgal-dev            # convex hulls, exact point-in-mesh references
+  libcgal-dev            # exact convex hulls (test reference), point-in-mesh references
+  libqhull-dev           # convex hulls in mmm-star
   libassimp-dev assimp-utils  # OBJ/glTF export; assimp's reader in tests
   libsuitesparse-dev     # CHOLMOD for shift-invert eigensolves
   libspectra-dev         # sparse eigensolver for clustering

@@ -13,7 +13,7 @@ namespace {
 using test::run;
 using test::toolPath;
 
-const std::vector<std::string> kTools = {"mmm-info", "mmm-world"};
+const std::vector<std::string> kTools = {"mmm-info", "mmm-world", "mmm-star", "mmm-export"};
 const test::fs::path kSamples = test::fs::path(MMM_SOURCE_DIR) / "formats" / "samples";
 
 TEST(Tools, HelpAndVersionGoToStdoutWithExitZero) {

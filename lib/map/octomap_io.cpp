@@ -4,6 +4,7 @@
 #include <octomap/AbstractOcTree.h>
 #include <octomap/OcTree.h>
 
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -197,11 +198,66 @@ VoxelGrid gridFromTree(const octomap::OcTree& tree, const std::string& name, con
   return grid;
 }
 
+// Decodes a checked binary stream straight into voxels, without building OctoMap's tree: `leaf`
+// is called with the minimum key and the size (in voxels) of every free or occupied leaf.
+template <class Leaf>
+void walkBinary(ByteSpan b, std::size_t& p, int depth, std::array<std::uint32_t, 3> base, Leaf&& leaf) {
+  const std::uint16_t bits = std::uint16_t(b[p] | (b[p + 1] << 8));
+  p += 2;
+  const std::uint32_t half = 1u << (kTreeDepth - depth - 1);
+  for (int i = 0; i < 8; ++i) {
+    const unsigned code = (bits >> (2 * i)) & 3u;
+    if (code == 0) continue;
+    const std::array<std::uint32_t, 3> child = {base[0] + ((i & 1) ? half : 0), base[1] + ((i & 2) ? half : 0),
+                                                base[2] + ((i & 4) ? half : 0)};
+    if (code == 3) walkBinary(b, p, depth + 1, child, leaf);
+    else leaf(child, half, code == 2 ? Occupancy::occupied : Occupancy::free);
+  }
+}
+
+VoxelGrid gridFromBinary(ByteSpan b, const std::string& name, const MapLoadOptions& o) {
+  const TreeHeader h = parseHeader(b, name, kBinaryHeader);
+  std::size_t p = h.data_offset;
+  const std::uint64_t nodes = h.size > 0 ? 1 + checkBinaryNode(b, p, 0, name) : 0;
+  if (nodes != h.size)
+    throw DataError(name, h.data_offset, "OctoMap header declares " + std::to_string(h.size) + " nodes, the data holds " +
+                                             std::to_string(nodes));
+  if (nodes == 0) throw DataError(name, "the map has no known voxels");
+  // First pass: the box of known leaves, in keys.
+  std::array<std::uint32_t, 3> lo{~0u, ~0u, ~0u}, hi{0, 0, 0};
+  p = h.data_offset;
+  walkBinary(b, p, 0, {0, 0, 0}, [&](const std::array<std::uint32_t, 3>& k, std::uint32_t n, Occupancy) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], k[a]);
+      hi[a] = std::max(hi[a], k[a] + n);
+    }
+  });
+  if (lo[0] > hi[0]) throw DataError(name, "the map has no known voxels");
+  const Index3 dims(int(hi[0] - lo[0]), int(hi[1] - lo[1]), int(hi[2] - lo[2]));
+  const double count = double(dims.x()) * dims.y() * dims.z();
+  if (count > double(o.max_voxels))
+    throw DataError(name, "the map's bounding box needs " + std::to_string(std::uint64_t(count)) +
+                              " voxels, more than the limit of " + std::to_string(o.max_voxels));
+  const double res = h.res;
+  const Vec3 origin((double(lo[0]) - kKeyCentre) * res, (double(lo[1]) - kKeyCentre) * res,
+                    (double(lo[2]) - kKeyCentre) * res);
+  VoxelGrid grid(origin, res, dims, Occupancy::unknown);
+  auto& cells = grid.cells();
+  // Second pass: fill each leaf's block, a row at a time.
+  p = h.data_offset;
+  walkBinary(b, p, 0, {0, 0, 0}, [&](const std::array<std::uint32_t, 3>& k, std::uint32_t n, Occupancy s) {
+    const int x0 = int(k[0] - lo[0]);
+    for (std::uint32_t z = k[2] - lo[2]; z < k[2] - lo[2] + n; ++z)
+      for (std::uint32_t y = k[1] - lo[1]; y < k[1] - lo[1] + n; ++y)
+        std::memset(cells.data() + grid.linear(Index3(x0, int(y), int(z))), int(s), n);
+  });
+  return grid;
+}
+
 }  // namespace
 
 VoxelGrid gridFromOctomap(ByteSpan bytes, const std::string& name, bool binary, const MapLoadOptions& o) {
-  auto tree = readTree(bytes, name, binary);
-  VoxelGrid g = gridFromTree(*tree, name, o);
+  VoxelGrid g = binary ? gridFromBinary(bytes, name, o) : gridFromTree(*readTree(bytes, name, binary), name, o);
   g.inflate(o.inflate);
   return g;
 }
