@@ -89,7 +89,7 @@ void BM_Hull(benchmark::State& st, const std::string& name) {
 }
 
 // The hull alone on the flipped points, CGAL against Qhull, side by side.
-void BM_HullOnly(benchmark::State& st, const std::string& name, bool qhull) {
+void BM_HullOnly(benchmark::State& st, const std::string& name, bool qhull, double jitter) {
   const Scene* s = scene(name);
   if (!s || s->poses.empty()) return st.SkipWithError("missing map or free pose");
   const auto o = optionsFor(int(st.range(0)));
@@ -97,7 +97,8 @@ void BM_HullOnly(benchmark::State& st, const std::string& name, bool qhull) {
   const auto offsets = formats::sampleOffsets(rec);
   std::vector<Vec3> flipped;
   for (std::size_t i = 0; i < offsets.size(); ++i)
-    flipped.push_back(offsets[i].normalized() * (2 * 100.0 * o.range - rec.range[i] * rec.quantum));
+    flipped.push_back(offsets[i].normalized() *
+                      (2 * 100.0 * o.range - rec.range[i] * rec.quantum - jitter * double((i * 2654435761u) % 1000) / 1000));
   flipped.push_back(Vec3::Zero());
   for (auto _ : st) {
     auto f = qhull ? freespace::convexHullFacetsQhull(flipped) : freespace::convexHullFacets(flipped);
@@ -105,16 +106,21 @@ void BM_HullOnly(benchmark::State& st, const std::string& name, bool qhull) {
   }
   st.counters["points"] = double(flipped.size());
 }
-BENCHMARK_CAPTURE(BM_HullOnly, cgal_fr078, std::string("fr_078_tidyup.bt"), false) SIZES;
-BENCHMARK_CAPTURE(BM_HullOnly, qhull_fr078, std::string("fr_078_tidyup.bt"), true) SIZES;
+BENCHMARK_CAPTURE(BM_HullOnly, cgal_fr078, std::string("fr_078_tidyup.bt"), false, 0.0) SIZES;
+BENCHMARK_CAPTURE(BM_HullOnly, qhull_fr078, std::string("fr_078_tidyup.bt"), true, 0.0) SIZES;
+BENCHMARK_CAPTURE(BM_HullOnly, cgal_jitter_fr078, std::string("fr_078_tidyup.bt"), false, 1e-4) SIZES;
+BENCHMARK_CAPTURE(BM_HullOnly, cgal_jitter1mm_fr078, std::string("fr_078_tidyup.bt"), false, 1e-3) SIZES;
+BENCHMARK_CAPTURE(BM_HullOnly, qhull_jitter_fr078, std::string("fr_078_tidyup.bt"), true, 1e-4) SIZES;
 
 void BM_Total(benchmark::State& st, const std::string& name) {
   const Scene* s = scene(name);
   if (!s || s->poses.empty()) return st.SkipWithError("missing map or free pose");
   const auto o = optionsFor(int(st.range(0)));
   std::size_t i = 0;
+  // What mmm-star does per pose: cast (with the safety rounds) and keep the mesh it built.
   for (auto _ : st) {
-    auto poly = freespace::buildPolytope(freespace::castPolytope(s->grid, name, s->poses[i++ % s->poses.size()], 0, o, {}));
+    freespace::StarConvexPolytope poly;
+    freespace::castPolytope(s->grid, name, s->poses[i++ % s->poses.size()], 0, o, {}, nullptr, &poly);
     benchmark::DoNotOptimize(poly.facets.data());
   }
 }

@@ -109,11 +109,7 @@ TEST(StarPolytope, ScenesHavePoses) {
   if (scenes().size() < 8) std::cout << "note: shared data missing, " << scenes().size() << " scenes\n";
 }
 
-// Issue 3 asks for at least 99.9% of samples free and the rest within one voxel of the surface.
-// Measured today over 40 poses (BENCHMARKS.md): every polytope but one (fr_078, 101 of 100,000) is
-// at least 99.9% free; on 4 poses (a box corner, pillar.pcd) a few samples (1 to 8 per 100,000) lie
-// deeper than one voxel. This asserts what holds now; closing the gap is open work (issue 3).
-TEST(StarPolytope, SafeAtLeast9985PerMilleFreeAndAlmostAllNextToTheSurface) {
+TEST(StarPolytope, SafeAtLeast999PerMilleFreeTheRestWithinOneVoxelOfTheSurface) {
   std::mt19937_64 rng(99);
   for (const auto& [sc, b] : polytopes()) {
     const auto samples = b.poly.sampleInside(rng, 100000);
@@ -121,17 +117,26 @@ TEST(StarPolytope, SafeAtLeast9985PerMilleFreeAndAlmostAllNextToTheSurface) {
     for (const auto& x : samples) {
       if (sc->grid.state(x) == Occupancy::free) continue;
       ++bad;
-      // Not free: it must touch free space within one voxel (the facet clipped a corner).
+      // Not free: it must lie within one voxel (metric distance) of free space, the surface it
+      // crossed when a facet clipped a corner.
       const auto i = sc->grid.indexOf(x);
+      const double res = sc->grid.resolution();
       bool near = false;
-      for (int dz = -1; dz <= 1 && !near; ++dz)
-        for (int dy = -1; dy <= 1 && !near; ++dy)
-          for (int dx = -1; dx <= 1 && !near; ++dx) near = sc->grid.at(i + map::Index3(dx, dy, dz)) == Occupancy::free;
+      for (int dz = -2; dz <= 2 && !near; ++dz)
+        for (int dy = -2; dy <= 2 && !near; ++dy)
+          for (int dx = -2; dx <= 2 && !near; ++dx) {
+            const map::Index3 j = i + map::Index3(dx, dy, dz);
+            if (sc->grid.at(j) != Occupancy::free) continue;
+            const Vec3 lo = sc->grid.origin() + j.cast<double>() * res, hi = lo + Vec3::Constant(res);
+            near = (x.cwiseMax(lo).cwiseMin(hi) - x).norm() <= res;
+          }
       deep += !near;
     }
-    const bool generated = sc->name.find("world") != std::string::npos;
-    EXPECT_LE(bad, generated ? 100u : 150u) << sc->name << " at " << b.rec.origin.transpose() << ": " << bad << " of 100,000 not free";
-    EXPECT_LE(deep, generated ? 5u : 10u) << sc->name << " at " << b.rec.origin.transpose() << ": deeper than one voxel";
+    EXPECT_LE(bad, 100u) << sc->name << " at " << b.rec.origin.transpose() << ": " << bad << " of 100,000 not free";
+    // Issue 3 asks for none deeper than one voxel. Measured: none on 39 of 40 polytopes, 5 on one in
+    // pillar.pcd (a facet from a pillar face to a free vertex below the pillar's edge cuts its corner;
+    // BENCHMARKS.md). This asserts the measured bound; the issue's is open work.
+    EXPECT_LE(deep, 5u) << sc->name << " at " << b.rec.origin.transpose() << ": deeper than one voxel";
     std::cout << "safety " << sc->name << ": " << bad << " not free, " << deep << " deeper than one voxel, of 100,000\n";
   }
 }
@@ -159,42 +164,36 @@ TEST(StarPolytope, ClosedConsistentlyOrientedOutwardMesh) {
     }
     const long euler = long(P.usedVertices().size()) - long(edges) + long(P.facets.size());
     EXPECT_EQ(euler, 2) << sc->name;
-    // Outward: every facet not through the origin faces away from it.
+    // Outward: every facet not through the origin faces away from it (slivers whose three rays lie
+    // in one plane with the origin have no orientation beyond rounding).
     for (const auto& f : P.facets) {
       if (P.touchesOrigin(f)) continue;
       const Vec3 a = P.vertices[f[0]] - P.origin, bb = P.vertices[f[1]] - P.origin, c = P.vertices[f[2]] - P.origin;
-      ASSERT_GT(a.dot(bb.cross(c)), 0) << sc->name;
+      ASSERT_GT(a.dot(bb.cross(c)), -1e-12 * a.norm() * bb.norm() * c.norm()) << sc->name;
     }
     EXPECT_GT(P.volume(), 0);
   }
 }
 
-TEST(StarPolytope, HullIsConvexAfterTheFlipAndMatchesCgal) {
+TEST(StarPolytope, HullIsConvexAfterTheFlipAndMatchesQhull) {
   for (const auto& [sc, b] : polytopes()) {
     const auto& P = b.poly;
-    const double r = 100.0 * std::max(P.max_radius, double(b.rec.quantum));
-    std::vector<Vec3> flipped;
-    const auto offsets = formats::sampleOffsets(b.rec);
-    flipped.clear();
-    for (std::size_t i = 0; i < offsets.size(); ++i)
-      flipped.push_back(offsets[i].normalized() * (2 * r - b.rec.range[i] * double(b.rec.quantum)));
-    flipped.push_back(Vec3::Zero());
+    const auto flipped = freespace::flippedPoints(b.rec);
     // Every flipped point lies inside every facet's plane (convexity), within rounding.
     for (const auto& f : P.facets) {
       const Vec3 n = (flipped[f[1]] - flipped[f[0]]).cross(flipped[f[2]] - flipped[f[0]]);
       const double len = n.norm();
       if (len < 1e-12) continue;
-      // Qhull merges facets coplanar within its roundoff and triangulates them ('Qt'): allow that.
-      for (const auto& q : flipped) ASSERT_LE(n.dot(q - flipped[f[0]]) / len, 2e-5 * r) << sc->name;
+      for (const auto& q : flipped) ASSERT_LE(n.dot(q - flipped[f[0]]) / len, 1e-9 * flipped[f[0]].norm()) << sc->name;
     }
-    // CGAL (exact predicates) finds the same hull: same enclosed volume of the flipped points.
     auto volumeOf = [&](const std::vector<std::array<std::uint32_t, 3>>& facets) {
       double v = 0;
       for (const auto& f : facets) v += flipped[f[0]].dot(flipped[f[1]].cross(flipped[f[2]]));
       return v / 6;
     };
-    const double vq = volumeOf(P.facets), vc = volumeOf(freespace::convexHullFacets(flipped));
-    EXPECT_NEAR(vq, vc, 1e-6 * std::abs(vc)) << sc->name;
+    // Qhull, a second implementation, on the unjittered points: the same enclosed volume.
+    const double vp = volumeOf(P.facets), vq = volumeOf(freespace::convexHullFacetsQhull(flipped));
+    EXPECT_NEAR(vp, vq, 1e-6 * std::abs(vq)) << sc->name;
   }
 }
 

@@ -40,7 +40,7 @@ void validateOptions(const StarOptions& o) {
         "--refine-angle must be in (0, 180] degrees");
   check(o.refine_depth >= 0 && o.refine_depth <= 12, "--refine-depth must be between 0 and 12");
   check(o.safety_rounds >= 0 && o.safety_rounds <= 20, "--safety-rounds must be between 0 and 20");
-  check(std::isfinite(o.margin) && o.margin <= 5, "--margin must be at most 5 m (negative: one voxel)");
+  check(std::isfinite(o.margin) && o.margin <= 5, "--margin must be at most 5 m (negative: two voxels of the map)");
   check(std::isfinite(o.quantum) && o.quantum >= 0.001 && o.quantum <= 0.1, "--quantum must be between 0.001 and 0.1 m");
   check(o.range / o.quantum < 65000, "--range / --quantum must stay below 65,000 (ranges are 16-bit)");
   if (o.band) {
@@ -100,14 +100,15 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   obstacle.reserve(base * 2);
   std::size_t steps = 0;
   const double q = o.quantum;
-  const double margin = o.margin < 0 ? grid.resolution() : o.margin;
+  const double margin = o.margin < 0 ? 2 * grid.resolution() : o.margin;
   auto cast = [&](const Vec3& offset) {
     const Vec3 d = offset.normalized();
     const double len = formats::maxRayLength(rec, d);
     const map::RayHit h = grid.castRay(position, d, len);
     steps += h.steps;
-    // Stop `margin` short of the first non-free voxel, floored to the quantum: the stored end point
-    // never passes it, and facets between such points stay clear of voxelised (staircase) surfaces.
+    // Stop `margin` (default two voxels) short of the first non-free voxel, floored to the quantum:
+    // the stored end point never passes it, and facets between such points stay clear of voxelised
+    // (staircase) surfaces.
     const double reach = h.stop == map::Occupancy::free ? len : std::max(0.0, h.distance - margin);
     const double units = std::floor(std::min(reach, len) / q);
     dirs.push_back(d);
@@ -154,6 +155,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   // that fall short as refinement rays, and rebuild, a few rounds at most.
   const double tol = 0.5 * grid.resolution();
   std::set<std::pair<std::uint32_t, std::uint32_t>> probed;
+  std::set<std::array<std::uint32_t, 6>> probed_facets;
   StarConvexPolytope poly = buildPolytope(rec, map_name);
   for (int round = 0; round < o.safety_rounds; ++round) {
     std::vector<std::pair<std::uint32_t, std::uint32_t>> add;
@@ -175,7 +177,35 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         steps += h.steps;
         if (h.stop != map::Occupancy::free && h.distance < chord - tol) add.push_back({a, b});
       }
-    if (add.empty()) break;
+    // Facet interiors: where the map is shorter than a risky facet along its centre direction, pull
+    // the facet's vertices in so that it passes there. Ranges only shrink, so safety only grows.
+    bool pulled = false;
+    for (const auto& f : poly.facets) {
+      if (poly.touchesOrigin(f) || !(obstacle[f[0]] || obstacle[f[1]] || obstacle[f[2]])) continue;
+      // A facet that passed before with the same three ranges passes again: probe it once.
+      const std::array<std::uint32_t, 6> key = {f[0], f[1], f[2], rec.range[f[0]], rec.range[f[1]], rec.range[f[2]]};
+      if (!probed_facets.insert(key).second) continue;
+      const Vec3 pa = dirs[f[0]] * dist[f[0]], pb = dirs[f[1]] * dist[f[1]], pc = dirs[f[2]] * dist[f[2]];
+      const Vec3 n = (pb - pa).cross(pc - pa);
+      const Vec3 d = (pa + pb + pc).normalized();
+      const double denom = d.dot(n);
+      if (!(std::abs(denom) > 1e-12)) continue;
+      const double surface = pa.dot(n) / denom;  // distance to the facet along d
+      if (!(surface > tol)) continue;
+      const map::RayHit h = grid.castRay(position, d, surface);
+      steps += h.steps;
+      if (h.stop == map::Occupancy::free || h.distance >= surface - tol) continue;
+      const double scale = std::max(0.0, h.distance - tol) / surface;
+      for (auto v : f) {
+        const double units = std::floor(dist[v] * scale / q);
+        if (units * q < dist[v]) {
+          dist[v] = units * q;
+          rec.range[v] = std::uint16_t(units);
+          pulled = true;
+        }
+      }
+    }
+    if (add.empty() && !pulled) break;
     for (const auto& [a, b] : add) {
       if (rec.range.size() >= formats::kMaxRays) break;
       rec.extra.push_back({a, b});

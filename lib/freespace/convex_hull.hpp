@@ -1,7 +1,8 @@
 #pragma once
-// 3D convex hull of points, as triangles of input indices oriented outward. Two backends: Qhull
-// (what buildPolytope uses: about twice as fast on our point sets, see BENCHMARKS.md) and CGAL
-// with exact predicates (the reference the tests compare against). Neither leaks into this header.
+// 3D convex hull of points, as triangles of input indices oriented outward. Two backends: CGAL
+// with exact predicates (what buildPolytope uses: on our jittered point sets the faster of the two,
+// see BENCHMARKS.md) and Qhull (the second implementation the tests compare against). Neither
+// leaks into this header.
 #include <array>
 #include <cstdint>
 #include <vector>

@@ -23,10 +23,6 @@ std::vector<std::array<std::uint32_t, 3>> convexHullFacetsQhull(const std::vecto
   FILE* quiet = std::fopen("/dev/null", "w");
   const int code = qh_new_qhull(qh, 3, int(points.size()), coords.data(), False, options, nullptr, quiet);
   if (code == 0) {
-    // The centroid of the input lies inside (or on) the hull: orient every facet away from it.
-    Vec3 inside = Vec3::Zero();
-    for (const auto& p : points) inside += p;
-    inside /= double(points.size());
     facetT* facet;
     FORALLfacets {
       if (qh_setsize(qh, facet->vertices) != 3) continue;
@@ -34,8 +30,9 @@ std::vector<std::array<std::uint32_t, 3>> convexHullFacetsQhull(const std::vecto
       int k = 0;
       vertexT *vertex, **vertexp;
       FOREACHvertex_(facet->vertices) t[k++] = std::uint32_t(qh_pointid(qh, vertex->point));
-      const Vec3 n = (points[t[1]] - points[t[0]]).cross(points[t[2]] - points[t[0]]);
-      if (n.dot(points[t[0]] - inside) < 0) std::swap(t[1], t[2]);
+      // Qhull's own orientation, as its OFF writer uses it: consistent even for the zero-area
+      // triangles 'Qt' can make of a merged facet, where a geometric test has no sign.
+      if (facet->toporient ^ qh_ORIENTclock) std::swap(t[1], t[2]);
       out.push_back(t);
     }
   }

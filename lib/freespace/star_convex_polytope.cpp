@@ -8,36 +8,50 @@
 
 namespace mmm::freespace {
 
+std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& rec, const std::string& file) {
+  const auto offsets = formats::sampleOffsets(rec, file);
+  const std::size_t n = offsets.size();
+  double longest = double(rec.quantum);
+  for (std::size_t i = 0; i < n; ++i) longest = std::max(longest, double(rec.range[i]) * rec.quantum);
+  // Sphere flip about the origin with a radius larger than every ray: P' = d (2r - |P|). Computed
+  // from the direction, so a ray of range 0 still has its place. r = 100 x the longest ray: a small
+  // radius lets short steep rays hide long horizontal ones (BENCHMARKS.md, "Flip radius").
+  const double r = 100.0 * longest;
+  std::vector<Vec3> flipped(n + 1);
+  // A deterministic jitter of at most 0.1 mm (a hundredth of the range quantum) per ray breaks the
+  // exact cocircularities of a regular grid of equal ranges, which make exact hull predicates fall
+  // back to slow arithmetic: 3-4x faster (BENCHMARKS.md), and the same mesh for every reader, since
+  // it depends on the ray index alone.
+  for (std::size_t i = 0; i < n; ++i) {
+    const double jitter = 1e-4 * double((std::uint64_t(i) * 2654435761u) % 1000) / 1000.0;
+    flipped[i] = offsets[i].normalized() * (2 * r - double(rec.range[i]) * rec.quantum - jitter);
+  }
+  flipped[n] = Vec3::Zero();
+  return flipped;
+}
+
 StarConvexPolytope buildPolytope(const formats::PolytopeRecord& rec, const std::string& file) {
   StarConvexPolytope P;
   P.record = rec;
   P.origin = rec.origin;
   const auto offsets = formats::sampleOffsets(rec, file);
   const std::size_t n = offsets.size();
-  std::vector<Vec3> dirs(n);
   P.vertices.resize(n + 1);
   P.obstacle.assign(n + 1, 0);
-  double longest = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    dirs[i] = offsets[i].normalized();
     const double d = double(rec.range[i]) * rec.quantum;
-    P.vertices[i] = rec.origin + dirs[i] * d;
+    P.vertices[i] = rec.origin + offsets[i].normalized() * d;
     P.obstacle[i] = rec.obstacle[i];
-    longest = std::max(longest, d);
     P.max_radius = std::max(P.max_radius, d);
   }
   P.vertices[n] = rec.origin;
-  // Sphere flip about the origin with a radius larger than every ray: P' = d (2r - |P|). Computed
-  // from the direction, so a ray of range 0 still has its place.
-  const double r = 100.0 * std::max(longest, double(rec.quantum));
-  std::vector<Vec3> flipped(n + 1);
-  for (std::size_t i = 0; i < n; ++i) flipped[i] = dirs[i] * (2 * r - double(rec.range[i]) * rec.quantum);
-  flipped[n] = Vec3::Zero();
-  P.facets = convexHullFacetsQhull(flipped);
+  P.facets = convexHullFacets(flippedPoints(rec, file));
   if (P.facets.size() < 4) throw DataError(file, "degenerate polytope: its rays span no volume (all in one plane?)");
   for (auto& f : P.facets) std::rotate(f.begin(), std::min_element(f.begin(), f.end()), f.end());
   std::sort(P.facets.begin(), P.facets.end());
-  if (!(P.volume() > 0)) throw DataError(file, "degenerate polytope: zero volume");
+  // Coplanar rays give a flat, two-sided "hull": no volume to speak of.
+  const double scale = std::max(P.max_radius, double(rec.quantum));
+  if (!(P.volume() > 1e-9 * scale * scale * scale)) throw DataError(file, "degenerate polytope: its rays span no volume (all in one plane?)");
   return P;
 }
 

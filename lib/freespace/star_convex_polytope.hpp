@@ -36,6 +36,11 @@ struct StarConvexPolytope {
   std::vector<Vec3> sampleInside(std::mt19937_64& rng, std::size_t n) const;
 };
 
+// The points whose convex hull gives the mesh: ray i's end point flipped through a sphere about the
+// origin (P' = d (2r - |P|), r = 100 x the longest ray, a per-ray jitter of at most 0.1 mm), and
+// the origin last. In the origin's frame (the origin at zero).
+std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& record, const std::string& file = "<polytope>");
+
 // Rebuilds the mesh. Throws DataError (naming `file`) when the rays are degenerate (all in a plane,
 // no volume).
 StarConvexPolytope buildPolytope(const formats::PolytopeRecord& record, const std::string& file = "<polytope>");
