@@ -7,3 +7,4 @@ endfunction()
 
 mmm_bench(bench_raycast mmm_world)
 mmm_bench(bench_star mmm_freespace mmm_world)
+mmm_bench(profile_star mmm_freespace)

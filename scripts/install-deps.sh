@@ -8,8 +8,8 @@ packages=(
   libeigen3-dev          # linear algebra everywhere
   liboctomap-dev         # .bt/.ot maps
   libpcl-dev             # .pcd/.ply point clouds (pcl_common, pcl_io only)
-  libcgal-dev            # exact convex hulls (test reference), point-in-mesh references
-  libqhull-dev           # convex hulls in mmm-star
+  libcgal-dev            # convex hulls in mmm-star, point-in-mesh references
+  libqhull-dev           # the second hull implementation in tests
   libassimp-dev assimp-utils  # OBJ/glTF export; assimp's reader in tests
   libsuitesparse-dev     # CHOLMOD for shift-invert eigensolves
   libspectra-dev         # sparse eigensolver for clustering

@@ -302,3 +302,29 @@ TEST(StarPolytope, DegenerateRaysAreADataError) {
 
 }  // namespace
 }  // namespace mmm
+
+namespace mmm {
+namespace {
+
+TEST(ConvexHull, FlatInputGivesNoFacetsInBothBackends) {
+  std::vector<Vec3> plane, line, spot(5, Vec3(1, 2, 3));
+  for (int i = 0; i < 20; ++i) {
+    plane.emplace_back(std::cos(i * 0.3) * (1 + i), std::sin(i * 0.3) * (1 + i), 2.0);
+    line.emplace_back(i, 2.0 * i, -i);
+  }
+  for (const auto* pts : {&plane, &line, &spot}) {
+    EXPECT_TRUE(freespace::convexHullFacets(*pts).empty());
+    EXPECT_TRUE(freespace::convexHullFacetsQhull(*pts).empty());
+  }
+  // A tetrahedron: four facets, outward, the same volume from both.
+  const std::vector<Vec3> tet = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1), Vec3(0.1, 0.1, 0.1)};
+  for (const auto& facets : {freespace::convexHullFacets(tet), freespace::convexHullFacetsQhull(tet)}) {
+    ASSERT_EQ(facets.size(), 4u);
+    double v = 0;
+    for (const auto& f : facets) v += tet[f[0]].dot(tet[f[1]].cross(tet[f[2]]));
+    EXPECT_NEAR(v / 6, 1.0 / 6, 1e-12);
+  }
+}
+
+}  // namespace
+}  // namespace mmm

@@ -14,6 +14,18 @@ std::vector<std::array<std::uint32_t, 3>> convexHullFacets(const std::vector<Vec
   std::vector<K::Point_3> pts;
   pts.reserve(points.size());
   for (const auto& p : points) pts.emplace_back(p.x(), p.y(), p.z());
+  // Fewer than three dimensions (all points on a plane, a line, or one spot): no facets. CGAL's
+  // output for such input does not follow the layout of a 3D hull, so it is not asked.
+  {
+    std::size_t a = 0, b = 1, c = 0;
+    while (b < pts.size() && pts[b] == pts[a]) ++b;
+    if (b >= pts.size()) return {};
+    for (c = b + 1; c < pts.size() && CGAL::collinear(pts[a], pts[b], pts[c]); ++c) {}
+    if (c >= pts.size()) return {};
+    std::size_t d = c + 1;
+    while (d < pts.size() && CGAL::orientation(pts[a], pts[b], pts[c], pts[d]) == CGAL::COPLANAR) ++d;
+    if (d >= pts.size()) return {};
+  }
   // Hull over indices (exact predicates on the points they name), so facets come back as indices.
   std::vector<std::size_t> idx(points.size());
   std::iota(idx.begin(), idx.end(), std::size_t(0));
@@ -27,8 +39,10 @@ std::vector<std::array<std::uint32_t, 3>> convexHullFacets(const std::vector<Vec
       idx.begin(), idx.end(), hull_vertices, hull_faces, traits);
   std::vector<std::array<std::uint32_t, 3>> out;
   out.reserve(hull_faces.size());
-  for (const auto& f : hull_faces)
+  for (const auto& f : hull_faces) {
+    if (f[0] >= hull_vertices.size() || f[1] >= hull_vertices.size() || f[2] >= hull_vertices.size()) return {};
     out.push_back({std::uint32_t(hull_vertices[f[0]]), std::uint32_t(hull_vertices[f[1]]), std::uint32_t(hull_vertices[f[2]])});
+  }
   return out;
 }
 
