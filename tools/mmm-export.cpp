@@ -82,8 +82,8 @@ int main(int argc, char** argv) {
           if (format == "obj") mmm::writeOutput((out.parent_path() / mtl).string(), res.mtl, false);
           mmm::writeOutput(output, res.main);
         }
-        tool.setCount("polytopes", double(recs.size()));
-        tool.setCount("vertices", double(all.vertices.size()));
-        tool.setCount("faces", double(all.faces.size()));
+        tool.setCount("polytopes", recs.size());
+        tool.setCount("vertices", all.vertices.size());
+        tool.setCount("faces", all.faces.size());
       });
 }

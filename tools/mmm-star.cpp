@@ -116,7 +116,8 @@ int main(int argc, char** argv) {
         mmm::Bytes out;
         mmm::formats::LibraryFile lib;
         lib.header.owner = robot;
-        double volume = 0, rays = 0, refinement = 0;
+        double volume = 0;
+        std::size_t rays = 0, refinement = 0;
         for (std::size_t i = 0; i < poses.size(); ++i) {
           mmm::freespace::CastStats st;
           const mmm::freespace::PolytopeId id{robot, sequence + std::uint32_t(i), stamp};
@@ -124,8 +125,8 @@ int main(int argc, char** argv) {
           mmm::freespace::StarConvexPolytope poly;
           auto rec = mmm::freespace::castPolytope(grid, map_name, poses[i].p, poses[i].yaw, o, id, &st, &poly);
           volume += poly.volume();
-          rays += double(rec.rayCount());
-          refinement += double(st.refinement_rays);
+          rays += rec.rayCount();
+          refinement += st.refinement_rays;
           if (layout == "library" && !poses_path.empty()) {
             lib.polytopes.push_back(std::move(rec));
           } else {
@@ -139,7 +140,7 @@ int main(int argc, char** argv) {
         }
         tool.setTiming("polytopes", mmm::msSince(t0));
         mmm::writeOutput(output, out);
-        tool.setCount("polytopes", double(poses.size()));
+        tool.setCount("polytopes", poses.size());
         tool.setCount("rays", rays);
         tool.setCount("refinement_rays", refinement);
         tool.setCount("volume_m3", volume);

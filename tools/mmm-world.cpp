@@ -61,9 +61,9 @@ int main(int argc, char** argv) {
         tool.setCount("pillars", w.pillars);
         tool.setCount("boxes", w.boxes);
         tool.setCount("obstacles_skipped", w.skipped);
-        tool.setCount("filled_pocket_voxels", double(w.filled_pockets));
-        tool.setCount("voxels_free", double(w.grid.count(mmm::map::Occupancy::free)));
-        tool.setCount("voxels_occupied", double(w.grid.count(mmm::map::Occupancy::occupied)));
+        tool.setCount("filled_pocket_voxels", w.filled_pockets);
+        tool.setCount("voxels_free", w.grid.count(mmm::map::Occupancy::free));
+        tool.setCount("voxels_occupied", w.grid.count(mmm::map::Occupancy::occupied));
         tool.summary()["start"] = {w.start.x(), w.start.y(), w.start.z()};
         tool.summary()["size"] = {spec.size.x(), spec.size.y(), spec.size.z()};
         tool.summary()["bytes"] = bytes.size();

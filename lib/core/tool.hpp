@@ -23,7 +23,7 @@ class Tool {
   // What goes into the --json summary: "inputs", "counts", "timings_ms", "warnings" and anything else.
   nlohmann::json& summary() { return summary_; }
   void addInput(const std::string& path) { summary_["inputs"].push_back(path); }
-  void setCount(const std::string& key, double value) { summary_["counts"][key] = value; }
+  void setCount(const std::string& key, const nlohmann::json& value) { summary_["counts"][key] = value; }
   void setTiming(const std::string& key, double ms) { summary_["timings_ms"][key] = ms; }
   // Prints `mmm-x: warning: ...` on stderr and records it in the summary.
   void warn(const std::string& message);

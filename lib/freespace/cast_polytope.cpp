@@ -117,6 +117,19 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     rec.range.push_back(std::uint16_t(units));
   };
   for (const Vec3& s : offsets) cast(s);
+  // A refinement ray: the mid-point of two rays' offsets (the decoder's formula, bit for bit).
+  auto addMidRay = [&](std::uint32_t a, std::uint32_t b) {
+    rec.extra.push_back({a, b});
+    const Vec3 mid = 0.5 * (offsets[a] + offsets[b]);
+    cast(mid);
+    offsets.push_back(mid);
+  };
+  // Distance from the origin along the unit `d` to the plane through `p` with normal `n`; negative
+  // when `d` runs parallel to the plane.
+  auto alongToPlane = [](const Vec3& p, const Vec3& n, const Vec3& d) {
+    const double denom = d.dot(n);
+    return std::abs(denom) < 1e-12 ? -1.0 : p.dot(n) / denom;
+  };
 
   // Refinement: bisect neighbouring rays (next azimuth, next height, same ring) whose end points
   // are more than refine_distance apart or whose directions are more than refine_angle apart.
@@ -140,10 +153,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     if ((pa - pb).norm() <= o.refine_distance && dirs[a].dot(dirs[b]) >= cos_limit) continue;
     if (rec.range.size() >= formats::kMaxRays) break;
     const std::uint32_t m = std::uint32_t(rec.range.size());
-    rec.extra.push_back({a, b});
-    const Vec3 mid = 0.5 * (offsets[a] + offsets[b]);  // the decoder's formula, bit for bit
-    cast(mid);
-    offsets.push_back(mid);
+    addMidRay(a, b);
     work.push_back({m, b, depth + 1});
     work.push_back({a, m, depth + 1});
   }
@@ -151,8 +161,9 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
 
   // Safety: a hull edge between two rays is a chord; where the map is shorter than the chord in
   // the mid direction, the polytope would cut into an obstacle or unknown space. Probe the
-  // mid-point ray of every hull edge that could (an obstacle end or a depth change), add the ones
-  // that fall short as refinement rays, and rebuild, a few rounds at most.
+  // mid-point ray of every hull edge that could (an obstacle end or a depth change) and add the
+  // ones that fall short as refinement rays; probe facet centres and pull in the facets that fall
+  // short; rebuild; a few rounds at most.
   const double tol = 0.5 * grid.resolution();
   std::set<std::pair<std::uint32_t, std::uint32_t>> probed;
   std::set<std::array<std::uint32_t, 6>> probed_facets;
@@ -166,13 +177,12 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         if (b == poly.originIndex() || !probed.insert({a, b}).second) continue;
         if (!obstacle[a] && !obstacle[b] && std::abs(dist[a] - dist[b]) <= tol) continue;
         const Vec3 d = (0.5 * (offsets[a] + offsets[b])).normalized();
-        // Where the chord Pa-Pb meets the ray of direction d (d lies in the plane of the two rays).
+        // Where the chord Pa-Pb meets the ray of direction d (d lies in the plane of the two rays):
+        // the plane through the chord, perpendicular to that plane.
         const Vec3 pa = dirs[a] * dist[a], pb = dirs[b] * dist[b];
         const Vec3 e = pb - pa;
-        const Vec3 nn = e.cross(d.cross(e));
-        const double denom = d.dot(nn);
-        if (std::abs(denom) < 1e-12) continue;
-        const double chord = pa.dot(nn) / denom;
+        const double chord = alongToPlane(pa, e.cross(d.cross(e)), d);
+        if (chord < 0) continue;
         const map::RayHit h = grid.castRay(position, d, std::min(formats::maxRayLength(rec, d), chord));
         steps += h.steps;
         if (h.stop != map::Occupancy::free && h.distance < chord - tol) add.push_back({a, b});
@@ -186,11 +196,8 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       const std::array<std::uint32_t, 6> key = {f[0], f[1], f[2], rec.range[f[0]], rec.range[f[1]], rec.range[f[2]]};
       if (!probed_facets.insert(key).second) continue;
       const Vec3 pa = dirs[f[0]] * dist[f[0]], pb = dirs[f[1]] * dist[f[1]], pc = dirs[f[2]] * dist[f[2]];
-      const Vec3 n = (pb - pa).cross(pc - pa);
       const Vec3 d = (pa + pb + pc).normalized();
-      const double denom = d.dot(n);
-      if (!(std::abs(denom) > 1e-12)) continue;
-      const double surface = pa.dot(n) / denom;  // distance to the facet along d
+      const double surface = alongToPlane(pa, (pb - pa).cross(pc - pa), d);  // to the facet along d
       if (!(surface > tol)) continue;
       const map::RayHit h = grid.castRay(position, d, surface);
       steps += h.steps;
@@ -208,10 +215,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     if (add.empty() && !pulled) break;
     for (const auto& [a, b] : add) {
       if (rec.range.size() >= formats::kMaxRays) break;
-      rec.extra.push_back({a, b});
-      const Vec3 mid = 0.5 * (offsets[a] + offsets[b]);
-      cast(mid);
-      offsets.push_back(mid);
+      addMidRay(a, b);
     }
     rec.obstacle = obstacle;
     poly = buildPolytope(rec, map_name);
