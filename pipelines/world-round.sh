@@ -17,7 +17,7 @@ mmm-world --preset small --seed "$seed" -o "$out/world.ply"
 mmm-info "$out/world.bt"
 
 # One robot's first polytopes along a little loop around the start, one map load for all.
-printf '%s\n' 25,25,1 26.5,25,1 26.5,26.5,1 25,26.5,1 > "$out/poses.txt"
+cp "$(dirname "$0")/../examples/poses-start-loop.txt" "$out/poses.txt"
 mmm-star --map "$out/world.bt" --poses "$out/poses.txt" --robot 1 -o "$out/polytopes.mmm" --json "$out/star.json"
 mmm-info "$out/polytopes.mmm" | head -4
 mmm-export "$out/polytopes.mmm" -o "$out/polytopes.ply"
