@@ -8,8 +8,9 @@
 
 namespace mmm::freespace {
 
-std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& rec, const std::string& file) {
-  const auto offsets = formats::sampleOffsets(rec, file);
+namespace {
+// The flipped points from offsets already computed (buildPolytope needs them for the vertices too).
+std::vector<Vec3> flip(const formats::PolytopeRecord& rec, const std::vector<Vec3>& offsets) {
   const std::size_t n = offsets.size();
   double longest = double(rec.quantum);
   for (std::size_t i = 0; i < n; ++i) longest = std::max(longest, double(rec.range[i]) * rec.quantum);
@@ -29,6 +30,11 @@ std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& rec, const std::s
   flipped[n] = Vec3::Zero();
   return flipped;
 }
+}  // namespace
+
+std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& rec, const std::string& file) {
+  return flip(rec, formats::sampleOffsets(rec, file));
+}
 
 StarConvexPolytope buildPolytope(const formats::PolytopeRecord& rec, const std::string& file) {
   StarConvexPolytope P;
@@ -45,7 +51,7 @@ StarConvexPolytope buildPolytope(const formats::PolytopeRecord& rec, const std::
     P.max_radius = std::max(P.max_radius, d);
   }
   P.vertices[n] = rec.origin;
-  P.facets = convexHullFacets(flippedPoints(rec, file));
+  P.facets = convexHullFacets(flip(rec, offsets));
   if (P.facets.size() < 4) throw DataError(file, "degenerate polytope: its rays span no volume (all in one plane?)");
   for (auto& f : P.facets) std::rotate(f.begin(), std::min_element(f.begin(), f.end()), f.end());
   std::sort(P.facets.begin(), P.facets.end());
