@@ -8,6 +8,11 @@
 
 namespace mmm::map::detail {
 
+// Refuses, before allocating, a grid of `count` voxels over the options' limit (exit 65).
+// `hint` ends the message (how the user can get a smaller grid), or is empty.
+void checkVoxelBudget(const std::string& name, double count, double resolution, const MapLoadOptions& o,
+                      const std::string& hint = "");
+
 VoxelGrid gridFromOctomap(ByteSpan bytes, const std::string& name, bool binary, const MapLoadOptions& o);
 MapInfo describeOctomap(ByteSpan bytes, const std::string& name, bool binary);
 

@@ -14,6 +14,16 @@ bool startsWith(ByteSpan b, const char* s) {
 }
 }  // namespace
 
+namespace detail {
+void checkVoxelBudget(const std::string& name, double count, double resolution, const MapLoadOptions& o,
+                      const std::string& hint) {
+  if (count <= double(o.max_voxels)) return;
+  throw DataError(name, "the bounding box needs " + std::to_string(std::uint64_t(count)) + " voxels at " +
+                            std::to_string(resolution) + " m, more than the limit of " + std::to_string(o.max_voxels) +
+                            hint);
+}
+}  // namespace detail
+
 const char* formatName(MapFormat f) {
   switch (f) {
     case MapFormat::octomap_binary: return "octomap-bt";

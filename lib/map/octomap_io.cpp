@@ -174,10 +174,7 @@ VoxelGrid gridFromTree(const octomap::OcTree& tree, const std::string& name, con
   tree.getMetricMax(x1, y1, z1);
   const Vec3 lo(std::round(x0 / res) * res, std::round(y0 / res) * res, std::round(z0 / res) * res);
   const Index3 dims(int(std::lround((x1 - x0) / res)), int(std::lround((y1 - y0) / res)), int(std::lround((z1 - z0) / res)));
-  const double count = double(dims.x()) * dims.y() * dims.z();
-  if (count > double(o.max_voxels))
-    throw DataError(name, "the map's bounding box needs " + std::to_string(std::uint64_t(count)) +
-                              " voxels, more than the limit of " + std::to_string(o.max_voxels));
+  checkVoxelBudget(name, double(dims.x()) * dims.y() * dims.z(), res, o);
   VoxelGrid grid(lo, res, dims, Occupancy::unknown);
   for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
     const double size = it.getSize();
@@ -234,11 +231,8 @@ VoxelGrid gridFromBinary(ByteSpan b, const std::string& name, const MapLoadOptio
   });
   if (lo[0] > hi[0]) throw DataError(name, "the map has no known voxels");
   const Index3 dims(int(hi[0] - lo[0]), int(hi[1] - lo[1]), int(hi[2] - lo[2]));
-  const double count = double(dims.x()) * dims.y() * dims.z();
-  if (count > double(o.max_voxels))
-    throw DataError(name, "the map's bounding box needs " + std::to_string(std::uint64_t(count)) +
-                              " voxels, more than the limit of " + std::to_string(o.max_voxels));
   const double res = h.res;
+  checkVoxelBudget(name, double(dims.x()) * dims.y() * dims.z(), res, o);
   const Vec3 origin((double(lo[0]) - kKeyCentre) * res, (double(lo[1]) - kKeyCentre) * res,
                     (double(lo[2]) - kKeyCentre) * res);
   VoxelGrid grid(origin, res, dims, Occupancy::unknown);

@@ -196,11 +196,7 @@ VoxelGrid gridFromPoints(const std::vector<Eigen::Vector3f>& pts, const std::str
   }
   const Eigen::Array3d first = (lo / res).floor(), last = (hi / res).floor();
   const Eigen::Array3d dims_d = last - first + 1;
-  const double count = dims_d.prod();
-  if (count > double(o.max_voxels))
-    throw DataError(name, "the cloud's bounding box needs " + std::to_string(std::uint64_t(count)) + " voxels at " +
-                              std::to_string(res) + " m, more than the limit of " + std::to_string(o.max_voxels) +
-                              "; use a coarser --resolution");
+  checkVoxelBudget(name, dims_d.prod(), res, o, "; use a coarser --resolution");
   const Vec3 origin = (first * res).matrix();
   VoxelGrid grid(origin, res, dims_d.cast<int>().matrix(), Occupancy::free);
   for (const auto& p : pts) {
