@@ -50,29 +50,7 @@ int main(int argc, char** argv) {
             throw mmm::DataError(name, c.offset, std::string("cannot export a ") + mmm::formats::kindName(c.kind));
           }
         }
-        mmm::exporter::ExportMesh all;
-        std::vector<float> robot, polytope;
-        for (std::size_t i = 0; i < recs.size(); ++i) {
-          const auto m = mmm::exporter::polytopeMesh(mmm::freespace::buildPolytope(recs[i], name), rule);
-          const auto base = std::uint32_t(all.vertices.size());
-          all.vertices.insert(all.vertices.end(), m.vertices.begin(), m.vertices.end());
-          all.vertex_colour.insert(all.vertex_colour.end(), m.vertex_colour.begin(), m.vertex_colour.end());
-          for (auto f : m.faces) all.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
-          all.face_colour.insert(all.face_colour.end(), m.face_colour.begin(), m.face_colour.end());
-          if (all.vertex_scalars.empty()) {
-            all.vertex_scalars = {{m.vertex_scalars[0].first, {}}};
-            for (const auto& s : m.face_scalars) all.face_scalars.push_back({s.first, {}});
-          }
-          auto& vs = all.vertex_scalars[0].second;
-          vs.insert(vs.end(), m.vertex_scalars[0].second.begin(), m.vertex_scalars[0].second.end());
-          for (std::size_t s = 0; s < m.face_scalars.size(); ++s)
-            all.face_scalars[s].second.insert(all.face_scalars[s].second.end(), m.face_scalars[s].second.begin(),
-                                              m.face_scalars[s].second.end());
-          robot.insert(robot.end(), m.faces.size(), float(recs[i].robot));
-          polytope.insert(polytope.end(), m.faces.size(), float(i));
-        }
-        all.face_scalars.emplace_back("robot", std::move(robot));
-        all.face_scalars.emplace_back("polytope", std::move(polytope));
+        const mmm::exporter::ExportMesh all = mmm::exporter::polytopesMesh(recs, rule, name);
         if (format == "ply") {
           mmm::writeOutput(output, mmm::exporter::writePly(all, "mmm-export " + std::string(mmm::version())));
         } else {

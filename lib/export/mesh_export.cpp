@@ -37,6 +37,39 @@ ExportMesh polytopeMesh(const freespace::StarConvexPolytope& p, const frontier::
   return m;
 }
 
+namespace {
+// Appends `m` to `into`: vertices, colours, faces re-indexed, scalars by position (same names).
+void append(ExportMesh& into, const ExportMesh& m) {
+  const auto base = std::uint32_t(into.vertices.size());
+  into.vertices.insert(into.vertices.end(), m.vertices.begin(), m.vertices.end());
+  into.vertex_colour.insert(into.vertex_colour.end(), m.vertex_colour.begin(), m.vertex_colour.end());
+  for (auto f : m.faces) into.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  into.face_colour.insert(into.face_colour.end(), m.face_colour.begin(), m.face_colour.end());
+  auto join = [](auto& to, const auto& from) {
+    if (to.empty())
+      for (const auto& s : from) to.push_back({s.first, {}});
+    for (std::size_t i = 0; i < from.size(); ++i) to[i].second.insert(to[i].second.end(), from[i].second.begin(), from[i].second.end());
+  };
+  join(into.vertex_scalars, m.vertex_scalars);
+  join(into.face_scalars, m.face_scalars);
+}
+}  // namespace
+
+ExportMesh polytopesMesh(const std::vector<formats::PolytopeRecord>& records, const frontier::FrontierRule& rule,
+                         const std::string& file) {
+  ExportMesh all;
+  std::vector<float> robot, polytope;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    const ExportMesh m = polytopeMesh(freespace::buildPolytope(records[i], file), rule);
+    append(all, m);
+    robot.insert(robot.end(), m.faces.size(), float(records[i].robot));
+    polytope.insert(polytope.end(), m.faces.size(), float(i));
+  }
+  all.face_scalars.emplace_back("robot", std::move(robot));
+  all.face_scalars.emplace_back("polytope", std::move(polytope));
+  return all;
+}
+
 Bytes writePly(const ExportMesh& m, const std::string& comment) {
   std::string h = "ply\nformat binary_little_endian 1.0\n";
   if (!comment.empty()) h += "comment " + comment + "\n";

@@ -31,6 +31,12 @@ struct ExportMesh {
 // facets touching the robot, outside the region) light blue; obstacle vertices red, free green.
 ExportMesh polytopeMesh(const freespace::StarConvexPolytope& p, const frontier::FrontierRule& rule);
 
+// Several polytopes as one mesh: each as polytopeMesh, concatenated, with the face scalars `robot`
+// (the polytope's robot id) and `polytope` (its index in `records`). Throws DataError naming `file`
+// for a degenerate polytope.
+ExportMesh polytopesMesh(const std::vector<formats::PolytopeRecord>& records, const frontier::FrontierRule& rule,
+                         const std::string& file);
+
 // Binary little-endian PLY: vertex float x y z, uchar red green blue, float scalar_*; face
 // list uchar int vertex_indices, uchar red green blue, float scalar_*.
 Bytes writePly(const ExportMesh& m, const std::string& comment = "");
