@@ -47,6 +47,15 @@ std::unique_ptr<octomap::OcTree> readBt(ByteSpan b) {
   return t;
 }
 
+// A small seeded world (start area 1 m) for round trips through the writers.
+world::World tinyWorld(double x, double y, int obstacles) {
+  world::WorldSpec s;
+  s.size = Vec3(x, y, 2);
+  s.obstacles = obstacles;
+  s.start_clear = 1.0;
+  return world::generateWorld(s);
+}
+
 TEST(RayCast, AgreesWithBruteForceSampling) {
   const VoxelGrid g = randomGrid(7, Index3(30, 25, 12), 0.02, 0.01);
   std::mt19937_64 rng(11);
@@ -164,11 +173,7 @@ TEST(OctomapOutput, OurBtWriterIsReadBackExactlyByOctomap) {
 }
 
 TEST(OctomapInput, FullOtFilesWrittenByOctomapAreRead) {
-  world::WorldSpec s;
-  s.size = Vec3(8, 6, 2);
-  s.obstacles = 6;
-  s.start_clear = 1.0;
-  const auto w = world::generateWorld(s);
+  const auto w = tinyWorld(8, 6, 6);
   auto t = readBt(map::writeOctomapBinary(w.grid));
   std::ostringstream os;
   ASSERT_TRUE(t->write(os));
@@ -179,11 +184,7 @@ TEST(OctomapInput, FullOtFilesWrittenByOctomapAreRead) {
 }
 
 TEST(OctomapInput, CorruptedTreesFailCleanly) {
-  world::WorldSpec s;
-  s.size = Vec3(6, 5, 2);
-  s.obstacles = 4;
-  s.start_clear = 1.0;
-  const Bytes good = map::writeOctomapBinary(world::generateWorld(s).grid);
+  const Bytes good = map::writeOctomapBinary(tinyWorld(6, 5, 4).grid);
   // Every truncation inside the data is refused.
   const std::size_t data_at = std::string(good.begin(), good.end()).find("data\n") + 5;
   for (std::size_t n = 0; n < good.size(); n += 7)
@@ -241,16 +242,12 @@ TEST(PointCloudInput, StdinBytesLoadLikeTheFile) {
 }
 
 TEST(PointCloudOutput, PcdAndPlyWorldsReadBackToTheSameGrid) {
-  world::WorldSpec s;
-  s.size = Vec3(7, 5, 2);
-  s.obstacles = 5;
-  s.start_clear = 1.0;
-  const auto w = world::generateWorld(s);
+  const auto w = tinyWorld(7, 5, 5);
   const auto pts = map::occupiedCentres(w.grid);
   for (const char* name : {"w.pcd", "w.ply"}) {
     const Bytes b = std::string(name) == "w.pcd" ? map::writePcdBinary(pts) : map::writePlyPoints(pts);
     map::MapLoadOptions o;
-    o.resolution = s.resolution;
+    o.resolution = w.grid.resolution();
     const VoxelGrid g = map::loadMapBytes(b, name, o);
     EXPECT_EQ(g.dims(), w.grid.dims()) << name;
     EXPECT_TRUE(g.origin().isApprox(w.grid.origin())) << name;
