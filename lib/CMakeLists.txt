@@ -27,10 +27,11 @@ add_library(mmm_freespace STATIC freespace/cast_polytope.cpp freespace/star_conv
 add_library(mmm::freespace ALIAS mmm_freespace)
 target_link_libraries(mmm_freespace PUBLIC mmm_formats mmm_map PRIVATE CGAL::CGAL Qhull::qhull_r)
 
-# Frontier facets (paper III-B); the Environment Library and MeshTable join it in issue 4.
-add_library(mmm_frontier STATIC frontier/frontier_rule.cpp)
+# Frontier facets, MeshTable and the Environment Library (paper III-B); nanoflann (the k-d tree over
+# polytope origins) stays inside environment_library.cpp.
+add_library(mmm_frontier STATIC frontier/frontier_rule.cpp frontier/mesh_table.cpp frontier/environment_library.cpp)
 add_library(mmm::frontier ALIAS mmm_frontier)
-target_link_libraries(mmm_frontier PUBLIC mmm_freespace)
+target_link_libraries(mmm_frontier PUBLIC mmm_freespace PRIVATE nanoflann::nanoflann)
 
 # Exports for viewers: our PLY writer, assimp for OBJ and glTF (PRIVATE: only this layer sees it).
 add_library(mmm_export STATIC export/mesh_export.cpp export/assimp_export.cpp)

@@ -3,6 +3,7 @@
 // these and compares bytes; MMM_WRITE_SAMPLES=1 rewrites them (after a deliberate format change).
 #include "formats/container.hpp"
 #include "formats/records.hpp"
+#include "frontier/environment_library.hpp"
 
 namespace mmm::test {
 
@@ -33,15 +34,16 @@ inline formats::PolytopeRecord samplePolytope(std::uint32_t robot, std::uint32_t
   return p;
 }
 
+// A bounded library of two robots' polytopes, built as mmm-frontier builds one (its live frontiers
+// after deletion included).
 inline formats::LibraryFile sampleLibrary() {
-  formats::LibraryFile lib;
-  lib.header.owner = 1;
-  lib.header.bounded = true;
-  lib.header.region.min = Vec3(-5, -5, 0);
-  lib.header.region.max = Vec3(15, 10, 3);
-  lib.polytopes = {samplePolytope(1, 0, Vec3(0, 0, 1)), samplePolytope(2, 0, Vec3(3, 1, 1))};
-  lib.versions = {{1, 1}, {2, 1}};
-  return lib;
+  Box3 region;
+  region.min = Vec3(-5, -5, 0);
+  region.max = Vec3(15, 10, 3);
+  frontier::EnvironmentLibrary lib(1, region);
+  lib.add(samplePolytope(1, 0, Vec3(0, 0, 1)));
+  lib.add(samplePolytope(2, 0, Vec3(3, 1, 1)));
+  return lib.toFile();
 }
 
 // The golden files: name -> bytes.

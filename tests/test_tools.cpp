@@ -107,7 +107,7 @@ TEST(MmmInfo, SeveralFilesGiveAnArray) {
   EXPECT_EQ(j[1]["counts"]["polytopes"], 2);
   const auto text = run(toolPath("mmm-info") + " polytope.mmm stream.mmm", kSamples.string());
   EXPECT_EQ(text.code, 0);
-  EXPECT_NE(text.out.find("polytope.mmm: mmm polytope 1.0"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("polytope.mmm: mmm polytope 1.1"), std::string::npos) << text.out;
 }
 
 struct DataCase {

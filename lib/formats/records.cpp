@@ -1,5 +1,6 @@
 #include "formats/records.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -246,6 +247,49 @@ VersionVector decodeVersionVector(const Chunk& chunk, const std::string& file) {
   return v;
 }
 
+Bytes encodeFrontiers(const std::vector<FrontierRecord>& f) {
+  Bytes out;
+  out.reserve(4 + f.size() * kFrontierRecordBytes);
+  ByteWriter w(out);
+  w.put<std::uint32_t>(static_cast<std::uint32_t>(f.size()));
+  for (const auto& r : f) {
+    w.put(r.robot);
+    w.put(r.sequence);
+    w.put(r.facet);
+    for (int a = 0; a < 3; ++a) w.put<double>(r.centre[a]);
+    for (int a = 0; a < 3; ++a) w.put<float>(r.normal[a]);
+    w.put<float>(r.area);
+  }
+  return out;
+}
+
+std::vector<FrontierRecord> decodeFrontiers(const Chunk& chunk, const std::string& file) {
+  ByteReader r(chunk.payload, file, chunk.payload_offset);
+  const std::uint64_t count_at = r.offset();
+  const auto n = r.get<std::uint32_t>("frontier count");
+  if (n > kMaxFrontiers) r.fail(count_at, "FRNT declares " + std::to_string(n) + " frontiers, more than the limit");
+  r.need(n, kFrontierRecordBytes, "frontier records");
+  std::vector<FrontierRecord> v(n);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const std::uint64_t at = r.offset();
+    FrontierRecord& f = v[i];
+    f.robot = r.get<std::uint32_t>("frontier robot id");
+    f.sequence = r.get<std::uint32_t>("frontier sequence number");
+    f.facet = r.get<std::uint32_t>("frontier facet index");
+    if (f.facet >= 2 * kMaxRays + 2) r.fail(at + 8, "frontier facet index beyond any polytope's facets");
+    for (int a = 0; a < 3; ++a) f.centre[a] = checkedRange<double>(r, "frontier centre", -2e7, 2e7);
+    const std::uint64_t normal_at = r.offset();
+    for (int a = 0; a < 3; ++a) f.normal[a] = checkedRange<float>(r, "frontier normal", -1.001f, 1.001f);
+    const double len = std::sqrt(double(f.normal[0]) * f.normal[0] + double(f.normal[1]) * f.normal[1] +
+                                 double(f.normal[2]) * f.normal[2]);
+    if (std::abs(len - 1.0) > 1e-3) r.fail(normal_at, "frontier normal is not a unit vector");
+    f.area = checkedRange<float>(r, "frontier area", 0.f, 1e8f);
+    if (i > 0 && !(v[i - 1] < f)) r.fail(at, "frontier records are not in canonical order (robot, sequence, facet) or repeat");
+  }
+  expectEnd(r, "frontier records");
+  return v;
+}
+
 PolytopeFile readPolytopeFile(const Container& c, const std::string& file) {
   if (c.kind != Kind::polytope)
     throw DataError(file, c.offset + 12, std::string("expected a polytope file, found a ") + kindName(c.kind));
@@ -269,6 +313,8 @@ LibraryFile readLibraryFile(const Container& c, const std::string& file) {
     throw DataError(file, c.offset + 12, std::string("expected a library file, found a ") + kindName(c.kind));
   LibraryFile out;
   bool header = false, versions = false;
+  std::uint64_t frontier_at = 0;
+  std::vector<std::uint64_t> poly_at;
   for (const Chunk& ch : c.chunks) {
     if (ch.type == kLibraryHeaderChunk) {
       if (header) throw DataError(file, ch.offset, "second LHDR chunk");
@@ -281,11 +327,45 @@ LibraryFile readLibraryFile(const Container& c, const std::string& file) {
     } else if (ch.type == kPolytopeChunk) {
       if (!header) throw DataError(file, ch.offset, "POLY chunk before the LHDR chunk");
       out.polytopes.push_back(decodePolytope(ch, file));
+      poly_at.push_back(ch.offset);
+    } else if (ch.type == kFrontierChunk) {
+      if (!header) throw DataError(file, ch.offset, "FRNT chunk before the LHDR chunk");
+      if (out.has_frontiers) throw DataError(file, ch.offset, "second FRNT chunk");
+      out.frontiers = decodeFrontiers(ch, file);
+      out.has_frontiers = true;
+      frontier_at = ch.offset;
     } else {
       out.skipped.push_back(typeName(ch.type));
     }
   }
   if (!header) throw DataError(file, c.offset + c.size, "library file has no LHDR chunk");
+  // Integrity across chunks.
+  std::vector<std::pair<std::uint64_t, std::size_t>> keys;  // (robot << 32 | sequence, polytope)
+  keys.reserve(out.polytopes.size());
+  for (std::size_t i = 0; i < out.polytopes.size(); ++i)
+    keys.emplace_back(std::uint64_t(out.polytopes[i].robot) << 32 | out.polytopes[i].sequence, i);
+  std::sort(keys.begin(), keys.end());
+  for (std::size_t i = 1; i < keys.size(); ++i)
+    if (keys[i].first == keys[i - 1].first) {
+      const auto& p = out.polytopes[keys[i].second];
+      throw DataError(file, poly_at[std::max(keys[i].second, keys[i - 1].second)],
+                      "second polytope with robot " + std::to_string(p.robot) + " and sequence " + std::to_string(p.sequence));
+    }
+  for (std::size_t i = 0; i < out.polytopes.size(); ++i) {
+    const auto& p = out.polytopes[i];
+    const auto it = std::lower_bound(out.versions.begin(), out.versions.end(), p.robot,
+                                     [](const VersionEntry& e, std::uint32_t r) { return e.robot < r; });
+    if (it == out.versions.end() || it->robot != p.robot || p.sequence >= it->next_sequence)
+      throw DataError(file, poly_at[i], "polytope (robot " + std::to_string(p.robot) + ", sequence " +
+                                            std::to_string(p.sequence) + ") is beyond the library's version vector");
+  }
+  for (const auto& f : out.frontiers) {
+    const std::uint64_t key = std::uint64_t(f.robot) << 32 | f.sequence;
+    const auto it = std::lower_bound(keys.begin(), keys.end(), std::make_pair(key, std::size_t(0)));
+    if (it == keys.end() || it->first != key)
+      throw DataError(file, frontier_at, "a frontier names polytope (robot " + std::to_string(f.robot) + ", sequence " +
+                                             std::to_string(f.sequence) + "), which the library does not hold");
+  }
   return out;
 }
 
@@ -300,6 +380,7 @@ Bytes writeLibraryFile(const LibraryFile& lib) {
   w.add(kLibraryHeaderChunk, encodeLibraryHeader(lib.header));
   w.add(kVersionVectorChunk, encodeVersionVector(lib.versions));
   for (const auto& p : lib.polytopes) w.add(kPolytopeChunk, encodePolytope(p));
+  w.add(kFrontierChunk, encodeFrontiers(lib.frontiers));
   return w.finish();
 }
 

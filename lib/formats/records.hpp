@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "core/bytes.hpp"
@@ -16,11 +17,13 @@ namespace mmm::formats {
 inline constexpr ChunkType kPolytopeChunk = chunkType("POLY");
 inline constexpr ChunkType kLibraryHeaderChunk = chunkType("LHDR");
 inline constexpr ChunkType kVersionVectorChunk = chunkType("VVEC");
+inline constexpr ChunkType kFrontierChunk = chunkType("FRNT");
 
 // Limits every reader enforces (a file declaring more is refused before anything is allocated).
 inline constexpr std::uint32_t kMaxRays = 1u << 20;
 inline constexpr std::uint16_t kMaxRings = 16;
 inline constexpr std::uint32_t kMaxVersionEntries = 1u << 16;
+inline constexpr std::uint32_t kMaxFrontiers = 1u << 24;
 
 // How a polytope's rays were laid out: cylindrical sample points around the origin (SPEC.md,
 // "Sampling pattern"). Angles in degrees except yaw (radians); heights absolute, metres.
@@ -87,6 +90,27 @@ using VersionVector = std::vector<VersionEntry>;  // sorted by robot, no duplica
 Bytes encodeVersionVector(const VersionVector& v);
 VersionVector decodeVersionVector(const Chunk& chunk, const std::string& file);
 
+// A live frontier facet of a library (paper III-B): a facet of the polytope (robot, sequence), by its
+// index in that polytope's canonical facet list, with what the later stages need without
+// rebuilding the polytope: its centre, its unit normal toward the polytope's origin, its area.
+struct FrontierRecord {
+  std::uint32_t robot = 0;
+  std::uint32_t sequence = 0;
+  std::uint32_t facet = 0;
+  Vec3 centre = Vec3::Zero();                  // f64 on disk: deletion tests it exactly
+  std::array<float, 3> normal{0.f, 0.f, 1.f};  // f32 on disk
+  float area = 0.f;
+  bool operator==(const FrontierRecord&) const = default;
+  // The canonical order: by polytope, then facet.
+  bool operator<(const FrontierRecord& o) const {
+    return std::tie(robot, sequence, facet) < std::tie(o.robot, o.sequence, o.facet);
+  }
+};
+inline constexpr std::size_t kFrontierRecordBytes = 52;
+// Records strictly increasing in the canonical order.
+Bytes encodeFrontiers(const std::vector<FrontierRecord>& f);
+std::vector<FrontierRecord> decodeFrontiers(const Chunk& chunk, const std::string& file);
+
 // A whole polytope file or library file, decoded and checked. Unknown chunk types are skipped
 // and listed in `skipped`.
 struct PolytopeFile {
@@ -97,9 +121,13 @@ struct LibraryFile {
   LibraryHeader header;
   VersionVector versions;
   std::vector<PolytopeRecord> polytopes;
+  std::vector<FrontierRecord> frontiers;  // live frontier facets, canonical order
+  bool has_frontiers = false;             // a FRNT chunk was present (minor 1 and later)
   std::vector<std::string> skipped;
 };
 PolytopeFile readPolytopeFile(const Container& c, const std::string& file);
+// Also checks the library's integrity: no two polytopes with the same (robot, sequence), each
+// polytope's sequence below its robot's version-vector entry, every frontier naming a polytope.
 LibraryFile readLibraryFile(const Container& c, const std::string& file);
 Bytes writePolytopeFile(const PolytopeRecord& p);
 Bytes writeLibraryFile(const LibraryFile& lib);

@@ -1,5 +1,6 @@
 #include "info/describe.hpp"
 
+#include <optional>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -58,6 +59,8 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
   j["chunks"] = chunks;
   Box3 box;
   std::size_t rays = 0, obstacle_rays = 0;
+  std::optional<std::size_t> frontiers;
+  double frontier_area = 0;
   json polys = json::array();
   json skipped = json::array();
   if (c.kind == fmt::Kind::polytope) {
@@ -76,6 +79,18 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
     json vv = json::array();
     for (const auto& e : f.versions) vv.push_back({{"robot", e.robot}, {"next_sequence", e.next_sequence}});
     j["version_vector"] = vv;
+    if (f.has_frontiers) {
+      frontiers = f.frontiers.size();
+      for (const auto& fr : f.frontiers) frontier_area += fr.area;
+      if (full) {
+        json list = json::array();
+        for (const auto& fr : f.frontiers)
+          list.push_back({{"robot", fr.robot}, {"sequence", fr.sequence}, {"facet", fr.facet},
+                          {"centre", {fr.centre.x(), fr.centre.y(), fr.centre.z()}},
+                          {"normal", {fr.normal[0], fr.normal[1], fr.normal[2]}}, {"area", fr.area}});
+        j["frontiers"] = list;
+      }
+    }
     skipped = f.skipped;
   } else {
     // Kinds whose records later versions define: framing is checked, every chunk listed as skipped.
@@ -88,6 +103,11 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
   }
   j["counts"] = {{"polytopes", polys.size()}, {"rays", rays}, {"obstacle_rays", obstacle_rays},
                  {"vertices", vertices}, {"facets", facets}};
+  if (c.kind == fmt::Kind::library) {
+    // null for a format 1.0 library, which kept no frontiers
+    j["counts"]["frontiers"] = frontiers ? json(*frontiers) : json(nullptr);
+    j["counts"]["frontier_area"] = frontiers ? json(frontier_area) : json(nullptr);
+  }
   j["bounds"] = bounds(box);
   if (full) j["polytopes"] = polys;
   j["skipped_chunks"] = skipped;
@@ -153,6 +173,10 @@ std::string formatText(const json& d) {
       for (const auto& ch : c["chunks"]) s << indent << "chunk " << ch["type"].get<std::string>() << " at byte " << ch["offset"] << ", " << ch["bytes"] << " bytes\n";
       s << indent << "polytopes " << c["counts"]["polytopes"] << ", rays " << c["counts"]["rays"] << " (" << c["counts"]["obstacle_rays"] << " at obstacles), mesh " << c["counts"]["vertices"] << " vertices, " << c["counts"]["facets"] << " facets\n";
       if (c.contains("owner")) s << indent << "owner robot " << c["owner"] << ", region " << box(c["region"]) << ", version vector " << c["version_vector"].dump() << '\n';
+      if (c["counts"].contains("frontiers")) {
+        if (c["counts"]["frontiers"].is_null()) s << indent << "frontiers not stored (format 1.0)\n";
+        else s << indent << "frontiers " << c["counts"]["frontiers"] << ", " << c["counts"]["frontier_area"].get<double>() << " m^2\n";
+      }
       s << indent << "bounds " << box(c["bounds"]) << '\n';
       if (!c["skipped_chunks"].empty()) s << indent << "skipped unknown chunks " << c["skipped_chunks"].dump() << '\n';
       if (c.contains("polytopes"))

@@ -1,0 +1,100 @@
+#pragma once
+// The Environment Library of one robot (paper Fig. 2, III-B): the star-convex polytopes it holds,
+// from itself and from others, its live frontier facets, and a version vector of what it holds from
+// which robot. Adding a polytope deletes the old frontiers whose centre lies inside it and the new
+// frontiers whose centre lies inside any polytope already held (DESIGN.md section 4), so the live
+// set is: every facet the frontier rule keeps, of every polytope, whose centre lies inside no other
+// polytope of the library. That set does not depend on the order polytopes arrive in.
+//
+// Point queries go through a k-d tree over polytope origins (each polytope answers only within its
+// own maximum radius) and each polytope's MeshTable. Polytopes read from a file are rebuilt (hull,
+// MeshTable) only when a query first needs them.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/geometry.hpp"
+#include "formats/records.hpp"
+#include "freespace/star_convex_polytope.hpp"
+#include "frontier/frontier_rule.hpp"
+#include "frontier/mesh_table.hpp"
+
+namespace mmm::frontier {
+
+using FrontierFacet = formats::FrontierRecord;
+
+// What one add() did.
+struct AddResult {
+  bool duplicate = false;          // (robot, sequence) already held: nothing changed
+  std::size_t facets = 0;          // facets of the new polytope
+  std::size_t candidates = 0;      // of those, kept by the frontier rule
+  std::size_t added = 0;           // of those, outside every polytope already held: now live
+  std::size_t deleted = 0;         // old live frontiers the new polytope covers
+};
+
+class EnvironmentLibrary {
+ public:
+  // An empty library of robot `owner` with the exploration region `region` (none: unbounded).
+  explicit EnvironmentLibrary(std::uint32_t owner = 0, std::optional<Box3> region = std::nullopt, FrontierRule rule = {});
+  ~EnvironmentLibrary();
+  EnvironmentLibrary(EnvironmentLibrary&&) noexcept;
+  EnvironmentLibrary& operator=(EnvironmentLibrary&&) noexcept;
+
+  // From a decoded library file. Its frontier records are taken as they are (the file's CRCs vouch
+  // for them; each is checked against its facet when that polytope is first rebuilt); a file
+  // without a FRNT chunk (format 1.0) has its frontiers computed from the polytopes.
+  static EnvironmentLibrary fromFile(formats::LibraryFile file, const std::string& name, FrontierRule rule = {});
+  // The canonical file: polytopes and frontiers sorted by (robot, sequence[, facet]), so the same
+  // content gives the same bytes whatever the order it was built in.
+  formats::LibraryFile toFile() const;
+
+  // Adds one polytope (rebuilt from its record). Throws DataError (naming `source`) for a
+  // degenerate record, leaving the library as it was.
+  AddResult add(const formats::PolytopeRecord& record, const std::string& source = "<polytope>");
+  // Adds a polytope already built (the simulator has it at hand).
+  AddResult add(freespace::StarConvexPolytope polytope, const std::string& source = "<polytope>");
+
+  // Whether x lies inside any polytope of the library (by the MeshTable test), ignoring the
+  // polytope (robot, sequence) `except` when given.
+  bool contains(const Vec3& x, std::optional<std::pair<std::uint32_t, std::uint32_t>> except = std::nullopt) const;
+  // The same by brute force: every tetrahedron of every polytope (the reference for tests).
+  bool containsByBruteForce(const Vec3& x, std::optional<std::pair<std::uint32_t, std::uint32_t>> except = std::nullopt) const;
+
+  std::uint32_t owner() const { return owner_; }
+  const std::optional<Box3>& region() const { return rule_.region; }
+  const FrontierRule& rule() const { return rule_; }
+  const formats::VersionVector& versions() const { return versions_; }
+  std::size_t size() const { return entries_.size(); }
+  std::size_t frontierCount() const;
+  // Live frontier facets in canonical order.
+  std::vector<FrontierFacet> frontiers() const;
+  bool holds(std::uint32_t robot, std::uint32_t sequence) const { return index_.count(key(robot, sequence)) != 0; }
+
+  // Polytope i in the order added (or read); rebuilt on first use.
+  const freespace::StarConvexPolytope& polytope(std::size_t i) const;
+  const formats::PolytopeRecord& record(std::size_t i) const;
+  // Indices of all polytopes in canonical (robot, sequence) order.
+  std::vector<std::size_t> canonicalOrder() const;
+
+ private:
+  struct Entry;
+  class OriginIndex;
+  static std::uint64_t key(std::uint32_t robot, std::uint32_t sequence) { return std::uint64_t(robot) << 32 | sequence; }
+  const Entry& built(std::size_t i) const;
+  // Polytopes whose own radius reaches x; calls visit(i) nearest-first until it returns true.
+  template <class Visit>
+  bool anyNear(const Vec3& x, double extra, Visit&& visit) const;
+
+  std::uint32_t owner_ = 0;
+  FrontierRule rule_;
+  formats::VersionVector versions_;
+  std::vector<std::unique_ptr<Entry>> entries_;
+  std::map<std::uint64_t, std::size_t> index_;  // (robot, sequence) -> entry
+  std::unique_ptr<OriginIndex> origins_;
+  double max_radius_ = 0;  // the largest polytope radius held
+};
+
+}  // namespace mmm::frontier

@@ -1,0 +1,166 @@
+#include "frontier/mesh_table.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace mmm::frontier {
+
+namespace {
+
+// Margin, in cube-face coordinates (u, v in [-1, 1]), by which every facet's footprint is grown:
+// far above the rounding of the projection and of insideTetrahedron's cone tests.
+constexpr double kEps = 1e-9;
+
+struct Face {
+  int m;      // major axis
+  double s;   // its sign, +1 or -1
+  int a1, a2; // the axes of u and v
+};
+
+// The face of direction d: its largest |component| (the first on ties), then the sign.
+inline int faceOf(const Vec3& d) {
+  const double x = std::abs(d.x()), y = std::abs(d.y()), z = std::abs(d.z());
+  const int m = (x >= y && x >= z) ? 0 : (y >= z ? 1 : 2);
+  return 2 * m + (d[m] >= 0 ? 0 : 1);
+}
+inline Face faceInfo(int f) { return Face{f / 2, (f % 2) ? -1.0 : 1.0, (f / 2 + 1) % 3, (f / 2 + 2) % 3}; }
+
+using Uv = std::array<double, 2>;
+using Polygon = std::vector<Uv>;  // convex, either orientation
+
+// Sutherland-Hodgman against the half-plane al + be u + ga v >= 0.
+void clip(const Polygon& in, double al, double be, double ga, Polygon& out) {
+  out.clear();
+  const std::size_t n = in.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Uv& p = in[i];
+    const Uv& q = in[(i + 1) % n];
+    const double fp = al + be * p[0] + ga * p[1], fq = al + be * q[0] + ga * q[1];
+    if (fp >= 0) out.push_back(p);
+    if ((fp >= 0) != (fq >= 0)) {
+      const double t = fp / (fp - fq);
+      out.push_back({p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])});
+    }
+  }
+}
+
+}  // namespace
+
+bool insideByBruteForce(const freespace::StarConvexPolytope& p, const Vec3& x) {
+  const Vec3 d = x - p.origin;
+  for (const auto& f : p.facets) {
+    const Vec3 a = p.vertices[f[0]] - p.origin, b = p.vertices[f[1]] - p.origin, c = p.vertices[f[2]] - p.origin;
+    if (hasVolume(a, b, c) && insideTetrahedron(a, b, c, d)) return true;
+  }
+  return false;
+}
+
+std::uint32_t MeshTable::cellOf(const Vec3& d) const {
+  const int f = faceOf(d);
+  const Face F = faceInfo(f);
+  const double inv = 1.0 / std::abs(d[F.m]);
+  const double u = d[F.a1] * inv, v = d[F.a2] * inv;  // |u|, |v| <= 1 exactly
+  const int col = std::min(res_ - 1, int((u + 1) * 0.5 * res_));
+  const int row = std::min(res_ - 1, int((v + 1) * 0.5 * res_));
+  return std::uint32_t((f * res_ + row) * res_ + col);
+}
+
+MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : p_(&p) {
+  const Vec3& o = p.origin;
+  std::vector<std::uint32_t> valid;
+  valid.reserve(p.facets.size());
+  for (std::uint32_t i = 0; i < p.facets.size(); ++i) {
+    const auto& f = p.facets[i];
+    const Vec3 a = p.vertices[f[0]] - o, b = p.vertices[f[1]] - o, c = p.vertices[f[2]] - o;
+    if (!hasVolume(a, b, c)) continue;
+    valid.push_back(i);
+    if (insideTetrahedron(a, b, c, Vec3::Zero())) origin_inside_ = true;
+  }
+  res_ = resolution > 0 ? resolution : std::clamp(int(std::ceil(std::sqrt(double(valid.size()) / 6.0))), 1, 256);
+  reach2_ = (p.max_radius + 1e-6) * (p.max_radius + 1e-6);
+  const double h = 2.0 / res_;
+  auto cellIndex = [&](double t) { return std::clamp(int(std::floor((t + 1) * 0.5 * res_)), 0, res_ - 1); };
+
+  std::vector<std::uint64_t> pairs;  // cell << 32 | facet, in facet order
+  pairs.reserve(valid.size() * 4);
+  Polygon poly, tmp, strip;
+  // Every cell of face f that the convex polygon (grown by kEps) touches.
+  auto rasterise = [&](int f, const Polygon& pg) {
+    double vmin = 2, vmax = -2;
+    for (const Uv& q : pg) vmin = std::min(vmin, q[1]), vmax = std::max(vmax, q[1]);
+    const int r0 = cellIndex(vmin - kEps), r1 = cellIndex(vmax + kEps);
+    for (int r = r0; r <= r1; ++r) {
+      const double lo = -1 + r * h - kEps, hi = -1 + (r + 1) * h + kEps;
+      clip(pg, -lo, 0, 1, tmp);   // v >= lo
+      clip(tmp, hi, 0, -1, strip);  // v <= hi
+      if (strip.empty()) continue;
+      double umin = 2, umax = -2;
+      for (const Uv& q : strip) umin = std::min(umin, q[0]), umax = std::max(umax, q[0]);
+      const int c0 = cellIndex(umin - kEps), c1 = cellIndex(umax + kEps);
+      for (int c = c0; c <= c1; ++c) pairs.push_back(std::uint64_t((f * res_ + r) * res_ + c) << 32);
+    }
+  };
+
+  for (const std::uint32_t i : valid) {
+    const auto& fc = p.facets[i];
+    const std::array<Vec3, 3> v{p.vertices[fc[0]] - o, p.vertices[fc[1]] - o, p.vertices[fc[2]] - o};
+    const std::size_t before = pairs.size();
+    const int f0 = faceOf(v[0]);
+    bool one_face = faceOf(v[1]) == f0 && faceOf(v[2]) == f0;
+    if (one_face) {
+      // The cone lies in the (convex) pyramid of one face: its footprint is the projected triangle.
+      const Face F = faceInfo(f0);
+      poly.clear();
+      for (const Vec3& q : v) {
+        const double inv = 1.0 / std::abs(q[F.m]);
+        poly.push_back({q[F.a1] * inv, q[F.a2] * inv});
+        // Near a face border the query might pick the neighbouring face: treat as a crossing.
+        if (std::abs(poly.back()[0]) > 1 - 1e-6 || std::abs(poly.back()[1]) > 1 - 1e-6) one_face = false;
+      }
+      if (one_face) rasterise(f0, poly);
+    }
+    if (!one_face) {
+      // The cone crosses faces: on each face, the square cut by the cone's three planes.
+      std::array<Vec3, 3> n{v[0].cross(v[1]), v[1].cross(v[2]), v[2].cross(v[0])};
+      for (Vec3& q : n) q.normalize();
+      for (int f = 0; f < 6; ++f) {
+        const Face F = faceInfo(f);
+        poly = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+        for (const Vec3& q : n) {
+          clip(poly, q[F.m] * F.s + kEps, q[F.a1], q[F.a2], tmp);
+          poly.swap(tmp);
+          if (poly.empty()) break;
+        }
+        if (!poly.empty()) rasterise(f, poly);
+      }
+    }
+    for (std::size_t k = before; k < pairs.size(); ++k) pairs[k] |= i;
+  }
+
+  // Counting sort into CSR (facets stay in ascending order within a cell).
+  const std::size_t cells = std::size_t(6) * res_ * res_;
+  start_.assign(cells + 1, 0);
+  for (const auto e : pairs) ++start_[(e >> 32) + 1];
+  for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
+  facet_.resize(pairs.size());
+  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+  for (const auto e : pairs) facet_[fill[e >> 32]++] = std::uint32_t(e);
+}
+
+bool MeshTable::contains(const Vec3& x) const {
+  const freespace::StarConvexPolytope& p = *p_;
+  const Vec3& o = p.origin;
+  const Vec3 d = x - o;
+  const double r2 = d.squaredNorm();
+  if (r2 > reach2_) return false;
+  if (r2 == 0) return origin_inside_;
+  const std::uint32_t c = cellOf(d);
+  for (std::uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
+    const auto& f = p.facets[facet_[k]];
+    if (insideTetrahedron(p.vertices[f[0]] - o, p.vertices[f[1]] - o, p.vertices[f[2]] - o, d)) return true;
+  }
+  return false;
+}
+
+}  // namespace mmm::frontier
