@@ -1,0 +1,403 @@
+// The Environment Library (issue 4): MeshTable against brute force and CGAL, the surviving
+// frontier set over random trajectories against a brute-force test and CGAL's
+// Side_of_triangle_mesh, order independence, the pillar's shadow, and bad library files.
+#include <gtest/gtest.h>
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Side_of_triangle_mesh.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/squared_distance_3.h>
+
+#include <algorithm>
+#include <map>
+#include <random>
+#include <set>
+
+#include "core/error.hpp"
+#include "formats/container.hpp"
+#include "freespace/cast_polytope.hpp"
+#include "frontier/environment_library.hpp"
+#include "frontier/mesh_table.hpp"
+#include "scenes.hpp"
+
+namespace mmm {
+namespace {
+
+using freespace::StarConvexPolytope;
+using frontier::EnvironmentLibrary;
+using frontier::MeshTable;
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Mesh = CGAL::Surface_mesh<K::Point_3>;
+
+freespace::StarOptions testOptions() {
+  freespace::StarOptions o;
+  o.range = 8;
+  o.rays_h = 48;
+  o.rays_v = 5;
+  return o;
+}
+
+// CGAL's view of a polytope: its surface mesh and an inside test over it.
+struct CgalPolytope {
+  Mesh mesh;
+  std::unique_ptr<CGAL::Side_of_triangle_mesh<Mesh, K>> side;
+  std::vector<K::Triangle_3> triangles;
+  explicit CgalPolytope(const StarConvexPolytope& p) {
+    std::vector<Mesh::Vertex_index> v;
+    for (const auto& x : p.vertices) v.push_back(mesh.add_vertex(K::Point_3(x.x(), x.y(), x.z())));
+    for (const auto& f : p.facets) {
+      mesh.add_face(v[f[0]], v[f[1]], v[f[2]]);
+      triangles.emplace_back(mesh.point(v[f[0]]), mesh.point(v[f[1]]), mesh.point(v[f[2]]));
+    }
+    side = std::make_unique<CGAL::Side_of_triangle_mesh<Mesh, K>>(mesh);
+  }
+  bool inside(const Vec3& x) const { return (*side)(K::Point_3(x.x(), x.y(), x.z())) == CGAL::ON_BOUNDED_SIDE; }
+  double distance(const Vec3& x) const {
+    double d2 = std::numeric_limits<double>::infinity();
+    const K::Point_3 q(x.x(), x.y(), x.z());
+    for (const auto& t : triangles) d2 = std::min(d2, CGAL::to_double(CGAL::squared_distance(q, t)));
+    return std::sqrt(d2);
+  }
+};
+
+// Query points that probe a polytope's hard places: uniform in its bounding box, just inside and
+// just outside facet centres, vertices, edge mid-points, the origin, cube-map edges and corners.
+std::vector<Vec3> probePoints(const StarConvexPolytope& p, std::mt19937_64& rng, std::size_t n_uniform) {
+  std::vector<Vec3> out;
+  Box3 box;
+  for (const auto& v : p.vertices) box.extend(v);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (std::size_t i = 0; i < n_uniform; ++i)
+    out.push_back(box.min + (box.max - box.min).cwiseProduct(Vec3(u(rng), u(rng), u(rng))));
+  for (std::size_t i = 0; i < p.facets.size(); i += 3) {
+    const auto& f = p.facets[i];
+    const Vec3 c = (p.vertices[f[0]] + p.vertices[f[1]] + p.vertices[f[2]]) / 3.0;
+    const Vec3 toward = (p.origin - c).normalized();
+    for (double s : {-1e-6, -1e-9, 0.0, 1e-9, 1e-6, 1e-3}) out.push_back(c + s * toward);
+    out.push_back((p.vertices[f[0]] + p.vertices[f[1]]) / 2.0);
+    out.push_back(p.vertices[f[0]]);
+  }
+  out.push_back(p.origin);
+  for (int sx : {-1, 0, 1})
+    for (int sy : {-1, 0, 1})
+      for (int sz : {-1, 0, 1})
+        for (double r : {0.5, 2.0, 5.0})
+          if (sx || sy || sz) out.push_back(p.origin + r * Vec3(sx, sy, sz).normalized());
+  return out;
+}
+
+std::vector<StarConvexPolytope> scenePolytopes(const test::Scene& sc, std::size_t n) {
+  std::vector<StarConvexPolytope> out;
+  std::uint32_t seq = 0;
+  for (const auto& pose : sc.poses) {
+    if (out.size() >= n) break;
+    const auto rec = freespace::castPolytope(sc.grid, sc.name, pose, 0.2, testOptions(), {3, seq++, 0.0});
+    out.push_back(freespace::buildPolytope(rec));
+  }
+  return out;
+}
+
+TEST(MeshTable, EqualsBruteForceAtEveryResolution) {
+  std::mt19937_64 rng(5);
+  std::size_t queries = 0, inside = 0;
+  for (const auto& sc : test::scenes())
+    for (const auto& p : scenePolytopes(sc, 2)) {
+      const auto points = probePoints(p, rng, 3000);
+      for (int res : {0, 1, 3, 64}) {
+        const MeshTable t(p, res);
+        for (const auto& x : points) {
+          const bool want = frontier::insideByBruteForce(p, x);
+          ASSERT_EQ(t.contains(x), want) << sc.name << " res " << res << " at " << x.transpose();
+          ++queries;
+          inside += want;
+        }
+      }
+    }
+  std::cout << queries << " queries, " << inside << " inside\n";
+  EXPECT_GT(inside, queries / 10);
+  EXPECT_LT(inside, queries * 9 / 10);
+}
+
+TEST(MeshTable, AgreesWithCgalExceptWithinOneMicrometreOfTheSurface) {
+  std::mt19937_64 rng(6);
+  std::size_t near = 0, total = 0;
+  for (const auto& sc : test::scenes())
+    for (const auto& p : scenePolytopes(sc, 1)) {
+      const MeshTable t(p);
+      const CgalPolytope c(p);
+      for (const auto& x : probePoints(p, rng, 3000)) {
+        ++total;
+        if (t.contains(x) == c.inside(x)) continue;
+        ++near;
+        EXPECT_LT(c.distance(x), 1e-6) << sc.name << " at " << x.transpose();
+      }
+    }
+  std::cout << near << " of " << total << " points disagree, all within 1e-6 m of the surface\n";
+}
+
+TEST(MeshTable, CellsListFewFacets) {
+  const auto ps = scenePolytopes(test::scenes()[0], 1);
+  const MeshTable t(ps[0]);
+  const double per_cell = double(t.entryCount()) / double(t.cellCount());
+  std::cout << ps[0].facets.size() << " facets, " << t.cellCount() << " cells, " << per_cell << " facets per cell\n";
+  EXPECT_LT(per_cell, 6.0);
+  EXPECT_GE(t.entryCount(), ps[0].facets.size() / 2);  // every facet with volume is somewhere
+}
+
+// --- The library over random trajectories ---------------------------------------------------
+
+// A trajectory: start at a free pose, then each next pose a random point of the current
+// polytope 1.5 to 4 m away at about the same height, clear of obstacles.
+std::vector<formats::PolytopeRecord> trajectory(const test::Scene& sc, std::uint64_t seed, int steps, std::uint32_t robot) {
+  std::mt19937_64 rng(seed);
+  const auto starts = test::randomPoses(sc.grid, seed * 7919 + 1, 1, sc.poses.front().z(), sc.poses.front().z());
+  Vec3 pose = starts.empty() ? sc.poses.front() : starts.front();
+  std::vector<formats::PolytopeRecord> out;
+  for (int k = 0; k < steps; ++k) {
+    StarConvexPolytope p;
+    out.push_back(freespace::castPolytope(sc.grid, sc.name, pose, 0.1 * k, testOptions(), {robot, std::uint32_t(k), double(k)},
+                                          nullptr, &p));
+    bool moved = false;
+    for (const auto& x : p.sampleInside(rng, 400)) {
+      const double d = (x - pose).norm();
+      if (d > 1.5 && d < 4 && std::abs(x.z() - pose.z()) < 0.3 && test::clearAround(sc.grid, x, 0.3)) {
+        pose = x;
+        moved = true;
+        break;
+      }
+    }
+    if (!moved) break;
+  }
+  return out;
+}
+
+using Key = std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>;
+
+std::set<Key> keysOf(const std::vector<frontier::FrontierFacet>& fs) {
+  std::set<Key> s;
+  for (const auto& f : fs) s.emplace(f.robot, f.sequence, f.facet);
+  return s;
+}
+
+class LibraryOnTrajectories : public ::testing::TestWithParam<int> {};
+
+TEST_P(LibraryOnTrajectories, SurvivorsEqualBruteForceAndAgreeWithCgal) {
+  const auto& all = test::scenes();
+  if (std::size_t(GetParam()) >= all.size()) GTEST_SKIP() << "scene " << GetParam() << " absent (shared data missing)";
+  const auto& sc = all[GetParam()];
+  std::size_t candidates_total = 0, live_total = 0, cgal_near = 0;
+  for (int t = 0; t < 7; ++t) {  // 7 trajectories a scene: 56 over the 8 scenes
+    const auto recs = trajectory(sc, 1000 * GetParam() + t, 6, std::uint32_t(t % 3));
+    ASSERT_GE(recs.size(), 2u) << sc.name;
+    EnvironmentLibrary lib(0);
+    for (const auto& r : recs) lib.add(r);
+    const auto live = keysOf(lib.frontiers());
+
+    std::vector<std::unique_ptr<CgalPolytope>> cgal;
+    for (std::size_t i = 0; i < lib.size(); ++i) cgal.push_back(std::make_unique<CgalPolytope>(lib.polytope(i)));
+    std::set<Key> want;
+    for (std::size_t i = 0; i < lib.size(); ++i) {
+      const auto& p = lib.polytope(i);
+      const auto kinds = frontier::classifyFacets(p, lib.rule());
+      for (std::uint32_t f = 0; f < p.facets.size(); ++f) {
+        if (kinds[f] != frontier::FacetKind::frontier) continue;
+        ++candidates_total;
+        const auto& t3 = p.facets[f];
+        const Vec3 c = (p.vertices[t3[0]] + p.vertices[t3[1]] + p.vertices[t3[2]]) / 3.0;
+        bool brute = false, by_cgal = false;
+        std::vector<std::size_t> cgal_says;
+        for (std::size_t j = 0; j < lib.size(); ++j) {
+          if (j == i) continue;
+          brute = brute || frontier::insideByBruteForce(lib.polytope(j), c);
+          if (cgal[j]->inside(c)) {
+            by_cgal = true;
+            cgal_says.push_back(j);
+          }
+        }
+        if (!brute) want.emplace(p.record.robot, p.record.sequence, f);
+        if (brute != by_cgal) {
+          ++cgal_near;
+          double d = std::numeric_limits<double>::infinity();
+          for (std::size_t j = 0; j < lib.size(); ++j)
+            if (j != i) d = std::min(d, cgal[j]->distance(c));
+          EXPECT_LT(d, 1e-6) << sc.name << " trajectory " << t << ": MeshTable and CGAL disagree on " << c.transpose();
+        }
+      }
+    }
+    EXPECT_EQ(live, want) << sc.name << " trajectory " << t;
+    live_total += live.size();
+    // Order-free: reversed, and through a file in the middle, the same canonical bytes.
+    EnvironmentLibrary rev(0);
+    for (auto it = recs.rbegin(); it != recs.rend(); ++it) rev.add(*it);
+    EXPECT_EQ(formats::writeLibraryFile(rev.toFile()), formats::writeLibraryFile(lib.toFile())) << sc.name << " " << t;
+  }
+  std::cout << sc.name << ": " << candidates_total << " candidate frontiers, " << live_total << " live, " << cgal_near
+            << " CGAL disagreements (all within 1e-6 m)\n";
+  EXPECT_GT(live_total, 0u);
+  EXPECT_LT(live_total, candidates_total);  // deletion did something
+}
+INSTANTIATE_TEST_SUITE_P(Scenes, LibraryOnTrajectories, ::testing::Range(0, 8));
+
+TEST(Library, AnyOrderAndAnyGroupingGiveTheSameBytes) {
+  const auto& sc = test::scenes()[0];
+  auto recs = trajectory(sc, 77, 7, 1);
+  const auto more = trajectory(sc, 78, 5, 2);
+  recs.insert(recs.end(), more.begin(), more.end());
+  ASSERT_GE(recs.size(), 8u);
+  EnvironmentLibrary ref(4);
+  for (const auto& r : recs) ref.add(r);
+  const Bytes want = formats::writeLibraryFile(ref.toFile());
+  std::mt19937_64 rng(3);
+  for (int trial = 0; trial < 4; ++trial) {
+    auto order = recs;
+    std::shuffle(order.begin(), order.end(), rng);
+    // Part in memory, then through the file format, then the rest (what one mmm-frontier call a
+    // polytope does).
+    EnvironmentLibrary a(4);
+    const std::size_t half = order.size() / 2;
+    for (std::size_t i = 0; i < half; ++i) a.add(order[i]);
+    const Bytes mid = formats::writeLibraryFile(a.toFile());
+    auto b = EnvironmentLibrary::fromFile(formats::readLibraryFile(formats::parseContainer(mid, "mid"), "mid"), "mid");
+    for (std::size_t i = half; i < order.size(); ++i) b.add(order[i]);
+    EXPECT_EQ(formats::writeLibraryFile(b.toFile()), want) << "trial " << trial;
+  }
+  // Adding everything again changes nothing.
+  for (const auto& r : recs) EXPECT_TRUE(ref.add(r).duplicate);
+  EXPECT_EQ(formats::writeLibraryFile(ref.toFile()), want);
+  // A format 1.0 library (no FRNT) has its frontiers computed from the polytopes: the same set.
+  auto old = ref.toFile();
+  old.frontiers.clear();
+  old.has_frontiers = false;
+  const auto recomputed = EnvironmentLibrary::fromFile(old, "old");
+  EXPECT_EQ(recomputed.frontiers(), ref.frontiers());
+}
+
+TEST(Library, ContainsMatchesBruteForce) {
+  const auto& sc = test::scenes()[1];
+  EnvironmentLibrary lib(0);
+  for (const auto& r : trajectory(sc, 5, 6, 0)) lib.add(r);
+  std::mt19937_64 rng(8);
+  std::size_t inside = 0, n = 0;
+  for (std::size_t i = 0; i < lib.size(); ++i)
+    for (const auto& x : probePoints(lib.polytope(i), rng, 500)) {
+      const bool want = lib.containsByBruteForce(x);
+      ASSERT_EQ(lib.contains(x), want) << x.transpose();
+      inside += want;
+      ++n;
+    }
+  EXPECT_GT(inside, 0u);
+  EXPECT_LT(inside, n);
+}
+
+// A pillar in front of a wall: the first polytope's facets from the pillar's edges to the wall
+// behind have obstacle vertices only, yet bound the pillar's unseen shadow; they are frontiers
+// (the paper's rule would drop them) until a polytope that sees behind the pillar deletes them.
+TEST(Library, PillarShadowStaysFrontierUntilSeenBehind) {
+  map::VoxelGrid g(Vec3(-3, -8, 0), 0.1, map::Index3(130, 160, 30), map::Occupancy::free);
+  auto box = [&](Vec3 lo, Vec3 hi) {
+    for (int k = 0; k < g.dims().z(); ++k)
+      for (int j = 0; j < g.dims().y(); ++j)
+        for (int i = 0; i < g.dims().x(); ++i) {
+          const map::Index3 ix(i, j, k);
+          const Vec3 c = g.centre(ix);
+          if ((c.array() >= lo.array()).all() && (c.array() <= hi.array()).all()) g.set(ix, map::Occupancy::occupied);
+        }
+  };
+  box(Vec3(9, -8, 0), Vec3(9.5, 8, 3));      // the wall
+  box(Vec3(5, -0.5, 0), Vec3(6, 0.5, 3));    // the pillar
+  // Behind the pillar, within 0.5 m of the robots' height (the second robot's 30-degree field of
+  // view sees all of it).
+  auto inShadow = [](const Vec3& c) {
+    return c.x() > 5.5 && c.x() < 8.8 && std::abs(c.y()) < 1.6 && std::abs(c.z() - 1.5) < 0.5;
+  };
+
+  freespace::StarOptions o;  // the defaults mmm-star uses
+  const auto r1 = freespace::castPolytope(g, "pillar-world", Vec3(0, 0, 1.5), 0, o, {0, 0, 0});
+  EnvironmentLibrary lib(0);
+  lib.add(r1);
+  std::size_t shadow = 0, shadow_all_obstacle = 0;
+  const auto& p1 = lib.polytope(0);
+  for (const auto& f : lib.frontiers()) {
+    if (!inShadow(f.centre)) continue;
+    ++shadow;
+    const auto& t = p1.facets[f.facet];
+    shadow_all_obstacle += p1.obstacle[t[0]] && p1.obstacle[t[1]] && p1.obstacle[t[2]];
+  }
+  std::cout << shadow << " frontier facets in the pillar's shadow, " << shadow_all_obstacle << " with obstacle vertices only\n";
+  EXPECT_GT(shadow_all_obstacle, 0u);
+
+  const auto r2 = freespace::castPolytope(g, "pillar-world", Vec3(7.5, 3.5, 1.5), 0, o, {0, 1, 1});
+  const auto res = lib.add(r2);
+  EXPECT_GE(res.deleted, shadow);
+  for (const auto& f : lib.frontiers()) EXPECT_FALSE(inShadow(f.centre)) << f.centre.transpose() << " still a frontier";
+}
+
+// --- Bad library files -----------------------------------------------------------------------
+
+formats::LibraryFile smallLibrary() {
+  EnvironmentLibrary lib(2);
+  for (const auto& r : trajectory(test::scenes()[0], 11, 3, 2)) lib.add(r);
+  return lib.toFile();
+}
+
+void expectRefused(const formats::LibraryFile& f, const std::string& what) {
+  const Bytes b = formats::writeLibraryFile(f);
+  try {
+    formats::readLibraryFile(formats::parseContainer(b, "bad.mmm"), "bad.mmm");
+    ADD_FAILURE() << "accepted: " << what;
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.mmm"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+}
+
+TEST(LibraryFile, RefusesInconsistentContent) {
+  const auto good = smallLibrary();
+  ASSERT_FALSE(good.frontiers.empty());
+  auto f = good;
+  f.frontiers.back().robot = 99;  // still in canonical order, but names no polytope
+  expectRefused(f, "does not hold");
+  f = good;
+  std::swap(f.frontiers[0], f.frontiers[1]);
+  expectRefused(f, "canonical order");
+  f = good;
+  f.polytopes.push_back(f.polytopes.front());
+  expectRefused(f, "second polytope");
+  f = good;
+  f.versions.front().next_sequence = 1;
+  expectRefused(f, "version vector");
+  f = good;
+  f.frontiers.front().normal = {2.f, 0.f, 0.f};
+  expectRefused(f, "frontier normal");
+  f = good;
+  f.frontiers.front().centre.x() = std::numeric_limits<double>::quiet_NaN();
+  expectRefused(f, "frontier centre");
+}
+
+TEST(LibraryFile, HugeFrontierCountRefusedBeforeAllocating) {
+  Bytes payload;
+  ByteWriter w(payload);
+  w.put<std::uint32_t>(1u << 23);  // 8 million records declared, none present
+  formats::Chunk ch;
+  ch.type = formats::kFrontierChunk;
+  ch.payload = payload;
+  EXPECT_THROW(formats::decodeFrontiers(ch, "huge.mmm"), DataError);
+  Bytes more;
+  ByteWriter w2(more);
+  w2.put<std::uint32_t>(0xFFFFFFFFu);
+  ch.payload = more;
+  EXPECT_THROW(formats::decodeFrontiers(ch, "huge.mmm"), DataError);
+}
+
+TEST(LibraryFile, FrontierThatDoesNotMatchItsFacetIsFoundWhenRebuilt) {
+  auto f = smallLibrary();
+  f.frontiers.front().centre.x() += 0.25;
+  const Bytes b = formats::writeLibraryFile(f);
+  auto lib = EnvironmentLibrary::fromFile(formats::readLibraryFile(formats::parseContainer(b, "t.mmm"), "t.mmm"), "t.mmm");
+  std::size_t i = 0;
+  while (lib.record(i).robot != f.frontiers.front().robot || lib.record(i).sequence != f.frontiers.front().sequence) ++i;
+  EXPECT_THROW(lib.polytope(i), DataError);
+}
+
+}  // namespace
+}  // namespace mmm
