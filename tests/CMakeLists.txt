@@ -27,3 +27,5 @@ mmm_test(test_star_tools tool mmm_core nlohmann_json::nlohmann_json assimp::assi
 add_dependencies(test_star_tools mmm-info mmm-world mmm-star mmm-export)
 # The Environment Library against brute force and CGAL (CGAL for the test's reference only).
 mmm_test(test_frontier unit mmm_frontier mmm_world CGAL::CGAL)
+mmm_test(test_frontier_tools tool mmm_core nlohmann_json::nlohmann_json assimp::assimp)
+add_dependencies(test_frontier_tools mmm-info mmm-world mmm-star mmm-frontier mmm-export)

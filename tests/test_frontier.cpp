@@ -140,7 +140,8 @@ TEST(MeshTable, CellsListFewFacets) {
   const MeshTable t(ps[0]);
   const double per_cell = double(t.entryCount()) / double(t.cellCount());
   std::cout << ps[0].facets.size() << " facets, " << t.cellCount() << " cells, " << per_cell << " facets per cell\n";
-  EXPECT_LT(per_cell, 6.0);
+  // A query tests the facets of one cell: under 1% of what brute force tests.
+  EXPECT_LT(per_cell, double(ps[0].facets.size()) / 100.0);
   EXPECT_GE(t.entryCount(), ps[0].facets.size() / 2);  // every facet with volume is somewhere
 }
 

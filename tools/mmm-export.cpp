@@ -38,19 +38,27 @@ int main(int argc, char** argv) {
         const std::string name = mmm::isStdio(input) ? "<stdin>" : input;
         const mmm::Bytes bytes = mmm::readInput(input);
         tool.addInput(name);
-        std::vector<mmm::formats::PolytopeRecord> recs;
-        for (const auto& c : mmm::formats::parseStream(bytes, name)) {
-          if (c.kind == mmm::formats::Kind::polytope) {
+        const auto containers = mmm::formats::parseStream(bytes, name);
+        mmm::exporter::ExportMesh all;
+        std::size_t polytopes = 0;
+        if (containers.size() == 1 && containers[0].kind == mmm::formats::Kind::library) {
+          // A library: its live frontiers after deletion (computed now if it kept none).
+          const auto lib = mmm::frontier::EnvironmentLibrary::fromFile(
+              mmm::formats::readLibraryFile(containers[0], name), name, rule);
+          all = mmm::exporter::libraryMesh(lib);
+          polytopes = lib.size();
+          tool.setCount("frontiers", lib.frontierCount());
+        } else {
+          std::vector<mmm::formats::PolytopeRecord> recs;
+          for (const auto& c : containers) {
+            if (c.kind != mmm::formats::Kind::polytope)
+              throw mmm::DataError(name, c.offset, std::string("cannot export a ") + mmm::formats::kindName(c.kind) +
+                                                       (c.kind == mmm::formats::Kind::library ? " inside a stream" : ""));
             recs.push_back(mmm::formats::readPolytopeFile(c, name).polytope);
-          } else if (c.kind == mmm::formats::Kind::library) {
-            auto lib = mmm::formats::readLibraryFile(c, name);
-            if (lib.header.bounded) rule.region = lib.header.region;
-            for (auto& p : lib.polytopes) recs.push_back(std::move(p));
-          } else {
-            throw mmm::DataError(name, c.offset, std::string("cannot export a ") + mmm::formats::kindName(c.kind));
           }
+          all = mmm::exporter::polytopesMesh(recs, rule, name);
+          polytopes = recs.size();
         }
-        const mmm::exporter::ExportMesh all = mmm::exporter::polytopesMesh(recs, rule, name);
         if (format == "ply") {
           mmm::writeOutput(output, mmm::exporter::writePly(all, "mmm-export " + std::string(mmm::version())));
         } else {
@@ -60,7 +68,7 @@ int main(int argc, char** argv) {
           if (format == "obj") mmm::writeOutput((out.parent_path() / mtl).string(), res.mtl, false);
           mmm::writeOutput(output, res.main);
         }
-        tool.setCount("polytopes", recs.size());
+        tool.setCount("polytopes", polytopes);
         tool.setCount("vertices", all.vertices.size());
         tool.setCount("faces", all.faces.size());
       });

@@ -6,6 +6,9 @@ namespace mmm::exporter {
 namespace {
 constexpr Rgb kFrontier{235, 130, 35}, kSurface{128, 128, 128}, kOther{110, 170, 225};
 constexpr Rgb kObstacleVertex{200, 55, 55}, kFreeVertex{60, 180, 90};
+// Robots' colours in a library export (robot id modulo 8); none is close to the frontier orange.
+constexpr Rgb kRobot[8] = {{70, 120, 200}, {90, 170, 90}, {160, 100, 190}, {80, 170, 170},
+                           {190, 80, 110}, {150, 150, 70}, {110, 110, 110}, {60, 90, 140}};
 }  // namespace
 
 ExportMesh polytopeMesh(const freespace::StarConvexPolytope& p, const frontier::FrontierRule& rule) {
@@ -65,6 +68,34 @@ ExportMesh polytopesMesh(const std::vector<formats::PolytopeRecord>& records, co
     robot.insert(robot.end(), m.faces.size(), float(records[i].robot));
     polytope.insert(polytope.end(), m.faces.size(), float(i));
   }
+  all.face_scalars.emplace_back("robot", std::move(robot));
+  all.face_scalars.emplace_back("polytope", std::move(polytope));
+  return all;
+}
+
+ExportMesh libraryMesh(const frontier::EnvironmentLibrary& lib) {
+  ExportMesh all;
+  std::vector<float> robot, polytope, frontier;
+  const auto live = lib.frontiers();  // canonical order, as the polytopes below
+  std::size_t next = 0, index = 0;
+  for (const std::size_t i : lib.canonicalOrder()) {
+    const auto& p = lib.polytope(i);
+    ExportMesh m = polytopeMesh(p, lib.rule());
+    const Rgb colour = kRobot[p.record.robot % 8];
+    std::fill(m.vertex_colour.begin(), m.vertex_colour.end(), colour);
+    auto& face_frontier = m.face_scalars[1].second;  // "frontier": here the live ones after deletion
+    for (std::uint32_t f = 0; f < m.faces.size(); ++f) {
+      const bool is_live = next < live.size() && live[next].robot == p.record.robot &&
+                           live[next].sequence == p.record.sequence && live[next].facet == f;
+      next += is_live;
+      face_frontier[f] = is_live ? 1.f : 0.f;
+      m.face_colour[f] = is_live ? kFrontier : colour;
+    }
+    append(all, m);
+    robot.insert(robot.end(), m.faces.size(), float(p.record.robot));
+    polytope.insert(polytope.end(), m.faces.size(), float(index++));
+  }
+  if (next != live.size()) throw Error(ExitCode::software, "library export: a live frontier names no facet");
   all.face_scalars.emplace_back("robot", std::move(robot));
   all.face_scalars.emplace_back("polytope", std::move(polytope));
   return all;

@@ -11,6 +11,7 @@
 #include "core/bytes.hpp"
 #include "core/geometry.hpp"
 #include "freespace/star_convex_polytope.hpp"
+#include "frontier/environment_library.hpp"
 #include "frontier/frontier_rule.hpp"
 
 namespace mmm::exporter {
@@ -36,6 +37,11 @@ ExportMesh polytopeMesh(const freespace::StarConvexPolytope& p, const frontier::
 // for a degenerate polytope.
 ExportMesh polytopesMesh(const std::vector<formats::PolytopeRecord>& records, const frontier::FrontierRule& rule,
                          const std::string& file);
+
+// A whole Environment Library: every polytope's facets in canonical (robot, sequence) order,
+// coloured by robot, with `frontier` 1 for the live frontier facets (after deletion; coloured
+// orange), and the face scalars `obstacle`, `robot` and `polytope` (index in canonical order).
+ExportMesh libraryMesh(const frontier::EnvironmentLibrary& lib);
 
 // Binary little-endian PLY: vertex float x y z, uchar red green blue, float scalar_*; face
 // list uchar int vertex_indices, uchar red green blue, float scalar_*.

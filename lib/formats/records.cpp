@@ -380,7 +380,7 @@ Bytes writeLibraryFile(const LibraryFile& lib) {
   w.add(kLibraryHeaderChunk, encodeLibraryHeader(lib.header));
   w.add(kVersionVectorChunk, encodeVersionVector(lib.versions));
   for (const auto& p : lib.polytopes) w.add(kPolytopeChunk, encodePolytope(p));
-  w.add(kFrontierChunk, encodeFrontiers(lib.frontiers));
+  if (lib.has_frontiers) w.add(kFrontierChunk, encodeFrontiers(lib.frontiers));
   return w.finish();
 }
 

@@ -122,7 +122,9 @@ struct LibraryFile {
   VersionVector versions;
   std::vector<PolytopeRecord> polytopes;
   std::vector<FrontierRecord> frontiers;  // live frontier facets, canonical order
-  bool has_frontiers = false;             // a FRNT chunk was present (minor 1 and later)
+  // A FRNT chunk was present / is written. Without one (format 1.0, or a library mmm-star wrote)
+  // the frontiers have not been computed; EnvironmentLibrary::fromFile computes them.
+  bool has_frontiers = false;
   std::vector<std::string> skipped;
 };
 PolytopeFile readPolytopeFile(const Container& c, const std::string& file);

@@ -1,6 +1,8 @@
 #include "frontier/environment_library.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <unordered_map>
 // nanoflann 1.4 trips GCC 12's -Wmaybe-uninitialized in its own bounding-box code.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -20,6 +22,90 @@ struct EnvironmentLibrary::Entry {
   std::unique_ptr<MeshTable> table;                         // reads *polytope
   std::vector<FrontierFacet> frontiers;                     // live, ascending facet index
   bool from_file = false;  // its frontier records came from a file: check them when rebuilt
+  bool cached = false;     // entered in the CellCache (it is once its mesh is built)
+};
+
+// A cache over MeshTable for point queries: a grid of 1 m cells, each either certainly inside some
+// polytope (none of that polytope's facets comes near the cell, and the cell's centre is inside)
+// or listing the polytopes whose surface passes through it. A query looks up its cell, answers at
+// once when the cell is certain, and otherwise asks only the listed polytopes' MeshTables; a cell
+// that is not stored lies outside every polytope. Same answers as the MeshTables, exactly.
+class EnvironmentLibrary::CellCache {
+ public:
+  static constexpr double kCell = 1.0;
+  struct Cell {
+    std::int32_t inside = -1;                 // a polytope containing the whole cell, or -1
+    std::vector<std::uint32_t> boundary;      // polytopes whose facets touch the cell (when inside < 0)
+  };
+  const Cell* find(const Vec3& x) const {
+    const auto it = index_.find(keyOf(x));
+    return it == index_.end() ? nullptr : &cells_[it->second];
+  }
+  // Enters polytope `idx` (mesh `p`, table `t`).
+  void add(std::uint32_t idx, const freespace::StarConvexPolytope& p, const MeshTable& t) {
+    if (origins.size() <= idx) origins.resize(idx + 1, Vec3::Zero());
+    origins[idx] = p.origin;
+    Box3 box;
+    for (const auto& f : p.facets)
+      for (auto v : f) box.extend(p.vertices[v]);
+    const Key lo = keyOf(box.min - Vec3::Constant(1e-6)), hi = keyOf(box.max + Vec3::Constant(1e-6));
+    const int nx = hi.x - lo.x + 1, ny = hi.y - lo.y + 1, nz = hi.z - lo.z + 1;
+    std::vector<std::uint8_t> touched(std::size_t(nx) * ny * nz, 0);
+    auto at = [&](int x, int y, int z) -> std::uint8_t& { return touched[(std::size_t(z - lo.z) * ny + (y - lo.y)) * nx + (x - lo.x)]; };
+    // Cells a facet's bounding box (grown by 1 micrometre) meets: a superset of those its surface meets.
+    for (const auto& f : p.facets) {
+      Box3 fb;
+      for (auto v : f) fb.extend(p.vertices[v]);
+      const Key a = keyOf(fb.min - Vec3::Constant(1e-6)), b = keyOf(fb.max + Vec3::Constant(1e-6));
+      for (int z = a.z; z <= b.z; ++z)
+        for (int y = a.y; y <= b.y; ++y)
+          for (int x = a.x; x <= b.x; ++x) at(x, y, z) = 1;
+    }
+    for (int z = lo.z; z <= hi.z; ++z)
+      for (int y = lo.y; y <= hi.y; ++y)
+        for (int x = lo.x; x <= hi.x; ++x) {
+          const Key k{x, y, z};
+          if (at(x, y, z)) {
+            Cell& c = cell(k);
+            if (c.inside >= 0) continue;
+            // Nearest origin first: the polytope most likely to hold a point of the cell is asked first.
+            const Vec3 centre((x + 0.5) * kCell, (y + 0.5) * kCell, (z + 0.5) * kCell);
+            const double d = (p.origin - centre).squaredNorm();
+            auto pos = c.boundary.end();
+            while (pos != c.boundary.begin() && (origins[*(pos - 1)] - centre).squaredNorm() > d) --pos;
+            c.boundary.insert(pos, idx);
+          } else if (t.contains(Vec3((x + 0.5) * kCell, (y + 0.5) * kCell, (z + 0.5) * kCell))) {
+            // No facet near the cell and its centre inside: all of it is inside.
+            Cell& c = cell(k);
+            if (c.inside < 0) {
+              c.inside = std::int32_t(idx);
+              std::vector<std::uint32_t>().swap(c.boundary);
+            }
+          }
+        }
+  }
+
+ private:
+  struct Key {
+    int x, y, z;
+    bool operator==(const Key&) const = default;
+  };
+  struct Hash {
+    std::size_t operator()(const Key& k) const {
+      return std::size_t(k.x) * 73856093u ^ std::size_t(k.y) * 19349663u ^ std::size_t(k.z) * 83492791u;
+    }
+  };
+  static Key keyOf(const Vec3& x) {
+    return Key{int(std::floor(x.x() / kCell)), int(std::floor(x.y() / kCell)), int(std::floor(x.z() / kCell))};
+  }
+  Cell& cell(const Key& k) {
+    const auto [it, fresh] = index_.try_emplace(k, std::uint32_t(cells_.size()));
+    if (fresh) cells_.emplace_back();
+    return cells_[it->second];
+  }
+  std::unordered_map<Key, std::uint32_t, Hash> index_;
+  std::vector<Cell> cells_;
+  std::vector<Vec3> origins;  // of the polytopes entered, by index
 };
 
 // A k-d tree over polytope origins (nanoflann's dynamic index: points are only ever added).
@@ -71,7 +157,7 @@ class EnvironmentLibrary::OriginIndex {
 };
 
 EnvironmentLibrary::EnvironmentLibrary(std::uint32_t owner, std::optional<Box3> region, FrontierRule rule)
-    : owner_(owner), rule_(std::move(rule)), origins_(std::make_unique<OriginIndex>()) {
+    : owner_(owner), rule_(std::move(rule)), origins_(std::make_unique<OriginIndex>()), cells_(std::make_unique<CellCache>()) {
   rule_.region = std::move(region);
 }
 EnvironmentLibrary::~EnvironmentLibrary() = default;
@@ -106,6 +192,9 @@ const EnvironmentLibrary::Entry& EnvironmentLibrary::built(std::size_t i) const 
     }
     e.table = std::make_unique<MeshTable>(*p);
     e.polytope = std::move(p);
+    cells_->add(std::uint32_t(i), *e.polytope, *e.table);
+    e.cached = true;
+    --uncached_;
   }
   return e;
 }
@@ -134,11 +223,23 @@ std::vector<FrontierFacet> EnvironmentLibrary::frontiers() const {
 }
 
 bool EnvironmentLibrary::contains(const Vec3& x, std::optional<std::pair<std::uint32_t, std::uint32_t>> except) const {
-  const std::uint64_t skip = except ? key(except->first, except->second) : ~std::uint64_t(0);
-  return anyNear(x, 1e-6, [&](std::size_t i) {
-    const Entry& e = *entries_[i];
-    return key(e.record.robot, e.record.sequence) != skip && built(i).table->contains(x);
-  });
+  if (except) {
+    // Rare (recomputing a file's frontiers): straight through the k-d tree and the MeshTables.
+    const std::uint64_t skip = key(except->first, except->second);
+    return anyNear(x, 1e-6, [&](std::size_t i) {
+      const Entry& e = *entries_[i];
+      return key(e.record.robot, e.record.sequence) != skip && built(i).table->contains(x);
+    });
+  }
+  // Polytopes read from a file and not rebuilt yet: those within reach are rebuilt (and cached) now.
+  if (uncached_ > 0 && anyNear(x, 1e-6, [&](std::size_t i) { return !entries_[i]->cached && built(i).table->contains(x); }))
+    return true;
+  const CellCache::Cell* c = cells_->find(x);
+  if (!c) return false;
+  if (c->inside >= 0) return true;
+  for (const auto b : c->boundary)
+    if (entries_[b]->table->contains(x)) return true;
+  return false;
 }
 
 bool EnvironmentLibrary::containsByBruteForce(const Vec3& x,
@@ -222,6 +323,8 @@ AddResult EnvironmentLibrary::add(freespace::StarConvexPolytope polytope, const 
   const std::size_t idx = entries_.size();
   origins_->add(e->origin);
   max_radius_ = std::max(max_radius_, e->max_radius);
+  cells_->add(std::uint32_t(idx), *e->polytope, *e->table);
+  e->cached = true;
   entries_.push_back(std::move(e));
   index_.emplace(key(robot, sequence), idx);
   auto it = std::lower_bound(versions_.begin(), versions_.end(), robot,
@@ -248,6 +351,7 @@ EnvironmentLibrary EnvironmentLibrary::fromFile(formats::LibraryFile file, const
     lib.index_.emplace(key(e->record.robot, e->record.sequence), idx);
     lib.origins_->add(e->origin);
     lib.max_radius_ = std::max(lib.max_radius_, e->max_radius);
+    ++lib.uncached_;
     lib.entries_.push_back(std::move(e));
   }
   if (file.has_frontiers) {

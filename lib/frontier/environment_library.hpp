@@ -6,9 +6,12 @@
 // set is: every facet the frontier rule keeps, of every polytope, whose centre lies inside no other
 // polytope of the library. That set does not depend on the order polytopes arrive in.
 //
-// Point queries go through a k-d tree over polytope origins (each polytope answers only within its
-// own maximum radius) and each polytope's MeshTable. Polytopes read from a file are rebuilt (hull,
-// MeshTable) only when a query first needs them.
+// Point queries go through each polytope's MeshTable: the polytopes tried are those whose surface
+// passes through the query's cell of a 1 m grid (a cell inside a polytope, away from its surface,
+// answers at once), or, for polytopes not yet in the grid, those found by a k-d tree over polytope
+// origins within their own maximum radius. Polytopes read from a file are rebuilt (hull, MeshTable,
+// grid) only when a query first needs them; deletion finds the polytopes whose frontiers a new
+// polytope can reach by the same k-d tree.
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -82,6 +85,7 @@ class EnvironmentLibrary {
  private:
   struct Entry;
   class OriginIndex;
+  class CellCache;
   static std::uint64_t key(std::uint32_t robot, std::uint32_t sequence) { return std::uint64_t(robot) << 32 | sequence; }
   const Entry& built(std::size_t i) const;
   // Polytopes whose own radius reaches x; calls visit(i) nearest-first until it returns true.
@@ -94,7 +98,9 @@ class EnvironmentLibrary {
   std::vector<std::unique_ptr<Entry>> entries_;
   std::map<std::uint64_t, std::size_t> index_;  // (robot, sequence) -> entry
   std::unique_ptr<OriginIndex> origins_;
-  double max_radius_ = 0;  // the largest polytope radius held
+  std::unique_ptr<CellCache> cells_;
+  mutable std::size_t uncached_ = 0;  // polytopes read from a file whose mesh is not built yet
+  double max_radius_ = 0;     // the largest polytope radius held
 };
 
 }  // namespace mmm::frontier

@@ -77,7 +77,7 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : p
     valid.push_back(i);
     if (insideTetrahedron(a, b, c, Vec3::Zero())) origin_inside_ = true;
   }
-  res_ = resolution > 0 ? resolution : std::clamp(int(std::ceil(std::sqrt(double(valid.size()) / 6.0))), 1, 256);
+  res_ = resolution > 0 ? resolution : std::clamp(int(std::ceil(std::sqrt(double(valid.size()) / 12.0))), 1, 256);
   reach2_ = (p.max_radius + 1e-6) * (p.max_radius + 1e-6);
   const double h = 2.0 / res_;
   auto cellIndex = [&](double t) { return std::clamp(int(std::floor((t + 1) * 0.5 * res_)), 0, res_ - 1); };
@@ -118,7 +118,18 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : p
         // Near a face border the query might pick the neighbouring face: treat as a crossing.
         if (std::abs(poly.back()[0]) > 1 - 1e-6 || std::abs(poly.back()[1]) > 1 - 1e-6) one_face = false;
       }
-      if (one_face) rasterise(f0, poly);
+      if (one_face) {
+        // Small footprints (most facets): every cell of the bounding box, a superset, no clipping.
+        double u0 = 2, u1 = -2, v0 = 2, v1 = -2;
+        for (const Uv& q : poly) u0 = std::min(u0, q[0]), u1 = std::max(u1, q[0]), v0 = std::min(v0, q[1]), v1 = std::max(v1, q[1]);
+        const int c0 = cellIndex(u0 - kEps), c1 = cellIndex(u1 + kEps), r0 = cellIndex(v0 - kEps), r1 = cellIndex(v1 + kEps);
+        if ((c1 - c0 + 1) * (r1 - r0 + 1) <= 4) {
+          for (int r = r0; r <= r1; ++r)
+            for (int c = c0; c <= c1; ++c) pairs.push_back(std::uint64_t((f0 * res_ + r) * res_ + c) << 32);
+        } else {
+          rasterise(f0, poly);
+        }
+      }
     }
     if (!one_face) {
       // The cone crosses faces: on each face, the square cut by the cone's three planes.

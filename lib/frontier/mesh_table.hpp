@@ -38,7 +38,7 @@ class MeshTable {
   MeshTable() = default;
   // Rasterises the facets of `p`, which must outlive the table and not change (the table reads its
   // origin, vertices and facets at query time). `resolution`: cells per cube-face side; 0 picks
-  // about one cell per facet.
+  // about one cell per two facets (BENCHMARKS.md, "MeshTable resolution").
   explicit MeshTable(const freespace::StarConvexPolytope& p, int resolution = 0);
 
   // Whether `x` is inside the polytope (exactly insideByBruteForce).

@@ -104,7 +104,7 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
   j["counts"] = {{"polytopes", polys.size()}, {"rays", rays}, {"obstacle_rays", obstacle_rays},
                  {"vertices", vertices}, {"facets", facets}};
   if (c.kind == fmt::Kind::library) {
-    // null for a format 1.0 library, which kept no frontiers
+    // null for a library without a FRNT chunk (format 1.0, or written by mmm-star): not computed
     j["counts"]["frontiers"] = frontiers ? json(*frontiers) : json(nullptr);
     j["counts"]["frontier_area"] = frontiers ? json(frontier_area) : json(nullptr);
   }
@@ -174,7 +174,7 @@ std::string formatText(const json& d) {
       s << indent << "polytopes " << c["counts"]["polytopes"] << ", rays " << c["counts"]["rays"] << " (" << c["counts"]["obstacle_rays"] << " at obstacles), mesh " << c["counts"]["vertices"] << " vertices, " << c["counts"]["facets"] << " facets\n";
       if (c.contains("owner")) s << indent << "owner robot " << c["owner"] << ", region " << box(c["region"]) << ", version vector " << c["version_vector"].dump() << '\n';
       if (c["counts"].contains("frontiers")) {
-        if (c["counts"]["frontiers"].is_null()) s << indent << "frontiers not stored (format 1.0)\n";
+        if (c["counts"]["frontiers"].is_null()) s << indent << "frontiers not computed (no FRNT chunk)\n";
         else s << indent << "frontiers " << c["counts"]["frontiers"] << ", " << c["counts"]["frontier_area"].get<double>() << " m^2\n";
       }
       s << indent << "bounds " << box(c["bounds"]) << '\n';

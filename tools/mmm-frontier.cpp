@@ -1,0 +1,122 @@
+// mmm-frontier: adds polytopes to a robot's Environment Library, keeping its live frontier facets
+// (paper III-B): new frontiers inside a polytope already held die at birth, old frontiers inside the
+// new polytope are deleted.
+#include <chrono>
+#include <filesystem>
+#include <optional>
+
+#include "core/error.hpp"
+#include "core/file_io.hpp"
+#include "core/parse.hpp"
+#include "core/tool.hpp"
+#include "formats/container.hpp"
+#include "formats/records.hpp"
+#include "frontier/environment_library.hpp"
+
+namespace {
+
+std::string describeRegion(const std::optional<mmm::Box3>& r) {
+  if (!r) return "unbounded";
+  std::string s;
+  for (int a = 0; a < 3; ++a) s += (a ? "," : "") + std::to_string(r->min[a]);
+  for (int a = 0; a < 3; ++a) s += "," + std::to_string(r->max[a]);
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  mmm::Tool tool("mmm-frontier", "Add polytopes to an Environment Library and keep its live frontier facets "
+                                 "(paper III-B).");
+  std::string library, output, region_text;
+  std::optional<std::uint32_t> robot;
+  std::vector<std::string> inputs;
+  std::optional<mmm::Box3> region;
+  auto& cli = tool.cli();
+  cli.add_option("--library", library, "The library to add to; a file that does not exist yet counts as empty")
+      ->required();
+  cli.add_option("--robot", robot, "Owner robot id of a new library (default 0); an existing library must match");
+  cli.add_option("--region", region_text,
+                 "Exploration region of a new library, a box (default: unbounded); an existing library must match")
+      ->type_name("X0,Y0,Z0,X1,Y1,Z1");
+  cli.add_option("inputs", inputs, "Polytope files, streams of them (mmm-star --poses) or libraries; - for stdin");
+  cli.add_option("-o,--output", output, "Output library (may name the --library file; - for stdout)")->required();
+  return tool.run(
+      argc, argv,
+      [&] {
+        if (mmm::isStdio(library)) throw mmm::UsageError("--library must name a file (it may not exist yet)");
+        if (std::count(inputs.begin(), inputs.end(), "-") > 1) throw mmm::UsageError("stdin (-) can be read only once");
+        if (!region_text.empty()) {
+          const auto v = mmm::parseNumbers(region_text, ',', 6, 6, "--region");
+          mmm::Box3 b;
+          b.min = mmm::Vec3(v[0], v[1], v[2]);
+          b.max = mmm::Vec3(v[3], v[4], v[5]);
+          if (b.empty()) throw mmm::UsageError("--region: the maximum corner is below the minimum");
+          if (b.min.cwiseAbs().maxCoeff() > 1e7 || b.max.cwiseAbs().maxCoeff() > 1e7)
+            throw mmm::UsageError("--region: coordinates beyond 1e7 m");
+          region = b;
+        }
+      },
+      [&] {
+        auto t0 = std::chrono::steady_clock::now();
+        mmm::frontier::EnvironmentLibrary lib;
+        if (std::filesystem::exists(library)) {
+          const mmm::Bytes bytes = mmm::readInput(library);
+          const mmm::formats::Container c = mmm::formats::parseContainer(bytes, library);
+          if (c.offset + c.size != bytes.size())
+            throw mmm::DataError(library, c.size, "a library file holds one container; more bytes follow it");
+          lib = mmm::frontier::EnvironmentLibrary::fromFile(mmm::formats::readLibraryFile(c, library), library);
+          tool.addInput(library);
+          if (robot && *robot != lib.owner())
+            throw mmm::UsageError("--robot " + std::to_string(*robot) + ": " + library + " belongs to robot " +
+                                  std::to_string(lib.owner()));
+          if (region && (!lib.region() || lib.region()->min != region->min || lib.region()->max != region->max))
+            throw mmm::UsageError("--region: " + library + " has the region " + describeRegion(lib.region()) +
+                                  " (a library's region is set when it is created)");
+        } else {
+          lib = mmm::frontier::EnvironmentLibrary(robot.value_or(0), region);
+        }
+        tool.setTiming("library_load", mmm::msSince(t0));
+
+        t0 = std::chrono::steady_clock::now();
+        std::size_t added = 0, duplicates = 0, frontiers_added = 0, frontiers_deleted = 0;
+        auto addOne = [&](const mmm::formats::PolytopeRecord& rec, const std::string& name) {
+          const auto r = lib.add(rec, name);
+          if (r.duplicate) {
+            ++duplicates;
+            tool.warn(name + ": polytope (robot " + std::to_string(rec.robot) + ", sequence " + std::to_string(rec.sequence) +
+                      ") is already in the library; ignored");
+            return;
+          }
+          ++added;
+          frontiers_added += r.added;
+          frontiers_deleted += r.deleted;
+        };
+        for (const auto& in : inputs) {
+          const std::string name = mmm::isStdio(in) ? "<stdin>" : in;
+          const mmm::Bytes bytes = mmm::readInput(in);
+          tool.addInput(name);
+          for (const auto& c : mmm::formats::parseStream(bytes, name)) {
+            if (c.kind == mmm::formats::Kind::polytope) {
+              addOne(mmm::formats::readPolytopeFile(c, name).polytope, name);
+            } else if (c.kind == mmm::formats::Kind::library) {
+              for (const auto& rec : mmm::formats::readLibraryFile(c, name).polytopes) addOne(rec, name);
+            } else {
+              throw mmm::DataError(name, c.offset + 12, std::string("expected polytopes, found a ") +
+                                                            mmm::formats::kindName(c.kind));
+            }
+          }
+        }
+        tool.setTiming("update", mmm::msSince(t0));
+
+        t0 = std::chrono::steady_clock::now();
+        mmm::writeOutput(output, mmm::formats::writeLibraryFile(lib.toFile()));
+        tool.setTiming("write", mmm::msSince(t0));
+        tool.setCount("polytopes", lib.size());
+        tool.setCount("polytopes_added", added);
+        tool.setCount("duplicates", duplicates);
+        tool.setCount("frontiers", lib.frontierCount());
+        tool.setCount("frontiers_added", frontiers_added);
+        tool.setCount("frontiers_deleted", frontiers_deleted);
+      });
+}
