@@ -107,7 +107,8 @@ TEST(MeshTable, EqualsBruteForceAtEveryResolution) {
         const MeshTable t(p, res);
         for (const auto& x : points) {
           const bool want = frontier::insideByBruteForce(p, x);
-          ASSERT_EQ(t.contains(x), want) << sc.name << " res " << res << " at " << x.transpose();
+          ASSERT_EQ(t.contains(x), want) << sc.name << " res " << res << " at " << x.transpose() << " (origin "
+                                         << p.origin.transpose() << ", cell " << t.cellOf(x - p.origin) << ")";
           ++queries;
           inside += want;
         }

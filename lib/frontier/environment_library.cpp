@@ -32,10 +32,10 @@ struct EnvironmentLibrary::Entry {
 // that is not stored lies outside every polytope. Same answers as the MeshTables, exactly.
 class EnvironmentLibrary::CellCache {
  public:
-  static constexpr double kCell = 1.0;
+  static constexpr double kCell = 1.0, kCellZ = 1.0;  // metres (0.5 m in z measured no faster: BENCHMARKS.md)
   struct Cell {
     std::int32_t inside = -1;                 // a polytope containing the whole cell, or -1
-    std::vector<std::uint32_t> boundary;      // polytopes whose facets touch the cell (when inside < 0)
+    std::vector<const MeshTable*> boundary;   // tables of the polytopes whose facets touch the cell (when inside < 0), nearest origin first
   };
   const Cell* find(const Vec3& x) const {
     const auto it = index_.find(keyOf(x));
@@ -43,8 +43,6 @@ class EnvironmentLibrary::CellCache {
   }
   // Enters polytope `idx` (mesh `p`, table `t`).
   void add(std::uint32_t idx, const freespace::StarConvexPolytope& p, const MeshTable& t) {
-    if (origins.size() <= idx) origins.resize(idx + 1, Vec3::Zero());
-    origins[idx] = p.origin;
     Box3 box;
     for (const auto& f : p.facets)
       for (auto v : f) box.extend(p.vertices[v]);
@@ -69,17 +67,17 @@ class EnvironmentLibrary::CellCache {
             Cell& c = cell(k);
             if (c.inside >= 0) continue;
             // Nearest origin first: the polytope most likely to hold a point of the cell is asked first.
-            const Vec3 centre((x + 0.5) * kCell, (y + 0.5) * kCell, (z + 0.5) * kCell);
+            const Vec3 centre((x + 0.5) * kCell, (y + 0.5) * kCell, (z + 0.5) * kCellZ);
             const double d = (p.origin - centre).squaredNorm();
             auto pos = c.boundary.end();
-            while (pos != c.boundary.begin() && (origins[*(pos - 1)] - centre).squaredNorm() > d) --pos;
-            c.boundary.insert(pos, idx);
-          } else if (t.contains(Vec3((x + 0.5) * kCell, (y + 0.5) * kCell, (z + 0.5) * kCell))) {
+            while (pos != c.boundary.begin() && ((*(pos - 1))->origin() - centre).squaredNorm() > d) --pos;
+            c.boundary.insert(pos, &t);
+          } else if (t.contains(Vec3((x + 0.5) * kCell, (y + 0.5) * kCell, (z + 0.5) * kCellZ))) {
             // No facet near the cell and its centre inside: all of it is inside.
             Cell& c = cell(k);
             if (c.inside < 0) {
               c.inside = std::int32_t(idx);
-              std::vector<std::uint32_t>().swap(c.boundary);
+              std::vector<const MeshTable*>().swap(c.boundary);
             }
           }
         }
@@ -96,7 +94,7 @@ class EnvironmentLibrary::CellCache {
     }
   };
   static Key keyOf(const Vec3& x) {
-    return Key{int(std::floor(x.x() / kCell)), int(std::floor(x.y() / kCell)), int(std::floor(x.z() / kCell))};
+    return Key{int(std::floor(x.x() / kCell)), int(std::floor(x.y() / kCell)), int(std::floor(x.z() / kCellZ))};
   }
   Cell& cell(const Key& k) {
     const auto [it, fresh] = index_.try_emplace(k, std::uint32_t(cells_.size()));
@@ -105,7 +103,6 @@ class EnvironmentLibrary::CellCache {
   }
   std::unordered_map<Key, std::uint32_t, Hash> index_;
   std::vector<Cell> cells_;
-  std::vector<Vec3> origins;  // of the polytopes entered, by index
 };
 
 // A k-d tree over polytope origins (nanoflann's dynamic index: points are only ever added).
@@ -237,8 +234,8 @@ bool EnvironmentLibrary::contains(const Vec3& x, std::optional<std::pair<std::ui
   const CellCache::Cell* c = cells_->find(x);
   if (!c) return false;
   if (c->inside >= 0) return true;
-  for (const auto b : c->boundary)
-    if (entries_[b]->table->contains(x)) return true;
+  for (const MeshTable* t : c->boundary)
+    if (t->contains(x)) return true;
   return false;
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 namespace mmm::frontier {
 
@@ -66,16 +67,28 @@ std::uint32_t MeshTable::cellOf(const Vec3& d) const {
   return std::uint32_t((f * res_ + row) * res_ + col);
 }
 
-MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : p_(&p) {
+MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : origin_(p.origin), p_(&p) {
   const Vec3& o = p.origin;
   std::vector<std::uint32_t> valid;
   valid.reserve(p.facets.size());
+  // Per facet: the distance from the origin to its plane (everything in its cone nearer than that is
+  // inside) and to its farthest vertex (nothing in its cone is farther).
+  std::vector<double> plane_distance(p.facets.size(), 0.0), farthest(p.facets.size(), 0.0);
+  std::vector<Vec3> unit_normal(p.facets.size(), Vec3::Zero());
+  covers_all_ = true;
   for (std::uint32_t i = 0; i < p.facets.size(); ++i) {
     const auto& f = p.facets[i];
     const Vec3 a = p.vertices[f[0]] - o, b = p.vertices[f[1]] - o, c = p.vertices[f[2]] - o;
-    if (!hasVolume(a, b, c)) continue;
+    if (!hasVolume(a, b, c)) {
+      covers_all_ = false;  // a facet at the origin, or a degenerate one: some directions meet no cone
+      continue;
+    }
     valid.push_back(i);
-    if (insideTetrahedron(a, b, c, Vec3::Zero())) origin_inside_ = true;
+    if (!origin_inside_ && insideTetrahedron(a, b, c, Vec3::Zero())) origin_inside_ = true;
+    const Vec3 n = (b - a).cross(c - a);
+    unit_normal[i] = n.normalized();
+    plane_distance[i] = a.dot(unit_normal[i]);
+    farthest[i] = std::sqrt(std::max({a.squaredNorm(), b.squaredNorm(), c.squaredNorm()}));
   }
   res_ = resolution > 0 ? resolution : std::clamp(int(std::ceil(std::sqrt(double(valid.size()) / 12.0))), 1, 256);
   reach2_ = (p.max_radius + 1e-6) * (p.max_radius + 1e-6);
@@ -157,16 +170,70 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : p
   facet_.resize(pairs.size());
   std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
   for (const auto e : pairs) facet_[fill[e >> 32]++] = std::uint32_t(e);
+
+  // Per cell, squared radii that decide most queries without a tetrahedron. A cell's directions lie
+  // in a spherical cap (centre k, angular radius rho); for a facet with unit normal n at plane
+  // distance h, every direction u of the cap has u.n between cos(theta + rho) and cos(theta - rho),
+  // theta the angle from k to n. So along u the facet's plane is at least h / max(u.n) away
+  // (nothing nearer in its cone is outside: everything nearer is inside, when the cones cover every
+  // direction) and at most h / min(u.n) (nothing farther is inside). max(u.n) is taken as at least
+  // 0.01 (a smaller, safer radius) so that "nearer" is nearer by a margin; 1 micrometre of slack,
+  // then rounded outward to float.
+  radii_.assign(cells, Radii{0.f, 0.f});
+  for (int f = 0; f < 6; ++f) {
+    const Face F = faceInfo(f);
+    auto dir = [&](double u, double v) {
+      Vec3 q;
+      q[F.m] = F.s;
+      q[F.a1] = u;
+      q[F.a2] = v;
+      return q.normalized();
+    };
+    for (int r = 0; r < res_; ++r)
+      for (int col = 0; col < res_; ++col) {
+        const std::size_t c = std::size_t((f * res_ + r) * res_ + col);
+        if (start_[c] == start_[c + 1]) continue;  // no facet: nothing inside
+        const double u0 = -1 + col * h, v0 = -1 + r * h;
+        const Vec3 k = dir(u0 + h / 2, v0 + h / 2);
+        double cos_rho = 1;
+        for (const Vec3& q : {dir(u0, v0), dir(u0 + h, v0), dir(u0, v0 + h), dir(u0 + h, v0 + h)}) cos_rho = std::min(cos_rho, k.dot(q));
+        const double sin_rho = std::sqrt(std::max(0.0, 1 - cos_rho * cos_rho));
+        double near = std::numeric_limits<double>::infinity(), far = 0;
+        for (std::uint32_t e = start_[c]; e < start_[c + 1]; ++e) {
+          const std::uint32_t i = facet_[e];
+          const double ct = std::clamp(k.dot(unit_normal[i]), -1.0, 1.0), st = std::sqrt(std::max(0.0, 1 - ct * ct));
+          // cos(theta - rho) and cos(theta + rho), clamped where theta - rho < 0 or theta + rho > pi.
+          const double max_dot = ct >= cos_rho ? 1.0 : ct * cos_rho + st * sin_rho;
+          const double min_dot = ct <= -cos_rho ? -1.0 : ct * cos_rho - st * sin_rho;
+          // (A plane the cell's directions never meet, max_dot <= 0, bounds nothing; one that passes
+          // within a micrometre of the origin bounds everything.)
+          if (plane_distance[i] < 1e-6) near = 0;
+          else if (max_dot > 0) near = std::min(near, plane_distance[i] / std::max(max_dot, 0.01));
+          far = std::max(far, min_dot > 0.01 ? std::min(farthest[i], plane_distance[i] / min_dot) : farthest[i]);
+        }
+        near = std::max(0.0, near - 1e-6);
+        far += 1e-6;
+        if (!std::isfinite(near)) near = far;  // no facet bounds it: the far radius still does
+        float n2 = float(near * near), f2 = float(far * far);
+        if (double(n2) > near * near) n2 = std::nextafter(n2, 0.f);
+        if (double(f2) < far * far) f2 = std::nextafter(f2, std::numeric_limits<float>::infinity());
+        radii_[c] = Radii{covers_all_ ? std::min(n2, f2) : 0.f, f2};
+      }
+  }
+  radii_data_ = radii_.data();
 }
 
 bool MeshTable::contains(const Vec3& x) const {
-  const freespace::StarConvexPolytope& p = *p_;
-  const Vec3& o = p.origin;
-  const Vec3 d = x - o;
+  const Vec3 d = x - origin_;
   const double r2 = d.squaredNorm();
   if (r2 > reach2_) return false;
   if (r2 == 0) return origin_inside_;
   const std::uint32_t c = cellOf(d);
+  const Radii r = radii_data_[c];
+  if (r2 > double(r.far2)) return false;
+  if (r2 < double(r.near2)) return true;
+  const freespace::StarConvexPolytope& p = *p_;
+  const Vec3& o = origin_;
   for (std::uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
     const auto& f = p.facets[facet_[k]];
     if (insideTetrahedron(p.vertices[f[0]] - o, p.vertices[f[1]] - o, p.vertices[f[2]] - o, d)) return true;

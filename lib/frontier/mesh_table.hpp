@@ -45,19 +45,30 @@ class MeshTable {
   bool contains(const Vec3& x) const;
 
   int resolution() const { return res_; }
+  const Vec3& origin() const { return origin_; }
   std::size_t cellCount() const { return start_.empty() ? 0 : start_.size() - 1; }
   std::size_t entryCount() const { return facet_.size(); }
-  std::size_t memoryBytes() const { return (start_.capacity() + facet_.capacity()) * sizeof(std::uint32_t); }
+  std::size_t memoryBytes() const {
+    return (start_.capacity() + facet_.capacity()) * sizeof(std::uint32_t) + radii_.capacity() * sizeof(Radii);
+  }
   // Cell of direction d (not zero): face * res^2 + row * res + column.
   std::uint32_t cellOf(const Vec3& d) const;
 
  private:
+  struct Radii {
+    float near2, far2;  // squared radii below which (inside) / above which (outside) a cell's answer is certain
+  };
+  // The fields a query reads first, together.
+  Vec3 origin_ = Vec3::Zero();
+  const Radii* radii_data_ = nullptr;
   const freespace::StarConvexPolytope* p_ = nullptr;
   int res_ = 0;
   double reach2_ = 0;          // (max radius + 1 micrometre)^2: nothing farther is inside
   bool origin_inside_ = false; // the answer for x == origin (no direction to look up)
+  bool covers_all_ = false;    // every facet has volume: the cones cover all directions
   std::vector<std::uint32_t> start_;  // CSR: cell c's facets are facet_[start_[c] .. start_[c+1])
   std::vector<std::uint32_t> facet_;
+  std::vector<Radii> radii_;  // per cell
 };
 
 }  // namespace mmm::frontier
