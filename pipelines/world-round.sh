@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # A round on a generated world with the binaries alone: make a seeded world, sample star-convex
-# free-space polytopes along a short path, describe them, and export them as meshes to open in
-# MeshLab, CloudCompare or Blender (frontier facets orange, surfaces grey, obstacle vertices red).
+# free-space polytopes along a short path, describe them, add them to the robot's Environment
+# Library (its live frontiers), and export both as meshes to open in MeshLab, CloudCompare or
+# Blender (frontier facets orange, surfaces grey, obstacle vertices red).
 # Usage: pipelines/world-round.sh OUT_DIR [SEED]
 # Tools are taken from $MMM_BIN (default: build/release/tools), else from PATH.
 set -euo pipefail
@@ -22,4 +23,13 @@ mmm-star --map "$out/world.bt" --poses "$out/poses.txt" --robot 1 -o "$out/polyt
 mmm-info "$out/polytopes.mmm" | head -4
 mmm-export "$out/polytopes.mmm" -o "$out/polytopes.ply"
 mmm-export "$out/polytopes.mmm" -o "$out/polytopes.obj"
-echo "wrote $out/polytopes.ply (and .obj) beside $out/world.ply: open them together in MeshLab or CloudCompare" >&2
+
+# The robot's Environment Library: a new one (bounded by the building), the polytopes added, the
+# frontiers they cover deleted. One call per polytope or all at once give the same bytes.
+rm -f "$out/library.mmm"
+mmm-frontier --library "$out/library.mmm" --robot 1 --region 0,0,0,50,50,3 "$out/polytopes.mmm" \
+  -o "$out/library.mmm" --json "$out/frontier.json"
+mmm-info "$out/library.mmm" | grep -E "polytopes|frontiers"
+mmm-export "$out/library.mmm" -o "$out/library.ply"
+echo "wrote $out/polytopes.ply (and .obj) and $out/library.ply (live frontiers orange) beside $out/world.ply:" \
+  "open them together in MeshLab or CloudCompare" >&2
