@@ -103,14 +103,16 @@ TEST(MeshTable, EqualsBruteForceAtEveryResolution) {
   for (const auto& sc : test::scenes())
     for (const auto& p : scenePolytopes(sc, 2)) {
       const auto points = probePoints(p, rng, 3000);
+      std::vector<char> want;  // brute force once per point (the slow side, under ASan above all)
+      for (const auto& x : points) want.push_back(frontier::insideByBruteForce(p, x));
       for (int res : {0, 1, 3, 64}) {
         const MeshTable t(p, res);
-        for (const auto& x : points) {
-          const bool want = frontier::insideByBruteForce(p, x);
-          ASSERT_EQ(t.contains(x), want) << sc.name << " res " << res << " at " << x.transpose() << " (origin "
-                                         << p.origin.transpose() << ", cell " << t.cellOf(x - p.origin) << ")";
+        for (std::size_t i = 0; i < points.size(); ++i) {
+          const Vec3& x = points[i];
+          ASSERT_EQ(t.contains(x), bool(want[i])) << sc.name << " res " << res << " at " << x.transpose() << " (origin "
+                                                  << p.origin.transpose() << ", cell " << t.cellOf(x - p.origin) << ")";
           ++queries;
-          inside += want;
+          inside += want[i];
         }
       }
     }

@@ -300,7 +300,8 @@ TEST(MmmExport, ALibraryAsPlyWithItsLiveFrontiersReadBackTwice) {
             0);
   EXPECT_TRUE(info(d / "star.mmm")["counts"]["frontiers"].is_null());
   ASSERT_EQ(run(toolPath("mmm-export") + " " + (d / "star.mmm") + " -o " + (d / "star.ply")).code, 0);
-  const auto& fr2 = readPly(d / "star.ply").face_props.at("scalar_frontier");
+  const auto star_ply = readPly(d / "star.ply");
+  const auto& fr2 = star_ply.face_props.at("scalar_frontier");
   EXPECT_EQ(std::size_t(std::count(fr2.begin(), fr2.end(), 1.f)), j["counts"]["frontiers"].get<std::size_t>());
 }
 

@@ -134,7 +134,9 @@ TEST(MmmExport, PlyObjGlbReadBackByAssimpWithMmmInfosCounts) {
     ASSERT_EQ(r.code, 0) << ext << ": " << r.err;
     const auto [v, f] = assimpCounts(out);
     EXPECT_EQ(f, facets) << ext;
-    if (std::string(ext) == "ply") EXPECT_EQ(v, vertices);  // OBJ and glTF split vertices per material
+    if (std::string(ext) == "ply") {
+      EXPECT_EQ(v, vertices);  // OBJ and glTF split vertices per material
+    }
   }
   EXPECT_TRUE(test::fs::exists(d / "p.mtl"));
   // The PLY's header names the properties scripts rely on (DESIGN.md section 3).

@@ -83,7 +83,10 @@ void writeOutput(const std::string& path, ByteSpan data, bool binary) {
   namespace fs = std::filesystem;
   const fs::path target(path);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::string tmpl = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
+  std::string name = ".";  // (built by appends: GCC 12 warns, wrongly, on "." + std::string)
+  name += target.filename().string();
+  name += ".tmp.XXXXXX";
+  std::string tmpl = (dir / name).string();
   int fd = ::mkstemp(tmpl.data());
   if (fd < 0) throw Error(ExitCode::cant_create, path + ": cannot create: " + sysError());
   try {

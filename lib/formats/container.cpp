@@ -100,6 +100,7 @@ std::vector<Container> parseStream(ByteSpan data, const std::string& file) {
 }
 
 ContainerWriter::ContainerWriter(Kind kind, std::uint16_t minor) {
+  out_.reserve(256);  // also spares GCC 12 a false -Wstringop-overflow on inserting into an empty vector
   ByteWriter w(out_);
   w.bytes(kMagic);
   w.put<std::uint16_t>(kMajor);
