@@ -186,6 +186,7 @@ PolytopeRecord decodePolytope(const Chunk& chunk, const std::string& file) {
 
 Bytes encodeLibraryHeader(const LibraryHeader& h) {
   Bytes out;
+  out.reserve(56);  // (reserving first also spares GCC 12 a false -Wstringop-overflow)
   ByteWriter w(out);
   w.put(h.owner);
   w.put<std::uint8_t>(h.bounded ? 1 : 0);
@@ -221,6 +222,7 @@ LibraryHeader decodeLibraryHeader(const Chunk& chunk, const std::string& file) {
 
 Bytes encodeVersionVector(const VersionVector& v) {
   Bytes out;
+  out.reserve(4 + 8 * v.size());
   ByteWriter w(out);
   w.put<std::uint32_t>(static_cast<std::uint32_t>(v.size()));
   for (const auto& e : v) {

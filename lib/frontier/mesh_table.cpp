@@ -150,6 +150,8 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
       for (Vec3& q : n) q.normalize();
       for (int f = 0; f < 6; ++f) {
         const Face F = faceInfo(f);
+        // A face's pyramid needs s * x_m > 0; the cone has such a direction only if a vertex has.
+        if (!(F.s * v[0][F.m] > 0 || F.s * v[1][F.m] > 0 || F.s * v[2][F.m] > 0)) continue;
         poly = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
         for (const Vec3& q : n) {
           clip(poly, q[F.m] * F.s + kEps, q[F.a1], q[F.a2], tmp);
