@@ -75,7 +75,7 @@ ExportMesh polytopesMesh(const std::vector<formats::PolytopeRecord>& records, co
 
 ExportMesh libraryMesh(const frontier::EnvironmentLibrary& lib) {
   ExportMesh all;
-  std::vector<float> robot, polytope, frontier;
+  std::vector<float> robot, polytope;
   const auto live = lib.frontiers();  // canonical order, as the polytopes below
   std::size_t next = 0, index = 0;
   for (const std::size_t i : lib.canonicalOrder()) {

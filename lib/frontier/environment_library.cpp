@@ -15,14 +15,13 @@ namespace mmm::frontier {
 
 struct EnvironmentLibrary::Entry {
   formats::PolytopeRecord record;
-  Vec3 origin = Vec3::Zero();
   double max_radius = 0;  // as buildPolytope computes it, from the record alone
   std::string source;     // where it came from, for errors found when it is rebuilt
-  std::unique_ptr<freespace::StarConvexPolytope> polytope;  // null until first needed
+  // Null until first needed; once built, it is also in the CellCache.
+  std::unique_ptr<freespace::StarConvexPolytope> polytope;
   std::unique_ptr<MeshTable> table;                         // reads *polytope
   std::vector<FrontierFacet> frontiers;                     // live, ascending facet index
   bool from_file = false;  // its frontier records came from a file: check them when rebuilt
-  bool cached = false;     // entered in the CellCache (it is once its mesh is built)
 };
 
 // A cache over MeshTable for point queries: a grid of 1 m cells, each either certainly inside some
@@ -190,7 +189,6 @@ const EnvironmentLibrary::Entry& EnvironmentLibrary::built(std::size_t i) const 
     e.table = std::make_unique<MeshTable>(*p);
     e.polytope = std::move(p);
     cells_->add(std::uint32_t(i), *e.polytope, *e.table);
-    e.cached = true;
     --uncached_;
   }
   return e;
@@ -229,7 +227,7 @@ bool EnvironmentLibrary::contains(const Vec3& x, std::optional<std::pair<std::ui
     });
   }
   // Polytopes read from a file and not rebuilt yet: those within reach are rebuilt (and cached) now.
-  if (uncached_ > 0 && anyNear(x, 1e-6, [&](std::size_t i) { return !entries_[i]->cached && built(i).table->contains(x); }))
+  if (uncached_ > 0 && anyNear(x, 1e-6, [&](std::size_t i) { return !entries_[i]->polytope && built(i).table->contains(x); }))
     return true;
   const CellCache::Cell* c = cells_->find(x);
   if (!c) return false;
@@ -290,7 +288,6 @@ AddResult EnvironmentLibrary::add(freespace::StarConvexPolytope polytope, const 
   }
   auto e = std::make_unique<Entry>();
   e->record = polytope.record;
-  e->origin = polytope.origin;
   e->max_radius = polytope.max_radius;
   e->source = source;
   e->polytope = std::make_unique<freespace::StarConvexPolytope>(std::move(polytope));
@@ -318,10 +315,9 @@ AddResult EnvironmentLibrary::add(freespace::StarConvexPolytope polytope, const 
   });
 
   const std::size_t idx = entries_.size();
-  origins_->add(e->origin);
+  origins_->add(e->record.origin);
   max_radius_ = std::max(max_radius_, e->max_radius);
   cells_->add(std::uint32_t(idx), *e->polytope, *e->table);
-  e->cached = true;
   entries_.push_back(std::move(e));
   index_.emplace(key(robot, sequence), idx);
   auto it = std::lower_bound(versions_.begin(), versions_.end(), robot,
@@ -335,30 +331,23 @@ EnvironmentLibrary EnvironmentLibrary::fromFile(formats::LibraryFile file, const
   EnvironmentLibrary lib(file.header.owner, file.header.bounded ? std::optional<Box3>(file.header.region) : std::nullopt,
                          std::move(rule));
   lib.versions_ = std::move(file.versions);
-  std::size_t next_frontier = 0;
   std::sort(file.frontiers.begin(), file.frontiers.end());
   for (auto& rec : file.polytopes) {
     auto e = std::make_unique<Entry>();
-    e->origin = rec.origin;
     for (std::size_t i = 0; i < rec.range.size(); ++i) e->max_radius = std::max(e->max_radius, double(rec.range[i]) * rec.quantum);
     e->source = name;
     e->from_file = file.has_frontiers;
     e->record = std::move(rec);
     const std::size_t idx = lib.entries_.size();
     lib.index_.emplace(key(e->record.robot, e->record.sequence), idx);
-    lib.origins_->add(e->origin);
+    lib.origins_->add(e->record.origin);
     lib.max_radius_ = std::max(lib.max_radius_, e->max_radius);
     ++lib.uncached_;
     lib.entries_.push_back(std::move(e));
   }
   if (file.has_frontiers) {
-    // Frontier records are sorted; hand each run to its polytope.
-    while (next_frontier < file.frontiers.size()) {
-      const auto& f = file.frontiers[next_frontier];
-      auto& fs = lib.entries_[lib.index_.at(key(f.robot, f.sequence))]->frontiers;
-      fs.push_back(f);
-      ++next_frontier;
-    }
+    // Sorted (a file read is already), so each polytope's frontiers arrive in facet order.
+    for (const auto& f : file.frontiers) lib.entries_[lib.index_.at(key(f.robot, f.sequence))]->frontiers.push_back(f);
   } else {
     // Format 1.0 kept no frontiers: the live set by its definition.
     std::vector<std::vector<FrontierFacet>> live(lib.entries_.size());
