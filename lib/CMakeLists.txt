@@ -33,6 +33,12 @@ add_library(mmm_frontier STATIC frontier/frontier_rule.cpp frontier/mesh_table.c
 add_library(mmm::frontier ALIAS mmm_frontier)
 target_link_libraries(mmm_frontier PUBLIC mmm_freespace PRIVATE nanoflann::nanoflann)
 
+# Super Frontier Information (paper III-C, III-D): clustering (Spectra, CHOLMOD, nanoflann, all
+# PRIVATE to frontier_clustering.cpp's layer) and viewpoints.
+add_library(mmm_sfi STATIC sfi/frontier_clustering.cpp sfi/viewpoints.cpp sfi/super_frontier_information.cpp)
+add_library(mmm::sfi ALIAS mmm_sfi)
+target_link_libraries(mmm_sfi PUBLIC mmm_frontier PRIVATE Spectra::Spectra SuiteSparse::CHOLMOD nanoflann::nanoflann)
+
 # Exports for viewers: our PLY writer, assimp for OBJ and glTF (PRIVATE: only this layer sees it).
 add_library(mmm_export STATIC export/mesh_export.cpp export/assimp_export.cpp)
 add_library(mmm::export ALIAS mmm_export)

@@ -29,3 +29,6 @@ add_dependencies(test_star_tools mmm-info mmm-world mmm-star mmm-export)
 mmm_test(test_frontier unit mmm_frontier mmm_world CGAL::CGAL)
 mmm_test(test_frontier_tools tool mmm_core nlohmann_json::nlohmann_json assimp::assimp)
 add_dependencies(test_frontier_tools mmm-info mmm-world mmm-star mmm-frontier mmm-export)
+# Super Frontier Information: clustering against known answers and a dense eigensolve, viewpoints
+# against the ground-truth map.
+mmm_test(test_sfi unit mmm_sfi mmm_world)

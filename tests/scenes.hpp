@@ -6,6 +6,8 @@
 #include <tuple>
 #include <vector>
 
+#include "freespace/cast_polytope.hpp"
+#include "freespace/star_convex_polytope.hpp"
 #include "map/map_io.hpp"
 #include "map/voxel_grid.hpp"
 #include "support.hpp"
@@ -76,6 +78,40 @@ inline const std::vector<Scene>& scenes() {
     return s;
   }();
   return all;
+}
+
+// The sensing the library tests use: 8 m range, 48 x 5 rays a ring.
+inline freespace::StarOptions testOptions() {
+  freespace::StarOptions o;
+  o.range = 8;
+  o.rays_h = 48;
+  o.rays_v = 5;
+  return o;
+}
+
+// A trajectory: start at a free pose, then each next pose a random point of the current
+// polytope 1.5 to 4 m away at about the same height, clear of obstacles.
+inline std::vector<formats::PolytopeRecord> trajectory(const Scene& sc, std::uint64_t seed, int steps, std::uint32_t robot) {
+  std::mt19937_64 rng(seed);
+  const auto starts = randomPoses(sc.grid, seed * 7919 + 1, 1, sc.poses.front().z(), sc.poses.front().z());
+  Vec3 pose = starts.empty() ? sc.poses.front() : starts.front();
+  std::vector<formats::PolytopeRecord> out;
+  for (int k = 0; k < steps; ++k) {
+    freespace::StarConvexPolytope p;
+    out.push_back(freespace::castPolytope(sc.grid, sc.name, pose, 0.1 * k, testOptions(), {robot, std::uint32_t(k), double(k)},
+                                          nullptr, &p));
+    bool moved = false;
+    for (const auto& x : p.sampleInside(rng, 400)) {
+      const double d = (x - pose).norm();
+      if (d > 1.5 && d < 4 && std::abs(x.z() - pose.z()) < 0.3 && clearAround(sc.grid, x, 0.3)) {
+        pose = x;
+        moved = true;
+        break;
+      }
+    }
+    if (!moved) break;
+  }
+  return out;
 }
 
 }  // namespace mmm::test

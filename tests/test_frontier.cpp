@@ -29,13 +29,8 @@ using frontier::MeshTable;
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Mesh = CGAL::Surface_mesh<K::Point_3>;
 
-freespace::StarOptions testOptions() {
-  freespace::StarOptions o;
-  o.range = 8;
-  o.rays_h = 48;
-  o.rays_v = 5;
-  return o;
-}
+using test::testOptions;
+using test::trajectory;
 
 // CGAL's view of a polytope: its surface mesh and an inside test over it.
 struct CgalPolytope {
@@ -149,31 +144,6 @@ TEST(MeshTable, CellsListFewFacets) {
 }
 
 // --- The library over random trajectories ---------------------------------------------------
-
-// A trajectory: start at a free pose, then each next pose a random point of the current
-// polytope 1.5 to 4 m away at about the same height, clear of obstacles.
-std::vector<formats::PolytopeRecord> trajectory(const test::Scene& sc, std::uint64_t seed, int steps, std::uint32_t robot) {
-  std::mt19937_64 rng(seed);
-  const auto starts = test::randomPoses(sc.grid, seed * 7919 + 1, 1, sc.poses.front().z(), sc.poses.front().z());
-  Vec3 pose = starts.empty() ? sc.poses.front() : starts.front();
-  std::vector<formats::PolytopeRecord> out;
-  for (int k = 0; k < steps; ++k) {
-    StarConvexPolytope p;
-    out.push_back(freespace::castPolytope(sc.grid, sc.name, pose, 0.1 * k, testOptions(), {robot, std::uint32_t(k), double(k)},
-                                          nullptr, &p));
-    bool moved = false;
-    for (const auto& x : p.sampleInside(rng, 400)) {
-      const double d = (x - pose).norm();
-      if (d > 1.5 && d < 4 && std::abs(x.z() - pose.z()) < 0.3 && test::clearAround(sc.grid, x, 0.3)) {
-        pose = x;
-        moved = true;
-        break;
-      }
-    }
-    if (!moved) break;
-  }
-  return out;
-}
 
 using Key = std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>;
 

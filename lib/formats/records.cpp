@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/error.hpp"
+#include "core/file_io.hpp"
 
 namespace mmm::formats {
 namespace {
@@ -292,6 +293,231 @@ std::vector<FrontierRecord> decodeFrontiers(const Chunk& chunk, const std::strin
   return v;
 }
 
+namespace {
+
+void putVec(ByteWriter& w, const Vec3& v) {
+  for (int a = 0; a < 3; ++a) w.put<double>(v[a]);
+}
+void putDir(ByteWriter& w, const std::array<float, 3>& d) {
+  for (int a = 0; a < 3; ++a) w.put<float>(d[a]);
+}
+Vec3 getPosition(ByteReader& r, const char* what) {
+  Vec3 v;
+  for (int a = 0; a < 3; ++a) v[a] = checkedRange<double>(r, what, -2e7, 2e7);
+  return v;
+}
+std::array<float, 3> getUnit(ByteReader& r, const char* what) {
+  const std::uint64_t at = r.offset();
+  std::array<float, 3> d;
+  for (int a = 0; a < 3; ++a) d[a] = checkedRange<float>(r, what, -1.001f, 1.001f);
+  const double len = std::sqrt(double(d[0]) * d[0] + double(d[1]) * d[1] + double(d[2]) * d[2]);
+  if (std::abs(len - 1.0) > 1e-3) r.fail(at, std::string(what) + " is not a unit vector");
+  return d;
+}
+std::uint32_t getCount(ByteReader& r, const char* what, std::size_t record_bytes) {
+  const std::uint64_t at = r.offset();
+  const auto n = r.get<std::uint32_t>(what);
+  if (n > kMaxFrontiers) r.fail(at, std::string(what) + " = " + std::to_string(n) + " is more than the limit");
+  r.need(n, record_bytes, what);
+  return n;
+}
+
+}  // namespace
+
+Bytes encodeClusters(const SfiRecords& s) {
+  Bytes out;
+  out.reserve(36 + s.clusters.size() * kClusterRecordBytes);
+  ByteWriter w(out);
+  const ClusterParameters& p = s.cluster_parameters;
+  w.put(p.k);
+  for (float f : {p.sigma, p.w_tangential, p.w_normal, p.w_normal_diff, p.max_extent, p.max_normal_spread}) w.put(f);
+  w.put(s.next_cluster_id);
+  w.put<std::uint32_t>(static_cast<std::uint32_t>(s.clusters.size()));
+  for (const auto& c : s.clusters) {
+    w.put(c.id);
+    w.put(c.frontiers);
+    putVec(w, c.centre);
+    putDir(w, c.normal);
+    w.put(c.area);
+    w.put(c.extent);
+    w.put(c.normal_spread);
+  }
+  return out;
+}
+
+Bytes encodeClusterOf(const SfiRecords& s) {
+  Bytes out;
+  out.reserve(4 + 4 * s.cluster_of.size());
+  ByteWriter w(out);
+  w.put<std::uint32_t>(static_cast<std::uint32_t>(s.cluster_of.size()));
+  for (auto id : s.cluster_of) w.put(id);
+  return out;
+}
+
+Bytes encodeViewpoints(const SfiRecords& s) {
+  Bytes out;
+  out.reserve(36 + s.viewpoints.size() * kViewpointRecordBytes);
+  ByteWriter w(out);
+  const ViewpointParameters& p = s.viewpoint_parameters;
+  for (float f : {p.r_min, p.r_max, p.r_opt, p.w_theta, p.w_r, p.clearance, p.svp_radius}) w.put(f);
+  w.put(p.map_checked);
+  w.put<std::uint32_t>(static_cast<std::uint32_t>(s.viewpoints.size()));
+  for (const auto& v : s.viewpoints) {
+    w.put(v.cluster);
+    w.put(v.super_viewpoint);
+    putVec(w, v.position);
+    putDir(w, v.direction);
+    w.put(v.angle_error);
+    w.put(v.distance);
+  }
+  return out;
+}
+
+Bytes encodeSuperViewpoints(const SfiRecords& s) {
+  Bytes out;
+  out.reserve(4 + s.super_viewpoints.size() * kSuperViewpointRecordBytes);
+  ByteWriter w(out);
+  w.put<std::uint32_t>(static_cast<std::uint32_t>(s.super_viewpoints.size()));
+  for (const auto& v : s.super_viewpoints) {
+    w.put(v.id);
+    w.put(v.clusters);
+    putVec(w, v.position);
+    putDir(w, v.direction);
+    w.put(v.area);
+  }
+  return out;
+}
+
+namespace {
+
+void decodeClusters(const Chunk& chunk, const std::string& file, SfiRecords& s) {
+  ByteReader r(chunk.payload, file, chunk.payload_offset);
+  ClusterParameters& p = s.cluster_parameters;
+  p.k = checkedRange<std::uint32_t>(r, "cluster k", 1, 100);
+  p.sigma = checkedRange<float>(r, "cluster sigma", 1e-6f, 1e6f);
+  p.w_tangential = checkedRange<float>(r, "cluster w_tangential", 0.f, 1e6f);
+  p.w_normal = checkedRange<float>(r, "cluster w_normal", 0.f, 1e6f);
+  p.w_normal_diff = checkedRange<float>(r, "cluster w_normal_diff", 0.f, 1e6f);
+  p.max_extent = checkedRange<float>(r, "cluster max_extent", 1e-6f, 1e6f);
+  p.max_normal_spread = checkedRange<float>(r, "cluster max_normal_spread", 1e-6f, 180.f);
+  s.next_cluster_id = r.get<std::uint32_t>("next cluster id");
+  const auto n = getCount(r, "cluster count", kClusterRecordBytes);
+  s.clusters.resize(n);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const std::uint64_t at = r.offset();
+    ClusterRecord& c = s.clusters[i];
+    c.id = r.get<std::uint32_t>("cluster id");
+    if (c.id >= s.next_cluster_id) r.fail(at, "cluster id " + std::to_string(c.id) + " is not below the next cluster id");
+    if (i > 0 && c.id <= s.clusters[i - 1].id) r.fail(at, "cluster ids are not strictly increasing");
+    c.frontiers = checkedRange<std::uint32_t>(r, "cluster frontier count", 1, kMaxFrontiers);
+    c.centre = getPosition(r, "cluster centre");
+    c.normal = getUnit(r, "cluster normal");
+    c.area = checkedRange<float>(r, "cluster area", 0.f, 1e12f);
+    c.extent = checkedRange<float>(r, "cluster extent", 0.f, 1e8f);
+    c.normal_spread = checkedRange<float>(r, "cluster normal spread", 0.f, 180.f);
+  }
+  expectEnd(r, "cluster");
+}
+
+void decodeClusterOf(const Chunk& chunk, const std::string& file, SfiRecords& s) {
+  ByteReader r(chunk.payload, file, chunk.payload_offset);
+  const auto n = getCount(r, "cluster-of count", 4);
+  s.cluster_of.resize(n);
+  for (auto& id : s.cluster_of) id = r.get<std::uint32_t>("cluster of a frontier");
+  expectEnd(r, "cluster-of");
+}
+
+void decodeViewpoints(const Chunk& chunk, const std::string& file, SfiRecords& s) {
+  ByteReader r(chunk.payload, file, chunk.payload_offset);
+  ViewpointParameters& p = s.viewpoint_parameters;
+  p.r_min = checkedRange<float>(r, "viewpoint r_min", 0.f, 1e3f);
+  p.r_max = checkedRange<float>(r, "viewpoint r_max", p.r_min, 1e3f);
+  p.r_opt = checkedRange<float>(r, "viewpoint r_opt", 0.f, 1e3f);
+  p.w_theta = checkedRange<float>(r, "viewpoint w_theta", 0.f, 1e6f);
+  p.w_r = checkedRange<float>(r, "viewpoint w_r", 0.f, 1e6f);
+  p.clearance = checkedRange<float>(r, "viewpoint clearance", 0.f, 1e3f);
+  p.svp_radius = checkedRange<float>(r, "super viewpoint radius", 0.f, 1e6f);
+  p.map_checked = checkedRange<std::uint32_t>(r, "viewpoint map flag", 0, 1);
+  const auto n = getCount(r, "viewpoint count", kViewpointRecordBytes);
+  s.viewpoints.resize(n);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const std::uint64_t at = r.offset();
+    ViewpointRecord& v = s.viewpoints[i];
+    v.cluster = r.get<std::uint32_t>("viewpoint cluster");
+    if (i > 0 && v.cluster <= s.viewpoints[i - 1].cluster) r.fail(at, "viewpoint clusters are not strictly increasing");
+    v.super_viewpoint = r.get<std::uint32_t>("viewpoint super viewpoint");
+    v.position = getPosition(r, "viewpoint position");
+    v.direction = getUnit(r, "viewpoint direction");
+    v.angle_error = checkedRange<float>(r, "viewpoint angle error", 0.f, 3.1416f);
+    v.distance = checkedRange<float>(r, "viewpoint distance", 0.f, 1e3f);
+  }
+  expectEnd(r, "viewpoint");
+}
+
+void decodeSuperViewpoints(const Chunk& chunk, const std::string& file, SfiRecords& s) {
+  ByteReader r(chunk.payload, file, chunk.payload_offset);
+  const auto n = getCount(r, "super viewpoint count", kSuperViewpointRecordBytes);
+  s.super_viewpoints.resize(n);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const std::uint64_t at = r.offset();
+    SuperViewpointRecord& v = s.super_viewpoints[i];
+    v.id = r.get<std::uint32_t>("super viewpoint id");
+    if (v.id == kNoId) r.fail(at, "super viewpoint id is the reserved value 0xFFFFFFFF");
+    if (i > 0 && v.id <= s.super_viewpoints[i - 1].id) r.fail(at, "super viewpoint ids are not strictly increasing");
+    v.clusters = checkedRange<std::uint32_t>(r, "super viewpoint cluster count", 1, kMaxFrontiers);
+    v.position = getPosition(r, "super viewpoint position");
+    v.direction = getUnit(r, "super viewpoint direction");
+    v.area = checkedRange<float>(r, "super viewpoint area", 0.f, 1e12f);
+  }
+  expectEnd(r, "super viewpoint");
+}
+
+// SPEC.md, "SFI consistency": counts and references across FRNT, CLST, FCID, VIEW and SVPT.
+void checkSfi(const LibraryFile& lib, const std::string& file, std::uint64_t cluster_at, std::uint64_t view_at) {
+  const SfiRecords& s = lib.sfi;
+  if (!s.has_clusters) return;
+  if (s.cluster_of.size() != lib.frontiers.size())
+    throw DataError(file, cluster_at, "FCID has " + std::to_string(s.cluster_of.size()) + " entries for " +
+                                          std::to_string(lib.frontiers.size()) + " frontiers");
+  auto clusterIndex = [&](std::uint32_t id) -> std::size_t {
+    const auto it = std::lower_bound(s.clusters.begin(), s.clusters.end(), id,
+                                     [](const ClusterRecord& c, std::uint32_t v) { return c.id < v; });
+    return it != s.clusters.end() && it->id == id ? std::size_t(it - s.clusters.begin()) : s.clusters.size();
+  };
+  std::vector<std::uint32_t> members(s.clusters.size(), 0);
+  for (auto id : s.cluster_of) {
+    if (id == kNoId) continue;
+    const std::size_t i = clusterIndex(id);
+    if (i == s.clusters.size())
+      throw DataError(file, cluster_at, "a frontier is assigned to cluster " + std::to_string(id) + ", which CLST does not hold");
+    ++members[i];
+  }
+  for (std::size_t i = 0; i < s.clusters.size(); ++i)
+    if (members[i] != s.clusters[i].frontiers)
+      throw DataError(file, cluster_at, "cluster " + std::to_string(s.clusters[i].id) + " declares " +
+                                            std::to_string(s.clusters[i].frontiers) + " frontiers, FCID assigns it " +
+                                            std::to_string(members[i]));
+  if (!s.has_viewpoints) return;
+  std::vector<std::uint32_t> held(s.super_viewpoints.size(), 0);
+  for (const auto& v : s.viewpoints) {
+    if (clusterIndex(v.cluster) == s.clusters.size())
+      throw DataError(file, view_at, "a viewpoint names cluster " + std::to_string(v.cluster) + ", which CLST does not hold");
+    const auto it = std::lower_bound(s.super_viewpoints.begin(), s.super_viewpoints.end(), v.super_viewpoint,
+                                     [](const SuperViewpointRecord& x, std::uint32_t id) { return x.id < id; });
+    if (it == s.super_viewpoints.end() || it->id != v.super_viewpoint)
+      throw DataError(file, view_at, "the viewpoint of cluster " + std::to_string(v.cluster) + " names super viewpoint " +
+                                         std::to_string(v.super_viewpoint) + ", which SVPT does not hold");
+    ++held[std::size_t(it - s.super_viewpoints.begin())];
+  }
+  for (std::size_t i = 0; i < held.size(); ++i)
+    if (held[i] != s.super_viewpoints[i].clusters)
+      throw DataError(file, view_at, "super viewpoint " + std::to_string(s.super_viewpoints[i].id) + " declares " +
+                                         std::to_string(s.super_viewpoints[i].clusters) + " clusters, VIEW gives it " +
+                                         std::to_string(held[i]));
+}
+
+}  // namespace
+
 PolytopeFile readPolytopeFile(const Container& c, const std::string& file) {
   if (c.kind != Kind::polytope)
     throw DataError(file, c.offset + 12, std::string("expected a polytope file, found a ") + kindName(c.kind));
@@ -315,7 +541,8 @@ LibraryFile readLibraryFile(const Container& c, const std::string& file) {
     throw DataError(file, c.offset + 12, std::string("expected a library file, found a ") + kindName(c.kind));
   LibraryFile out;
   bool header = false, versions = false;
-  std::uint64_t frontier_at = 0;
+  std::uint64_t frontier_at = 0, cluster_at = 0, view_at = 0;
+  bool seen_clst = false, seen_fcid = false, seen_view = false, seen_svpt = false;
   std::vector<std::uint64_t> poly_at;
   for (const Chunk& ch : c.chunks) {
     if (ch.type == kLibraryHeaderChunk) {
@@ -336,11 +563,40 @@ LibraryFile readLibraryFile(const Container& c, const std::string& file) {
       out.frontiers = decodeFrontiers(ch, file);
       out.has_frontiers = true;
       frontier_at = ch.offset;
+    } else if (ch.type == kClusterChunk || ch.type == kClusterOfChunk) {
+      const bool clst = ch.type == kClusterChunk;
+      if (!out.has_frontiers) throw DataError(file, ch.offset, std::string(clst ? "CLST" : "FCID") + " chunk before the FRNT chunk");
+      if (clst ? seen_clst : seen_fcid) throw DataError(file, ch.offset, std::string("second ") + (clst ? "CLST" : "FCID") + " chunk");
+      if (clst) {
+        decodeClusters(ch, file, out.sfi);
+        seen_clst = true;
+        cluster_at = ch.offset;
+      } else {
+        decodeClusterOf(ch, file, out.sfi);
+        seen_fcid = true;
+      }
+    } else if (ch.type == kViewpointChunk || ch.type == kSuperViewpointChunk) {
+      const bool view = ch.type == kViewpointChunk;
+      if (!seen_clst || !seen_fcid)
+        throw DataError(file, ch.offset, std::string(view ? "VIEW" : "SVPT") + " chunk before the CLST and FCID chunks");
+      if (view ? seen_view : seen_svpt) throw DataError(file, ch.offset, std::string("second ") + (view ? "VIEW" : "SVPT") + " chunk");
+      if (view) {
+        decodeViewpoints(ch, file, out.sfi);
+        seen_view = true;
+        view_at = ch.offset;
+      } else {
+        decodeSuperViewpoints(ch, file, out.sfi);
+        seen_svpt = true;
+      }
     } else {
       out.skipped.push_back(typeName(ch.type));
     }
   }
   if (!header) throw DataError(file, c.offset + c.size, "library file has no LHDR chunk");
+  if (seen_clst != seen_fcid) throw DataError(file, c.offset + c.size, "a library holds CLST and FCID together or neither");
+  if (seen_view != seen_svpt) throw DataError(file, c.offset + c.size, "a library holds VIEW and SVPT together or neither");
+  out.sfi.has_clusters = seen_clst;
+  out.sfi.has_viewpoints = seen_view;
   // Integrity across chunks.
   std::vector<std::pair<std::uint64_t, std::size_t>> keys;  // (robot << 32 | sequence, polytope)
   keys.reserve(out.polytopes.size());
@@ -368,7 +624,17 @@ LibraryFile readLibraryFile(const Container& c, const std::string& file) {
       throw DataError(file, frontier_at, "a frontier names polytope (robot " + std::to_string(f.robot) + ", sequence " +
                                              std::to_string(f.sequence) + "), which the library does not hold");
   }
+  checkSfi(out, file, cluster_at, view_at);
   return out;
+}
+
+LibraryFile loadLibraryFile(const std::string& path) {
+  const std::string name = path == "-" ? "<stdin>" : path;
+  const Bytes bytes = readInput(path);
+  const Container c = parseContainer(bytes, name);
+  if (c.offset + c.size != bytes.size())
+    throw DataError(name, c.size, "a library file holds one container; more bytes follow it");
+  return readLibraryFile(c, name);
 }
 
 Bytes writePolytopeFile(const PolytopeRecord& p) {
@@ -383,6 +649,14 @@ Bytes writeLibraryFile(const LibraryFile& lib) {
   w.add(kVersionVectorChunk, encodeVersionVector(lib.versions));
   for (const auto& p : lib.polytopes) w.add(kPolytopeChunk, encodePolytope(p));
   if (lib.has_frontiers) w.add(kFrontierChunk, encodeFrontiers(lib.frontiers));
+  if (lib.has_frontiers && lib.sfi.has_clusters) {
+    w.add(kClusterChunk, encodeClusters(lib.sfi));
+    w.add(kClusterOfChunk, encodeClusterOf(lib.sfi));
+    if (lib.sfi.has_viewpoints) {
+      w.add(kViewpointChunk, encodeViewpoints(lib.sfi));
+      w.add(kSuperViewpointChunk, encodeSuperViewpoints(lib.sfi));
+    }
+  }
   return w.finish();
 }
 

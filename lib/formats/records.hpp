@@ -18,12 +18,18 @@ inline constexpr ChunkType kPolytopeChunk = chunkType("POLY");
 inline constexpr ChunkType kLibraryHeaderChunk = chunkType("LHDR");
 inline constexpr ChunkType kVersionVectorChunk = chunkType("VVEC");
 inline constexpr ChunkType kFrontierChunk = chunkType("FRNT");
+inline constexpr ChunkType kClusterChunk = chunkType("CLST");
+inline constexpr ChunkType kClusterOfChunk = chunkType("FCID");
+inline constexpr ChunkType kViewpointChunk = chunkType("VIEW");
+inline constexpr ChunkType kSuperViewpointChunk = chunkType("SVPT");
 
 // Limits every reader enforces (a file declaring more is refused before anything is allocated).
 inline constexpr std::uint32_t kMaxRays = 1u << 20;
 inline constexpr std::uint16_t kMaxRings = 16;
 inline constexpr std::uint32_t kMaxVersionEntries = 1u << 16;
-inline constexpr std::uint32_t kMaxFrontiers = 1u << 24;
+inline constexpr std::uint32_t kMaxFrontiers = 1u << 24;  // also bounds clusters, viewpoints, super viewpoints
+// "No cluster" / "no super viewpoint" in FCID and VIEW.
+inline constexpr std::uint32_t kNoId = 0xFFFFFFFFu;
 
 // How a polytope's rays were laid out: cylindrical sample points around the origin (SPEC.md,
 // "Sampling pattern"). Angles in degrees except yaw (radians); heights absolute, metres.
@@ -111,6 +117,74 @@ inline constexpr std::size_t kFrontierRecordBytes = 52;
 Bytes encodeFrontiers(const std::vector<FrontierRecord>& f);
 std::vector<FrontierRecord> decodeFrontiers(const Chunk& chunk, const std::string& file);
 
+// Super Frontier Information (paper III-C, III-D; format 1.2). What the clustering was run with: a
+// library clustered with other parameters is clustered again from scratch.
+struct ClusterParameters {
+  std::uint32_t k = 10;              // neighbours per facet in the similarity graph
+  float sigma = 4.47213595f;         // Gaussian kernel width (sigma^2 = 20, as in public code)
+  float w_tangential = 1.0f;         // weight of d_t = |(c_i - c_j) . n_j|
+  float w_normal = 1.0f;             // weight of d_n = |(c_i - c_j) x n_j|
+  float w_normal_diff = 10.0f;       // weight of delta_n = |n_i - n_j| / 2
+  float max_extent = 2.0f;           // largest distance from a member's centre to the cluster centre, m
+  float max_normal_spread = 45.0f;   // largest angle between a member's normal and the cluster normal, degrees
+  bool operator==(const ClusterParameters&) const = default;
+};
+// A frontier cluster FC_i: its members are the frontiers whose FCID entry is `id`.
+struct ClusterRecord {
+  std::uint32_t id = 0;
+  std::uint32_t frontiers = 0;                 // members, >= 1
+  Vec3 centre = Vec3::Zero();                  // C_i: mean of the members' centres
+  std::array<float, 3> normal{0.f, 0.f, 1.f};  // N_i: mean of the members' normals, normalised
+  float area = 0.f;                            // sum of the members' areas, m^2
+  float extent = 0.f;                          // largest |c_j - C_i|, m
+  float normal_spread = 0.f;                   // largest angle(n_j, N_i), degrees
+  bool operator==(const ClusterRecord&) const = default;
+};
+struct ViewpointParameters {
+  float r_min = 1.5f, r_max = 2.5f, r_opt = 2.0f;  // candidate distances from the cluster centre, m
+  float w_theta = 1.0f, w_r = 1.0f;                // weights of the angle error (rad) and distance error (m)
+  float clearance = 0.3f;                          // free radius around a viewpoint, m
+  float svp_radius = 3.0f;                         // super viewpoint sphere radius, m
+  std::uint32_t map_checked = 0;                   // 1: validity was decided by a map, 0: by the library alone
+  bool operator==(const ViewpointParameters&) const = default;
+};
+// The viewpoint VP_i of cluster `cluster`.
+struct ViewpointRecord {
+  std::uint32_t cluster = 0;
+  std::uint32_t super_viewpoint = 0;              // the id of the super viewpoint it belongs to
+  Vec3 position = Vec3::Zero();
+  std::array<float, 3> direction{1.f, 0.f, 0.f};  // unit, from the viewpoint toward the cluster centre
+  float angle_error = 0.f;                        // d_theta, radians
+  float distance = 0.f;                           // |VP_i - C_i|, m
+  bool operator==(const ViewpointRecord&) const = default;
+};
+// A super viewpoint SVP: the viewpoints within the sphere of radius svp_radius around its position.
+struct SuperViewpointRecord {
+  std::uint32_t id = 0;
+  std::uint32_t clusters = 0;                     // member viewpoints (clusters), >= 1
+  Vec3 position = Vec3::Zero();                   // the position of its seed viewpoint
+  std::array<float, 3> direction{1.f, 0.f, 0.f};  // the seed viewpoint's direction
+  float area = 0.f;                               // frontier area of its clusters, m^2
+  bool operator==(const SuperViewpointRecord&) const = default;
+};
+inline constexpr std::size_t kClusterRecordBytes = 56, kViewpointRecordBytes = 52, kSuperViewpointRecordBytes = 48;
+struct SfiRecords {
+  bool has_clusters = false;  // CLST and FCID present
+  ClusterParameters cluster_parameters;
+  std::uint32_t next_cluster_id = 0;            // ids are never reused: every new cluster takes the next one
+  std::vector<ClusterRecord> clusters;          // ascending id
+  std::vector<std::uint32_t> cluster_of;        // per frontier (the library's FRNT order): id or kNoId
+  bool has_viewpoints = false;  // VIEW and SVPT present
+  ViewpointParameters viewpoint_parameters;
+  std::vector<ViewpointRecord> viewpoints;      // ascending cluster id, at most one a cluster
+  std::vector<SuperViewpointRecord> super_viewpoints;  // ascending id
+  bool operator==(const SfiRecords&) const = default;
+};
+Bytes encodeClusters(const SfiRecords& s);
+Bytes encodeClusterOf(const SfiRecords& s);
+Bytes encodeViewpoints(const SfiRecords& s);
+Bytes encodeSuperViewpoints(const SfiRecords& s);
+
 // A whole polytope file or library file, decoded and checked. Unknown chunk types are skipped
 // and listed in `skipped`.
 struct PolytopeFile {
@@ -125,12 +199,17 @@ struct LibraryFile {
   // A FRNT chunk was present / is written. Without one (format 1.0, or a library mmm-star wrote)
   // the frontiers have not been computed; EnvironmentLibrary::fromFile computes them.
   bool has_frontiers = false;
+  SfiRecords sfi;  // clusters and viewpoints (format 1.2); empty when the file has none
   std::vector<std::string> skipped;
 };
 PolytopeFile readPolytopeFile(const Container& c, const std::string& file);
 // Also checks the library's integrity: no two polytopes with the same (robot, sequence), each
-// polytope's sequence below its robot's version-vector entry, every frontier naming a polytope.
+// polytope's sequence below its robot's version-vector entry, every frontier naming a polytope,
+// and the SFI consistent (SPEC.md: every FCID entry names a cluster of CLST, each cluster's member
+// count matches, each viewpoint names a cluster and a super viewpoint, each super viewpoint's count).
 LibraryFile readLibraryFile(const Container& c, const std::string& file);
+// Reads the file `path` ("-": stdin), which must hold exactly one library container.
+LibraryFile loadLibraryFile(const std::string& path);
 Bytes writePolytopeFile(const PolytopeRecord& p);
 Bytes writeLibraryFile(const LibraryFile& lib);
 

@@ -1,0 +1,456 @@
+#include "sfi/frontier_clustering.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/Eigenvalues>
+#include <Eigen/SparseCore>
+#include <Spectra/MatOp/SparseSymMatProd.h>
+#include <Spectra/SymEigsShiftSolver.h>
+#include <Spectra/SymEigsSolver.h>
+// nanoflann 1.4 trips GCC 12's -Wmaybe-uninitialized in its own bounding-box code.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <nanoflann.hpp>
+#pragma GCC diagnostic pop
+
+#include "core/error.hpp"
+
+namespace mmm::sfi {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kMaxClustersPerSolve = 10;    // eigengap searched among the first 11 eigenvalues
+constexpr std::size_t kDenseLimit = 200;    // automatic: dense eigensolve up to this many facets
+constexpr double kShift = -1e-3;
+constexpr double kMinJump = 3.0;            // the eigengap: lambda_k / lambda_{k-1} at least this            // shift-invert about -1e-3: L + 1e-3 I is positive definite
+
+using SpMat = Eigen::SparseMatrix<double>;
+
+Vec3 normalOf(const FrontierFacet& f) { return Vec3(f.normal[0], f.normal[1], f.normal[2]); }
+
+struct CentreCloud {
+  const std::vector<FrontierFacet>& f;
+  std::size_t kdtree_get_point_count() const { return f.size(); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const { return f[i].centre[d]; }
+  template <class B>
+  bool kdtree_get_bbox(B&) const { return false; }
+};
+
+// The normalised adjacency D^-1/2 W D^-1/2 of the subgraph induced by `nodes` (rows in that order).
+SpMat normalisedAdjacency(const SimilarityGraph& g, const std::vector<std::uint32_t>& nodes) {
+  std::vector<std::int32_t> local(g.size(), -1);
+  for (std::size_t i = 0; i < nodes.size(); ++i) local[nodes[i]] = std::int32_t(i);
+  Eigen::VectorXd degree = Eigen::VectorXd::Zero(Eigen::Index(nodes.size()));
+  std::vector<Eigen::Triplet<double>> t;
+  for (std::size_t i = 0; i < nodes.size(); ++i)
+    for (std::uint32_t e = g.offsets[nodes[i]]; e < g.offsets[nodes[i] + 1]; ++e)
+      if (const std::int32_t j = local[g.targets[e]]; j >= 0) {
+        t.emplace_back(Eigen::Index(i), j, g.weights[e]);
+        degree[Eigen::Index(i)] += g.weights[e];
+      }
+  for (auto& x : t) x = Eigen::Triplet<double>(x.row(), x.col(), x.value() / std::sqrt(degree[x.row()] * degree[x.col()]));
+  SpMat m(Eigen::Index(nodes.size()), Eigen::Index(nodes.size()));
+  m.setFromTriplets(t.begin(), t.end());
+  return m;
+}
+
+// y = (L - sigma I)^-1 x with L = I - A, factorised once by CHOLMOD (Spectra's shift-solve concept).
+class CholmodShiftSolve {
+ public:
+  using Scalar = double;
+  explicit CholmodShiftSolve(const SpMat& adjacency) : a_(adjacency) {}
+  Eigen::Index rows() const { return a_.rows(); }
+  Eigen::Index cols() const { return a_.cols(); }
+  void set_shift(double sigma) {
+    SpMat id(a_.rows(), a_.cols());
+    id.setIdentity();
+    const SpMat m = (1.0 - sigma) * id - a_;
+    solver_.compute(m);
+    if (solver_.info() != Eigen::Success) throw Error(ExitCode::software, "CHOLMOD could not factorise the shifted Laplacian");
+  }
+  void perform_op(const double* x, double* y) const {
+    Eigen::Map<Eigen::VectorXd>(y, a_.rows()) = solver_.solve(Eigen::Map<const Eigen::VectorXd>(x, a_.rows()));
+  }
+
+ private:
+  const SpMat& a_;
+  Eigen::CholmodDecomposition<SpMat, Eigen::Lower> solver_;
+};
+
+Spectrum sortedSpectrum(Eigen::VectorXd values, Eigen::MatrixXd vectors) {
+  std::vector<Eigen::Index> order(std::size_t(values.size()));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](auto a, auto b) { return values[a] < values[b]; });
+  Spectrum s;
+  s.values.resize(values.size());
+  s.vectors.resize(vectors.rows(), vectors.cols());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    s.values[Eigen::Index(i)] = values[order[i]];
+    s.vectors.col(Eigen::Index(i)) = vectors.col(order[i]);
+  }
+  return s;
+}
+
+// Deterministic k-means (farthest-point start from row 0, then Lloyd) on the rows of x.
+std::vector<int> kMeans(const Eigen::MatrixXd& x, int k) {
+  const Eigen::Index n = x.rows();
+  Eigen::MatrixXd centres(k, x.cols());
+  centres.row(0) = x.row(0);
+  Eigen::VectorXd nearest = (x.rowwise() - centres.row(0)).rowwise().squaredNorm();
+  for (int c = 1; c < k; ++c) {
+    Eigen::Index far = 0;
+    nearest.maxCoeff(&far);
+    centres.row(c) = x.row(far);
+    nearest = nearest.cwiseMin((x.rowwise() - centres.row(c)).rowwise().squaredNorm());
+  }
+  std::vector<int> label(std::size_t(n), -1);
+  for (int iter = 0; iter < 100; ++iter) {
+    bool changed = false;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      Eigen::Index best = 0;
+      (centres.rowwise() - x.row(i)).rowwise().squaredNorm().minCoeff(&best);
+      if (label[std::size_t(i)] != int(best)) {
+        label[std::size_t(i)] = int(best);
+        changed = true;
+      }
+    }
+    if (!changed) break;
+    Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(k, x.cols());
+    Eigen::VectorXd count = Eigen::VectorXd::Zero(k);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      sum.row(label[std::size_t(i)]) += x.row(i);
+      count[label[std::size_t(i)]] += 1;
+    }
+    for (int c = 0; c < k; ++c)
+      if (count[c] > 0) centres.row(c) = sum.row(c) / count[c];
+  }
+  return label;
+}
+
+class Clusterer {
+ public:
+  Clusterer(const std::vector<FrontierFacet>& f, const SimilarityGraph& g, const ClusteringOptions& o, Eigensolver s,
+            ClusteringStats& stats)
+      : f_(f), g_(g), o_(o), solver_(s), stats_(stats), mark_(g.size(), 0) {}
+
+  void run(const std::vector<std::uint32_t>& nodes) {
+    for (auto& c : components(nodes)) {
+      ++stats_.components;
+      cluster(std::move(c), 0);
+    }
+  }
+  std::vector<std::vector<std::uint32_t>> take() {
+    for (auto& c : out_) std::sort(c.begin(), c.end());
+    std::sort(out_.begin(), out_.end());
+    return std::move(out_);
+  }
+
+ private:
+  // Connected components of the subgraph induced by `nodes`, each ascending.
+  std::vector<std::vector<std::uint32_t>> components(const std::vector<std::uint32_t>& nodes) {
+    ++epoch_;
+    for (auto v : nodes) mark_[v] = epoch_;
+    std::vector<std::vector<std::uint32_t>> out;
+    std::vector<std::uint32_t> stack;
+    for (auto start : nodes) {
+      if (mark_[start] != epoch_) continue;
+      out.emplace_back();
+      mark_[start] = epoch_ + 1;
+      stack.push_back(start);
+      while (!stack.empty()) {
+        const auto v = stack.back();
+        stack.pop_back();
+        out.back().push_back(v);
+        for (std::uint32_t e = g_.offsets[v]; e < g_.offsets[v + 1]; ++e)
+          if (mark_[g_.targets[e]] == epoch_) {
+            mark_[g_.targets[e]] = epoch_ + 1;
+            stack.push_back(g_.targets[e]);
+          }
+      }
+      std::sort(out.back().begin(), out.back().end());
+    }
+    ++epoch_;
+    return out;
+  }
+
+  bool fits(const std::vector<std::uint32_t>& c) const { return withinLimits(clusterStatistics(f_, c), o_); }
+
+  // One connected set of facets.
+  void cluster(std::vector<std::uint32_t> c, int depth) {
+    const formats::ClusterRecord st = clusterStatistics(f_, c);
+    const bool ok = withinLimits(st, o_);
+    if (c.size() == 1 || (ok && c.size() <= 3)) {
+      out_.push_back(std::move(c));
+      return;
+    }
+    std::vector<std::vector<std::uint32_t>> parts;
+    // Too wide a spread of normals in a cluster small enough: cut by normals first, then let
+    // each part find its own structure.
+    if (!ok && st.extent <= o_.max_extent && depth < 64) {
+      parts = normalCut(c);
+      if (parts.size() >= 2) {
+        for (auto& p : parts)
+          for (auto& q : components(p)) cluster(std::move(q), depth + 1);
+        return;
+      }
+    }
+    if (c.size() > 3 && depth < 64) parts = spectralParts(c, !ok);
+    if (parts.size() < 2) {
+      if (ok) {
+        out_.push_back(std::move(c));
+        return;
+      }
+      parts = geometricCut(c);
+      ++stats_.geometric_cuts;
+    }
+    for (auto& p : parts) {
+      if (fits(p)) {
+        out_.push_back(std::move(p));
+        continue;
+      }
+      for (auto& q : components(p)) cluster(std::move(q), depth + 1);
+    }
+  }
+
+  // Eigengap clustering of a connected set; with `force`, at least two parts.
+  std::vector<std::vector<std::uint32_t>> spectralParts(const std::vector<std::uint32_t>& c, bool force) {
+    const int count = int(std::min<std::size_t>(c.size(), kMaxClustersPerSolve + 1));
+    Spectrum s;
+    try {
+      s = laplacianSpectrum(g_, c, count, solver_);
+    } catch (const Error&) {
+      return {};  // the caller cuts geometrically
+    }
+    ++stats_.eigensolves;
+    // The eigengap, read as a relative jump: k clusters when the first k eigenvalues are at least
+    // kMinJump times smaller than the next (a uniform patch's eigenvalues grow steadily, and an
+    // absolute gap would cut it into pieces).
+    int k = 1;
+    double jump = kMinJump;
+    for (int i = 2; i < count; ++i) {
+      const double r = s.values[i] / std::max(s.values[i - 1], 1e-12);
+      if (r >= jump) {
+        jump = r;
+        k = i;
+      }
+    }
+    if (k == 1) {
+      if (!force) return {};
+      k = 2;
+    }
+    Eigen::MatrixXd x = s.vectors.leftCols(k);
+    for (Eigen::Index i = 0; i < x.rows(); ++i) {
+      const double len = x.row(i).norm();
+      if (len > 0) x.row(i) /= len;
+    }
+    const auto label = kMeans(x, k);
+    std::vector<std::vector<std::uint32_t>> parts(static_cast<std::size_t>(k));
+    for (std::size_t i = 0; i < c.size(); ++i) parts[std::size_t(label[i])].push_back(c[i]);
+    std::erase_if(parts, [](const auto& p) { return p.empty(); });
+    return parts;
+  }
+
+  // Two parts by normals (2-means on the unit sphere from the most deviant normal and the mean),
+  // which sets stray normals apart instead of halving the patch they sit in.
+  std::vector<std::vector<std::uint32_t>> normalCut(const std::vector<std::uint32_t>& c) const {
+    const formats::ClusterRecord st = clusterStatistics(f_, c);
+    Vec3 mean(st.normal[0], st.normal[1], st.normal[2]);
+    std::size_t a = 0;
+    for (std::size_t i = 1; i < c.size(); ++i)
+      if (normalOf(f_[c[i]]).dot(mean) < normalOf(f_[c[a]]).dot(mean)) a = i;
+    Vec3 stray = normalOf(f_[c[a]]);
+    std::vector<std::uint8_t> side(c.size(), 0);
+    for (int iter = 0; iter < 20; ++iter) {
+      bool changed = false;
+      Vec3 sum[2] = {Vec3::Zero(), Vec3::Zero()};
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        const Vec3 n = normalOf(f_[c[i]]);
+        const std::uint8_t s = n.dot(stray) > n.dot(mean) ? 1 : 0;
+        changed = changed || s != side[i];
+        side[i] = s;
+        sum[s] += n;
+      }
+      if (iter > 0 && !changed) break;
+      if (sum[0].norm() > 1e-12) mean = sum[0].normalized();
+      if (sum[1].norm() > 1e-12) stray = sum[1].normalized();
+    }
+    std::vector<std::vector<std::uint32_t>> parts(2);
+    for (std::size_t i = 0; i < c.size(); ++i) parts[side[i]].push_back(c[i]);
+    std::erase_if(parts, [](const auto& p) { return p.empty(); });
+    return parts;
+  }
+
+  // Two halves at the median along the centres' longest principal axis: always two parts.
+  std::vector<std::vector<std::uint32_t>> geometricCut(const std::vector<std::uint32_t>& c) const {
+    const formats::ClusterRecord st = clusterStatistics(f_, c);
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (auto i : c) {
+      const Vec3 d = f_[i].centre - st.centre;
+      cov += d * d.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    const Vec3 axis = es.eigenvectors().col(2);
+    std::vector<double> key(c.size());
+    for (std::size_t i = 0; i < c.size(); ++i) key[i] = (f_[c[i]].centre - st.centre).dot(axis);
+    std::vector<std::uint32_t> order(c.size());
+    std::iota(order.begin(), order.end(), 0u);
+    std::stable_sort(order.begin(), order.end(), [&](auto x, auto y) { return key[x] < key[y]; });
+    std::vector<std::vector<std::uint32_t>> parts(2);
+    for (std::size_t i = 0; i < order.size(); ++i) parts[i < order.size() / 2 ? 0 : 1].push_back(c[order[i]]);
+    for (auto& p : parts) std::sort(p.begin(), p.end());
+    return parts;
+  }
+
+  const std::vector<FrontierFacet>& f_;
+  const SimilarityGraph& g_;
+  const ClusteringOptions& o_;
+  Eigensolver solver_;
+  ClusteringStats& stats_;
+  std::vector<std::uint32_t> mark_;
+  std::uint32_t epoch_ = 0;
+  std::vector<std::vector<std::uint32_t>> out_;
+};
+
+}  // namespace
+
+double similarityDistance(const FrontierFacet& fi, const FrontierFacet& fj, const ClusteringOptions& o) {
+  const Vec3 d = fi.centre - fj.centre;
+  const Vec3 ni = normalOf(fi), nj = normalOf(fj);
+  return o.w_tangential * std::abs(d.dot(nj)) + o.w_normal * d.cross(nj).norm() + o.w_normal_diff * (ni - nj).norm() / 2;
+}
+
+SimilarityGraph similarityGraph(const std::vector<FrontierFacet>& facets, const ClusteringOptions& o) {
+  SimilarityGraph g;
+  const std::size_t n = facets.size();
+  g.offsets.assign(n + 1, 0);
+  if (n < 2) return g;
+  using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CentreCloud>, CentreCloud, 3, std::uint32_t>;
+  const CentreCloud cloud{facets};
+  Tree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+  tree.buildIndex();
+  const std::size_t k = std::min<std::size_t>(o.k, n - 1);
+  // Directed k-nearest edges, then the union of both directions.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+  edges.reserve(2 * n * k);
+  std::vector<std::uint32_t> idx(k + 1);
+  std::vector<double> dist(k + 1);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const double q[3] = {facets[i].centre.x(), facets[i].centre.y(), facets[i].centre.z()};
+    const std::size_t found = tree.knnSearch(q, k + 1, idx.data(), dist.data());
+    for (std::size_t j = 0; j < found; ++j)
+      if (idx[j] != i) {
+        edges.emplace_back(i, idx[j]);
+        edges.emplace_back(idx[j], i);
+      }
+  }
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  g.targets.resize(edges.size());
+  g.weights.resize(edges.size());
+  const double two_sigma2 = 2.0 * double(o.sigma) * o.sigma;
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    const auto [i, j] = edges[e];
+    ++g.offsets[i + 1];
+    g.targets[e] = j;
+    const double s = 0.5 * (similarityDistance(facets[i], facets[j], o) + similarityDistance(facets[j], facets[i], o));
+    // A floor keeps every kNN edge in the graph: the kernel of two far-apart neighbours underflows.
+    g.weights[e] = std::max(std::exp(-s * s / two_sigma2), 1e-12);
+  }
+  for (std::size_t i = 0; i < n; ++i) g.offsets[i + 1] += g.offsets[i];
+  return g;
+}
+
+Spectrum laplacianSpectrum(const SimilarityGraph& g, const std::vector<std::uint32_t>& nodes, int count, Eigensolver solver) {
+  const Eigen::Index n = Eigen::Index(nodes.size());
+  count = std::min<int>(count, int(n));
+  const SpMat a = normalisedAdjacency(g, nodes);
+  if (solver == Eigensolver::automatic) solver = nodes.size() <= kDenseLimit ? Eigensolver::dense : Eigensolver::shift_invert;
+  // Lanczos needs room: fall back to dense for tiny problems.
+  if (n <= 2 * count + 1) solver = Eigensolver::dense;
+  if (solver == Eigensolver::dense) {
+    const Eigen::MatrixXd l = Eigen::MatrixXd::Identity(n, n) - Eigen::MatrixXd(a);
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(l);
+    return sortedSpectrum(es.eigenvalues().head(count), es.eigenvectors().leftCols(count));
+  }
+  const Eigen::Index ncv = std::min<Eigen::Index>(n, std::max<Eigen::Index>(2 * count + 1, 24));
+  if (solver == Eigensolver::spectra) {
+    // The smallest of L are the largest of A = I - L.
+    Spectra::SparseSymMatProd<double> op(a);
+    Spectra::SymEigsSolver<Spectra::SparseSymMatProd<double>> es(op, count, ncv);
+    es.init();
+    es.compute(Spectra::SortRule::LargestAlge, 10000, 1e-10);
+    if (es.info() != Spectra::CompInfo::Successful) throw Error(ExitCode::software, "Spectra did not converge");
+    return sortedSpectrum((1.0 - es.eigenvalues().array()).matrix(), es.eigenvectors());
+  }
+  CholmodShiftSolve op(a);
+  Spectra::SymEigsShiftSolver<CholmodShiftSolve> es(op, count, ncv, kShift);
+  es.init();
+  es.compute(Spectra::SortRule::LargestMagn, 1000, 1e-10);
+  if (es.info() != Spectra::CompInfo::Successful) throw Error(ExitCode::software, "Spectra (shift-invert) did not converge");
+  return sortedSpectrum(es.eigenvalues(), es.eigenvectors());
+}
+
+formats::ClusterRecord clusterStatistics(const std::vector<FrontierFacet>& facets, const std::vector<std::uint32_t>& members) {
+  formats::ClusterRecord c;
+  c.frontiers = std::uint32_t(members.size());
+  if (members.empty()) return c;
+  Vec3 centre = Vec3::Zero(), normal = Vec3::Zero();
+  double area = 0;
+  for (auto i : members) {
+    centre += facets[i].centre;
+    normal += normalOf(facets[i]);
+    area += facets[i].area;
+  }
+  centre /= double(members.size());
+  // Opposite normals cancel: fall back to the first member's.
+  normal = normal.norm() > 1e-9 ? Vec3(normal.normalized()) : normalOf(facets[members.front()]).normalized();
+  double extent = 0, spread = 0;
+  for (auto i : members) {
+    extent = std::max(extent, (facets[i].centre - centre).norm());
+    spread = std::max(spread, std::acos(std::clamp(normalOf(facets[i]).normalized().dot(normal), -1.0, 1.0)));
+  }
+  c.centre = centre;
+  c.normal = {float(normal.x()), float(normal.y()), float(normal.z())};
+  c.area = float(area);
+  c.extent = float(extent);
+  c.normal_spread = float(spread * 180.0 / kPi);
+  return c;
+}
+
+bool withinLimits(const formats::ClusterRecord& c, const ClusteringOptions& o) {
+  return c.extent <= o.max_extent && c.normal_spread <= o.max_normal_spread;
+}
+
+std::vector<std::vector<std::uint32_t>> clusterNodes(const std::vector<FrontierFacet>& facets, const SimilarityGraph& g,
+                                                     const std::vector<std::uint32_t>& nodes, const ClusteringOptions& o,
+                                                     Eigensolver solver, ClusteringStats* stats) {
+  ClusteringStats local;
+  Clusterer c(facets, g, o, solver, stats ? *stats : local);
+  std::vector<std::uint32_t> sorted = nodes;
+  std::sort(sorted.begin(), sorted.end());
+  c.run(sorted);
+  return c.take();
+}
+
+std::vector<std::uint32_t> clusterFrontiers(const std::vector<FrontierFacet>& facets, const ClusteringOptions& o,
+                                            Eigensolver solver, ClusteringStats* stats) {
+  std::vector<std::uint32_t> order(facets.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::stable_sort(order.begin(), order.end(), [&](auto a, auto b) { return facets[a] < facets[b]; });
+  std::vector<FrontierFacet> sorted;
+  sorted.reserve(facets.size());
+  for (auto i : order) sorted.push_back(facets[i]);
+  const SimilarityGraph g = similarityGraph(sorted, o);
+  std::vector<std::uint32_t> all(sorted.size());
+  std::iota(all.begin(), all.end(), 0u);
+  const auto clusters = clusterNodes(sorted, g, all, o, solver, stats);
+  std::vector<std::uint32_t> label(facets.size());
+  for (std::size_t c = 0; c < clusters.size(); ++c)
+    for (auto i : clusters[c]) label[order[i]] = std::uint32_t(c);
+  return label;
+}
+
+}  // namespace mmm::sfi

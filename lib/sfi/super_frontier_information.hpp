@@ -1,0 +1,56 @@
+#pragma once
+// The Super Frontier Information of a library (paper III-C, III-D): frontier clusters, their
+// viewpoints and the super viewpoints, kept up to date incrementally as the frontier set changes.
+//
+// The state is formats::SfiRecords, with `cluster_of` parallel to the library's frontiers in
+// canonical order. The life cycle:
+//   - the frontier set changes (mmm-frontier adds polytopes): reconcile() carries each surviving
+//     frontier's cluster across; a cluster that lost a member is dissolved (its other members
+//     become unclustered) with its viewpoint; new frontiers are unclustered;
+//   - updateClusters() (mmm-cluster) clusters the unclustered frontiers together with the clusters
+//     next to them in the similarity graph; every other cluster keeps its id and members, and a
+//     cluster that comes out with exactly the members of one it replaced keeps that id too;
+//   - updateViewpoints() (mmm-viewpoint) finds a viewpoint for each cluster that has none (or for
+//     all when the parameters changed) and regroups the super viewpoints.
+#include <cstdint>
+#include <vector>
+
+#include "formats/records.hpp"
+#include "sfi/frontier_clustering.hpp"
+#include "sfi/viewpoints.hpp"
+
+namespace mmm::sfi {
+
+// After the frontier set changed from `before` to `after` (both canonical; sfi.cluster_of is
+// parallel to `before` and becomes parallel to `after`). Returns the number of clusters dissolved.
+std::size_t reconcile(formats::SfiRecords& sfi, const std::vector<FrontierFacet>& before,
+                      const std::vector<FrontierFacet>& after);
+
+struct ClusterUpdate {
+  bool full = false;               // everything clustered anew (no clusters before, or other parameters)
+  std::size_t reclustered = 0;     // frontiers clustered in this update
+  std::size_t kept = 0;            // clusters untouched
+  std::size_t dissolved = 0;       // clusters next to the change, clustered again
+  std::size_t kept_ids = 0;        // of the clusters made, those that got an old id back (same members)
+  std::size_t created = 0;         // clusters with a new id
+  ClusteringStats stats;
+};
+// Brings the clusters up to date with `frontiers` (canonical order, as sfi.cluster_of).
+ClusterUpdate updateClusters(formats::SfiRecords& sfi, const std::vector<FrontierFacet>& frontiers, const ClusteringOptions& o,
+                             Eigensolver solver = Eigensolver::automatic);
+
+struct ViewpointUpdate {
+  bool full = false;            // every cluster's viewpoint generated anew
+  std::size_t generated = 0;    // clusters whose viewpoint was searched in this update
+  std::size_t found = 0;        // of those, with a valid viewpoint
+  std::size_t without = 0;      // clusters with no valid viewpoint, after the update
+  std::size_t candidates = 0;   // candidates tested
+};
+// Needs sfi.has_clusters. `z_min, z_max`: the height band candidates must stay in.
+ViewpointUpdate updateViewpoints(formats::SfiRecords& sfi, const FreeSpace& free, const ViewpointOptions& o, double z_min,
+                                 double z_max);
+
+// Drops viewpoints whose cluster is gone and regroups the super viewpoints (after clusters changed).
+void refreshSuperViewpoints(formats::SfiRecords& sfi);
+
+}  // namespace mmm::sfi

@@ -1,0 +1,162 @@
+#include "sfi/viewpoints.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+
+#include "frontier/environment_library.hpp"
+#include "map/voxel_grid.hpp"
+
+namespace mmm::sfi {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kSegmentStep = 0.05;  // metres between the points of a segment tested in a library
+constexpr std::array<double, 5> kHeights{0.0, -0.5, 0.5, -1.0, 1.0};
+
+std::array<Vec3, 26> sphereNeighbours() {
+  std::array<Vec3, 26> out;
+  std::size_t n = 0;
+  for (int x = -1; x <= 1; ++x)
+    for (int y = -1; y <= 1; ++y)
+      for (int z = -1; z <= 1; ++z)
+        if (x || y || z) out[n++] = Vec3(x, y, z).normalized();
+  return out;
+}
+
+}  // namespace
+
+bool LibraryFreeSpace::isFree(const Vec3& x, double clearance) const {
+  if (!lib_.contains(x)) return false;
+  if (clearance <= 0) return true;
+  static const std::array<Vec3, 26> dirs = sphereNeighbours();
+  return std::all_of(dirs.begin(), dirs.end(), [&](const Vec3& d) { return lib_.contains(x + clearance * d); });
+}
+
+bool LibraryFreeSpace::segmentFree(const Vec3& viewpoint, const Vec3& target, double tail) const {
+  const Vec3 d = target - viewpoint;
+  const double len = d.norm() - tail;
+  if (len <= 0) return true;
+  const Vec3 u = d / d.norm();
+  const int steps = int(std::ceil(len / kSegmentStep));
+  for (int i = 0; i <= steps; ++i)
+    if (!lib_.contains(viewpoint + u * std::min(len, i * kSegmentStep))) return false;
+  return true;
+}
+
+bool MapFreeSpace::isFree(const Vec3& x, double clearance) const {
+  const double res = grid_.resolution();
+  const map::Index3 lo = grid_.indexOf(x - Vec3::Constant(clearance)), hi = grid_.indexOf(x + Vec3::Constant(clearance));
+  for (int k = lo.z(); k <= hi.z(); ++k)
+    for (int j = lo.y(); j <= hi.y(); ++j)
+      for (int i = lo.x(); i <= hi.x(); ++i) {
+        const map::Index3 v(i, j, k);
+        // Distance from x to the voxel's box: the voxel meets the ball when it is <= clearance.
+        const Vec3 mn = grid_.origin() + v.cast<double>() * res, mx = mn + Vec3::Constant(res);
+        const Vec3 q = x.cwiseMax(mn).cwiseMin(mx);
+        if ((q - x).squaredNorm() > clearance * clearance) continue;
+        if (grid_.at(v) != map::Occupancy::free) return false;
+      }
+  return true;
+}
+
+bool MapFreeSpace::segmentFree(const Vec3& viewpoint, const Vec3& target, double tail) const {
+  const Vec3 d = target - viewpoint;
+  const double len = d.norm();
+  if (len <= 0) return grid_.state(viewpoint) == map::Occupancy::free;
+  const map::RayHit hit = grid_.castRay(viewpoint, d / len, len);
+  if (hit.stop == map::Occupancy::free) return true;
+  if (hit.stop == map::Occupancy::occupied) return false;
+  // Unknown: allowed only in the tail; beyond it, nothing occupied up to the target.
+  if (hit.distance < len - tail) return false;
+  const Vec3 from = viewpoint + d / len * hit.distance;
+  const double rest = len - hit.distance;
+  const int steps = int(std::ceil(rest / (0.5 * grid_.resolution())));
+  for (int i = 0; i <= steps; ++i)
+    if (grid_.state(from + d / len * std::min(rest, i * 0.5 * grid_.resolution())) == map::Occupancy::occupied) return false;
+  return true;
+}
+
+std::vector<ViewpointCandidate> viewpointCandidates(const Vec3& centre, const Vec3& normal, const ViewpointOptions& o,
+                                                   double z_min, double z_max) {
+  std::vector<ViewpointCandidate> out;
+  const int radii = std::max(1, int(std::floor((o.r_max - o.r_min) / kRadialStep + 1e-9)) + 1);
+  const int azimuths = int(std::lround(2 * kPi / kAzimuthStep));
+  out.reserve(std::size_t(radii) * azimuths * kHeights.size());
+  const Vec3 n = normal.normalized();
+  for (double dz : kHeights) {
+    const double z = centre.z() + dz;
+    if (z < z_min || z > z_max) continue;
+    for (int ri = 0; ri < radii; ++ri) {
+      const double r = std::min<double>(o.r_max, o.r_min + ri * kRadialStep);
+      for (int ai = 0; ai < azimuths; ++ai) {
+        const double phi = ai * kAzimuthStep;
+        const Vec3 p(centre.x() + r * std::cos(phi), centre.y() + r * std::sin(phi), z);
+        const Vec3 d = p - centre;
+        const double dist = d.norm();
+        const double angle = std::acos(std::clamp(d.dot(n) / dist, -1.0, 1.0));
+        out.push_back({p, o.w_theta * angle + o.w_r * std::abs(dist - o.r_opt), angle, dist});
+      }
+    }
+  }
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.score < b.score; });
+  return out;
+}
+
+bool generateViewpoint(const formats::ClusterRecord& cluster, const FreeSpace& free, const ViewpointOptions& o,
+                       double z_min, double z_max, formats::ViewpointRecord& out, std::size_t* tried) {
+  const Vec3 normal(cluster.normal[0], cluster.normal[1], cluster.normal[2]);
+  std::size_t n = 0;
+  bool found = false;
+  for (const auto& c : viewpointCandidates(cluster.centre, normal, o, z_min, z_max)) {
+    ++n;
+    if (!free.isFree(c.position, o.clearance) || !free.segmentFree(c.position, cluster.centre, kSegmentTail)) continue;
+    const Vec3 dir = (cluster.centre - c.position).normalized();
+    out.cluster = cluster.id;
+    out.super_viewpoint = formats::kNoId;
+    out.position = c.position;
+    out.direction = {float(dir.x()), float(dir.y()), float(dir.z())};
+    out.angle_error = float(c.angle_error);
+    out.distance = float(c.distance);
+    found = true;
+    break;
+  }
+  if (tried) *tried += n;
+  return found;
+}
+
+std::vector<formats::SuperViewpointRecord> groupSuperViewpoints(std::vector<formats::ViewpointRecord>& viewpoints,
+                                                                const std::vector<formats::ClusterRecord>& clusters,
+                                                                double radius) {
+  std::vector<std::size_t> order(viewpoints.size());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::sort(order.begin(), order.end(), [&](auto a, auto b) {
+    const auto& p = viewpoints[a].position;
+    const auto& q = viewpoints[b].position;
+    return std::tie(p.x(), p.y(), p.z(), viewpoints[a].cluster) < std::tie(q.x(), q.y(), q.z(), viewpoints[b].cluster);
+  });
+  auto areaOf = [&](std::uint32_t id) {
+    const auto it = std::lower_bound(clusters.begin(), clusters.end(), id, [](const auto& c, std::uint32_t v) { return c.id < v; });
+    return it != clusters.end() && it->id == id ? it->area : 0.f;
+  };
+  for (auto& v : viewpoints) v.super_viewpoint = formats::kNoId;
+  std::vector<formats::SuperViewpointRecord> out;
+  for (std::size_t a : order) {
+    if (viewpoints[a].super_viewpoint != formats::kNoId) continue;
+    formats::SuperViewpointRecord s;
+    s.id = std::uint32_t(out.size());
+    s.position = viewpoints[a].position;
+    s.direction = viewpoints[a].direction;
+    for (std::size_t b : order)
+      if (viewpoints[b].super_viewpoint == formats::kNoId && (viewpoints[b].position - s.position).norm() <= radius) {
+        viewpoints[b].super_viewpoint = s.id;
+        ++s.clusters;
+        s.area += areaOf(viewpoints[b].cluster);
+      }
+    out.push_back(s);
+  }
+  return out;
+}
+
+}  // namespace mmm::sfi
