@@ -11,13 +11,13 @@ function(mmm_test name labels)
 endfunction()
 
 mmm_test(test_core unit mmm_core)
-mmm_test(test_container format mmm_info mmm_frontier)
-mmm_test(test_samples format mmm_info mmm_frontier)
+mmm_test(test_container format mmm_info mmm_sfi)
+mmm_test(test_samples format mmm_info mmm_sfi)
 mmm_test(test_map unit mmm_world octomap octomath pcl_common pcl_io)
 target_include_directories(test_map SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
 mmm_test(test_world unit mmm_world octomap octomath)
 target_include_directories(test_world SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
-mmm_test(test_tools tool mmm_frontier nlohmann_json::nlohmann_json)
+mmm_test(test_tools tool mmm_sfi nlohmann_json::nlohmann_json)
 
 # Tool tests run the binaries: build them first.
 add_dependencies(test_samples mmm-info)
@@ -32,3 +32,5 @@ add_dependencies(test_frontier_tools mmm-info mmm-world mmm-star mmm-frontier mm
 # Super Frontier Information: clustering against known answers and a dense eigensolve, viewpoints
 # against the ground-truth map.
 mmm_test(test_sfi unit mmm_sfi mmm_world)
+mmm_test(test_sfi_tools tool mmm_core nlohmann_json::nlohmann_json assimp::assimp)
+add_dependencies(test_sfi_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export)

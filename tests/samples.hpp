@@ -4,6 +4,7 @@
 #include "formats/container.hpp"
 #include "formats/records.hpp"
 #include "frontier/environment_library.hpp"
+#include "sfi/super_frontier_information.hpp"
 
 namespace mmm::test {
 
@@ -46,11 +47,25 @@ inline formats::LibraryFile sampleLibrary() {
   return lib.toFile();
 }
 
+// The same library with its Super Frontier Information: clusters (default parameters), viewpoints
+// in its own free space and super viewpoints, as mmm-cluster and mmm-viewpoint write them.
+inline formats::LibraryFile sampleClusteredLibrary() {
+  formats::LibraryFile f = sampleLibrary();
+  sfi::updateClusters(f.sfi, f.frontiers, sfi::ClusteringOptions{});
+  const formats::SfiRecords clusters = f.sfi;
+  const auto lib = frontier::EnvironmentLibrary::fromFile(f, "library-sfi.mmm");
+  f.sfi = clusters;
+  sfi::updateViewpoints(f.sfi, sfi::LibraryFreeSpace(lib), sfi::ViewpointOptions{}, f.header.region.min.z(),
+                        f.header.region.max.z());
+  return f;
+}
+
 // The golden files: name -> bytes.
 inline std::vector<std::pair<std::string, Bytes>> goldenSamples() {
   std::vector<std::pair<std::string, Bytes>> out;
   out.emplace_back("polytope.mmm", formats::writePolytopeFile(samplePolytope(1, 0, Vec3(0, 0, 1))));
   out.emplace_back("library.mmm", formats::writeLibraryFile(sampleLibrary()));
+  out.emplace_back("library-sfi.mmm", formats::writeLibraryFile(sampleClusteredLibrary()));
   {
     // A library with a chunk type this reader does not know: it must be skipped, not refused.
     const auto lib = sampleLibrary();

@@ -7,7 +7,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <cstring>
 #include <fstream>
+#include <map>
+#include <vector>
 #include <sstream>
 #include <string>
 
@@ -79,6 +82,91 @@ inline RunResult run(const std::string& cmd, const std::string& cwd = "") {
   r.out = slurp(out);
   r.err = slurp(err);
   return r;
+}
+
+// A second reader of our PLY files (independent of lib/export): the header, then every element's
+// binary little-endian records as the header declares them (scalars uchar, char, short, ushort,
+// int, uint, float, double; lists with a uchar count). Values by element and property name; list
+// properties are skipped. `complete` is false when bytes are missing or left over.
+struct PlyData {
+  struct Element {
+    std::size_t count = 0;
+    std::map<std::string, std::vector<double>> values;
+  };
+  std::map<std::string, Element> elements;
+  std::vector<std::string> order;  // element names as declared
+  bool complete = false;
+};
+inline PlyData readPlyData(const fs::path& path) {
+  const std::string s = slurp(path);
+  PlyData out;
+  const std::size_t end = s.find("end_header\n");
+  if (s.rfind("ply\nformat binary_little_endian 1.0\n", 0) != 0 || end == std::string::npos) return out;
+  struct Prop {
+    std::string name, type;
+    bool list = false;
+  };
+  std::map<std::string, std::vector<Prop>> props;
+  std::istringstream h(s.substr(0, end));
+  std::string line, element;
+  while (std::getline(h, line)) {
+    std::istringstream l(line);
+    std::string w;
+    l >> w;
+    if (w == "element") {
+      std::size_t n = 0;
+      l >> element >> n;
+      out.elements[element].count = n;
+      out.order.push_back(element);
+    } else if (w == "property") {
+      Prop p;
+      l >> p.type;
+      if (p.type == "list") {
+        std::string count_type;
+        l >> count_type >> p.type;
+        p.list = true;
+      }
+      l >> p.name;
+      props[element].push_back(p);
+    }
+  }
+  auto size = [](const std::string& t) -> std::size_t {
+    if (t == "uchar" || t == "char") return 1;
+    if (t == "short" || t == "ushort") return 2;
+    if (t == "double") return 8;
+    return 4;
+  };
+  auto value = [&](const std::string& t, std::size_t at) -> double {
+    if (t == "uchar") return std::uint8_t(s[at]);
+    if (t == "char") return std::int8_t(s[at]);
+    std::uint8_t b[8];
+    std::memcpy(b, s.data() + at, size(t));
+    if (t == "short") { std::int16_t v; std::memcpy(&v, b, 2); return v; }
+    if (t == "ushort") { std::uint16_t v; std::memcpy(&v, b, 2); return v; }
+    if (t == "int") { std::int32_t v; std::memcpy(&v, b, 4); return v; }
+    if (t == "uint") { std::uint32_t v; std::memcpy(&v, b, 4); return v; }
+    if (t == "float") { float v; std::memcpy(&v, b, 4); return v; }
+    double v;
+    std::memcpy(&v, b, 8);
+    return v;
+  };
+  std::size_t pos = end + 11;
+  for (const auto& name : out.order) {
+    auto& e = out.elements[name];
+    for (std::size_t i = 0; i < e.count; ++i)
+      for (const auto& p : props[name]) {
+        if (p.list) {
+          if (pos >= s.size()) return out;
+          pos += 1 + size(p.type) * std::size_t(std::uint8_t(s[pos]));
+          continue;
+        }
+        if (pos + size(p.type) > s.size()) return out;
+        e.values[p.name].push_back(value(p.type, pos));
+        pos += size(p.type);
+      }
+  }
+  out.complete = pos == s.size();
+  return out;
 }
 
 }  // namespace mmm::test

@@ -212,59 +212,20 @@ TEST(MmmFrontier, BadInputLeavesTheLibraryExactlyAsItWas) {
   EXPECT_EQ(test::slurpBytes(lib), Bytes{});
 }
 
-// A second reader of our PLY: header, then binary little-endian vertices and faces as the header
-// declares them; returns each face property's values by name.
+// Our PLY read back by the tests' own reader (support.hpp): counts and face properties.
 struct PlyFaces {
   std::size_t vertices = 0, faces = 0;
   std::map<std::string, std::vector<float>> face_props;
 };
 PlyFaces readPly(const std::string& path) {
-  const std::string s = test::slurp(path);
-  const std::size_t end = s.find("end_header\n");
-  EXPECT_NE(end, std::string::npos);
-  std::istringstream h(s.substr(0, end));
-  std::string line, element;
+  const auto d = test::readPlyData(path);
+  EXPECT_TRUE(d.complete) << "trailing or missing bytes in " << path;
   PlyFaces out;
-  std::size_t vertex_bytes = 0;
-  std::vector<std::pair<std::string, std::size_t>> face_layout;  // name, size; "list" first
-  while (std::getline(h, line)) {
-    std::istringstream l(line);
-    std::string w;
-    l >> w;
-    if (w == "element") {
-      std::size_t n;
-      l >> element >> n;
-      (element == "vertex" ? out.vertices : out.faces) = n;
-    } else if (w == "property") {
-      std::string type, name;
-      l >> type;
-      if (type == "list") {
-        std::string ct, it;
-        l >> ct >> it >> name;
-        face_layout.emplace_back("list", 0);
-        continue;
-      }
-      l >> name;
-      const std::size_t size = type == "uchar" ? 1 : 4;
-      if (element == "vertex") vertex_bytes += size;
-      else face_layout.emplace_back(name, size);
-    }
-  }
-  std::size_t pos = end + 11 + out.vertices * vertex_bytes;
-  for (std::size_t f = 0; f < out.faces; ++f)
-    for (const auto& [name, size] : face_layout) {
-      if (name == "list") {
-        pos += 1 + 4 * std::size_t(std::uint8_t(s[pos]));
-        continue;
-      }
-      if (name.rfind("scalar_", 0) == 0) {
-        float v;
-        std::memcpy(&v, s.data() + pos, 4);
-        out.face_props[name].push_back(v);
-      }
-      pos += size;
-    }
-  EXPECT_EQ(pos, s.size()) << "trailing or missing bytes";
+  if (!d.elements.count("vertex") || !d.elements.count("face")) return out;
+  out.vertices = d.elements.at("vertex").count;
+  out.faces = d.elements.at("face").count;
+  for (const auto& [name, v] : d.elements.at("face").values)
+    if (name.rfind("scalar_", 0) == 0) out.face_props[name].assign(v.begin(), v.end());
   return out;
 }
 

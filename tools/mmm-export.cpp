@@ -10,8 +10,9 @@
 #include "formats/records.hpp"
 
 int main(int argc, char** argv) {
-  mmm::Tool tool("mmm-export", "Export polytopes as a mesh: PLY (binary, with scalar_obstacle, scalar_frontier, "
-                               "scalar_robot, scalar_polytope), OBJ or glTF binary, by the output's extension.");
+  mmm::Tool tool("mmm-export", "Export polytopes or a library as a mesh: PLY (binary, with scalar_obstacle, "
+                               "scalar_frontier, scalar_robot, scalar_polytope, scalar_cluster and the elements viewpoint "
+                               "and super_viewpoint), OBJ or glTF binary (viewpoints as arrows), by the output's extension.");
   std::string input, output, format;
   mmm::frontier::FrontierRule rule;
   auto& cli = tool.cli();
@@ -42,12 +43,17 @@ int main(int argc, char** argv) {
         mmm::exporter::ExportMesh all;
         std::size_t polytopes = 0;
         if (containers.size() == 1 && containers[0].kind == mmm::formats::Kind::library) {
-          // A library: its live frontiers after deletion (computed now if it kept none).
-          const auto lib = mmm::frontier::EnvironmentLibrary::fromFile(
-              mmm::formats::readLibraryFile(containers[0], name), name, rule);
-          all = mmm::exporter::libraryMesh(lib);
+          // A library: its live frontiers after deletion (computed now if it kept none), its
+          // clusters, viewpoints and super viewpoints when it has them.
+          auto file = mmm::formats::readLibraryFile(containers[0], name);
+          const mmm::formats::SfiRecords sfi = std::move(file.sfi);
+          const auto lib = mmm::frontier::EnvironmentLibrary::fromFile(std::move(file), name, rule);
+          all = mmm::exporter::libraryMesh(lib, &sfi);
           polytopes = lib.size();
           tool.setCount("frontiers", lib.frontierCount());
+          tool.setCount("clusters", sfi.clusters.size());
+          tool.setCount("viewpoints", sfi.viewpoints.size());
+          tool.setCount("super_viewpoints", sfi.super_viewpoints.size());
         } else {
           std::vector<mmm::formats::PolytopeRecord> recs;
           for (const auto& c : containers) {
@@ -64,7 +70,8 @@ int main(int argc, char** argv) {
         } else {
           const std::filesystem::path out(output);
           const std::string mtl = out.stem().string() + ".mtl";
-          const auto res = mmm::exporter::writeWithAssimp(all, format, mtl);
+          // OBJ and glTF have no custom elements: viewpoints become arrows.
+          const auto res = mmm::exporter::writeWithAssimp(mmm::exporter::withMarkerArrows(all), format, mtl);
           if (format == "obj") mmm::writeOutput((out.parent_path() / mtl).string(), res.mtl, false);
           mmm::writeOutput(output, res.main);
         }

@@ -1,6 +1,6 @@
 // mmm-frontier: adds polytopes to a robot's Environment Library, keeping its live frontier facets
 // (paper III-B): new frontiers inside a polytope already held die at birth, old frontiers inside the
-// new polytope are deleted.
+// new polytope are deleted. Frontier clusters that lost a member are dissolved (mmm-cluster).
 #include <chrono>
 #include <filesystem>
 #include <optional>
@@ -12,6 +12,7 @@
 #include "formats/container.hpp"
 #include "formats/records.hpp"
 #include "frontier/environment_library.hpp"
+#include "sfi/super_frontier_information.hpp"
 
 namespace {
 
@@ -60,12 +61,11 @@ int main(int argc, char** argv) {
       [&] {
         auto t0 = std::chrono::steady_clock::now();
         mmm::frontier::EnvironmentLibrary lib;
+        mmm::formats::SfiRecords sfi;  // clusters and viewpoints, carried across the change
         if (std::filesystem::exists(library)) {
-          const mmm::Bytes bytes = mmm::readInput(library);
-          const mmm::formats::Container c = mmm::formats::parseContainer(bytes, library);
-          if (c.offset + c.size != bytes.size())
-            throw mmm::DataError(library, c.size, "a library file holds one container; more bytes follow it");
-          lib = mmm::frontier::EnvironmentLibrary::fromFile(mmm::formats::readLibraryFile(c, library), library);
+          mmm::formats::LibraryFile file = mmm::formats::loadLibraryFile(library);
+          sfi = std::move(file.sfi);
+          lib = mmm::frontier::EnvironmentLibrary::fromFile(std::move(file), library);
           tool.addInput(library);
           if (robot && *robot != lib.owner())
             throw mmm::UsageError("--robot " + std::to_string(*robot) + ": " + library + " belongs to robot " +
@@ -76,6 +76,7 @@ int main(int argc, char** argv) {
         } else {
           lib = mmm::frontier::EnvironmentLibrary(robot.value_or(0), region);
         }
+        const auto frontiers_before = lib.frontiers();
         tool.setTiming("library_load", mmm::msSince(t0));
 
         t0 = std::chrono::steady_clock::now();
@@ -110,7 +111,11 @@ int main(int argc, char** argv) {
         tool.setTiming("update", mmm::msSince(t0));
 
         t0 = std::chrono::steady_clock::now();
-        mmm::writeOutput(output, mmm::formats::writeLibraryFile(lib.toFile()));
+        mmm::formats::LibraryFile out = lib.toFile();
+        // Clusters that lost a member are dissolved (mmm-cluster clusters their frontiers again).
+        const std::size_t dissolved = mmm::sfi::reconcile(sfi, frontiers_before, out.frontiers);
+        out.sfi = std::move(sfi);
+        mmm::writeOutput(output, mmm::formats::writeLibraryFile(out));
         tool.setTiming("write", mmm::msSince(t0));
         tool.setCount("polytopes", lib.size());
         tool.setCount("polytopes_added", added);
@@ -118,5 +123,10 @@ int main(int argc, char** argv) {
         tool.setCount("frontiers", lib.frontierCount());
         tool.setCount("frontiers_added", frontiers_added);
         tool.setCount("frontiers_deleted", frontiers_deleted);
+        tool.setCount("clusters", out.sfi.clusters.size());
+        tool.setCount("clusters_dissolved", dissolved);
+        tool.setCount("unclustered", out.sfi.has_clusters ? std::size_t(std::count(out.sfi.cluster_of.begin(), out.sfi.cluster_of.end(),
+                                                                                   mmm::formats::kNoId))
+                                                          : out.frontiers.size());
       });
 }

@@ -1,5 +1,7 @@
 #include "export/mesh_export.hpp"
 
+#include <cmath>
+
 #include "core/error.hpp"
 
 namespace mmm::exporter {
@@ -73,9 +75,26 @@ ExportMesh polytopesMesh(const std::vector<formats::PolytopeRecord>& records, co
   return all;
 }
 
-ExportMesh libraryMesh(const frontier::EnvironmentLibrary& lib) {
+Rgb clusterColour(std::uint32_t id) {
+  // Hues spread by the golden ratio, skipping the orange band (20 to 45 degrees) of frontiers.
+  double h = std::fmod(id * 0.6180339887498949, 1.0) * 335.0;
+  if (h >= 20) h += 25;
+  const double s = 0.75, v = 0.95, c = v * s, x = c * (1 - std::abs(std::fmod(h / 60.0, 2.0) - 1)), m = v - c;
+  double r = 0, g = 0, b = 0;
+  if (h < 60) r = c, g = x;
+  else if (h < 120) r = x, g = c;
+  else if (h < 180) g = c, b = x;
+  else if (h < 240) g = x, b = c;
+  else if (h < 300) r = x, b = c;
+  else r = c, b = x;
+  auto u8 = [&](double t) { return std::uint8_t(std::lround(255 * (t + m))); };
+  return {u8(r), u8(g), u8(b)};
+}
+
+ExportMesh libraryMesh(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords* sfi) {
   ExportMesh all;
-  std::vector<float> robot, polytope;
+  std::vector<float> robot, polytope, cluster;
+  const bool clustered = sfi && sfi->has_clusters;
   const auto live = lib.frontiers();  // canonical order, as the polytopes below
   std::size_t next = 0, index = 0;
   for (const std::size_t i : lib.canonicalOrder()) {
@@ -87,9 +106,11 @@ ExportMesh libraryMesh(const frontier::EnvironmentLibrary& lib) {
     for (std::uint32_t f = 0; f < m.faces.size(); ++f) {
       const bool is_live = next < live.size() && live[next].robot == p.record.robot &&
                            live[next].sequence == p.record.sequence && live[next].facet == f;
+      const std::uint32_t id = is_live && clustered ? sfi->cluster_of[next] : formats::kNoId;
       next += is_live;
       face_frontier[f] = is_live ? 1.f : 0.f;
-      m.face_colour[f] = is_live ? kFrontier : colour;
+      m.face_colour[f] = !is_live ? colour : id != formats::kNoId ? clusterColour(id) : kFrontier;
+      cluster.push_back(id == formats::kNoId ? -1.f : float(id));
     }
     append(all, m);
     robot.insert(robot.end(), m.faces.size(), float(p.record.robot));
@@ -98,7 +119,44 @@ ExportMesh libraryMesh(const frontier::EnvironmentLibrary& lib) {
   if (next != live.size()) throw Error(ExitCode::software, "library export: a live frontier names no facet");
   all.face_scalars.emplace_back("robot", std::move(robot));
   all.face_scalars.emplace_back("polytope", std::move(polytope));
+  all.face_scalars.emplace_back("cluster", std::move(cluster));
+  if (clustered && sfi->cluster_of.size() != live.size())
+    throw Error(ExitCode::software, "library export: cluster assignments do not match the frontiers");
+  if (sfi && sfi->has_viewpoints) {
+    MarkerElement vp{"viewpoint", "cluster", {230, 40, 200}, {}}, svp{"super_viewpoint", "id", {250, 220, 40}, {}};
+    auto dir = [](const std::array<float, 3>& d) { return Vec3(d[0], d[1], d[2]).normalized(); };
+    for (const auto& v : sfi->viewpoints) vp.markers.push_back({v.position, dir(v.direction), std::int32_t(v.cluster)});
+    for (const auto& v : sfi->super_viewpoints) svp.markers.push_back({v.position, dir(v.direction), std::int32_t(v.id)});
+    all.elements.push_back(std::move(vp));
+    all.elements.push_back(std::move(svp));
+  }
   return all;
+}
+
+ExportMesh withMarkerArrows(const ExportMesh& m) {
+  ExportMesh out = m;
+  for (const auto& e : m.elements)
+    for (const auto& mk : e.markers) {
+      const Vec3 d = mk.direction.normalized();
+      const Vec3 u = (std::abs(d.z()) < 0.9 ? d.cross(Vec3::UnitZ()) : d.cross(Vec3::UnitX())).normalized();
+      const Vec3 v = d.cross(u);
+      const auto base = std::uint32_t(out.vertices.size());
+      const double r = 0.12, len = 0.6;
+      out.vertices.push_back(mk.position + len * d);
+      for (int k = 0; k < 4; ++k) {
+        const double a = k * 1.5707963267948966;
+        out.vertices.push_back(mk.position + r * (std::cos(a) * u + std::sin(a) * v));
+      }
+      for (int k = 0; k < 5; ++k) out.vertex_colour.push_back(e.colour);
+      for (auto& [name, values] : out.vertex_scalars) values.insert(values.end(), 5, 0.f);
+      for (std::uint32_t k = 0; k < 4; ++k) out.faces.push_back({base, base + 1 + k, base + 1 + (k + 1) % 4});
+      out.faces.push_back({base + 1, base + 4, base + 3});
+      out.faces.push_back({base + 1, base + 3, base + 2});
+      for (int k = 0; k < 6; ++k) out.face_colour.push_back(e.colour);
+      for (auto& [name, values] : out.face_scalars) values.insert(values.end(), 6, name == "cluster" ? -1.f : 0.f);
+    }
+  out.elements.clear();
+  return out;
 }
 
 Bytes writePly(const ExportMesh& m, const std::string& comment) {
@@ -110,6 +168,10 @@ Bytes writePly(const ExportMesh& m, const std::string& comment) {
   h += "element face " + std::to_string(m.faces.size()) +
        "\nproperty list uchar int vertex_indices\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n";
   for (const auto& [name, v] : m.face_scalars) h += "property float scalar_" + name + "\n";
+  for (const auto& e : m.elements)
+    h += "element " + e.element + " " + std::to_string(e.markers.size()) +
+         "\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+         "property int " + e.id_name + "\n";
   h += "end_header\n";
   Bytes out(h.begin(), h.end());
   ByteWriter w(out);
@@ -124,6 +186,12 @@ Bytes writePly(const ExportMesh& m, const std::string& comment) {
     for (auto c : m.face_colour[i]) w.put(c);
     for (const auto& [name, v] : m.face_scalars) w.put(v[i]);
   }
+  for (const auto& e : m.elements)
+    for (const auto& mk : e.markers) {
+      for (int a = 0; a < 3; ++a) w.put(float(mk.position[a]));
+      for (int a = 0; a < 3; ++a) w.put(float(mk.direction[a]));
+      w.put(mk.id);
+    }
   return out;
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // Meshes for people and viewers (DESIGN.md section 3): our strict binary PLY, and OBJ / glTF
 // binary through assimp's exporter. Property names every export uses: vertex `scalar_obstacle`;
-// face `scalar_obstacle`, `scalar_frontier` (and, for libraries, `scalar_robot`, `scalar_polytope`).
+// face `scalar_obstacle`, `scalar_frontier` (and, for libraries, `scalar_robot`, `scalar_polytope`,
+// `scalar_cluster`); elements `viewpoint` and `super_viewpoint`.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -18,6 +19,20 @@ namespace mmm::exporter {
 
 using Rgb = std::array<std::uint8_t, 3>;
 
+// A point with a viewing direction: a viewpoint or super viewpoint, written as a PLY element of its
+// own after `face` (float x y z nx ny nz, int <id_name>) and drawn as an arrow in OBJ and glTF.
+struct Marker {
+  Vec3 position = Vec3::Zero();
+  Vec3 direction = Vec3::UnitX();  // unit
+  std::int32_t id = 0;
+};
+struct MarkerElement {
+  std::string element;  // "viewpoint", "super_viewpoint"
+  std::string id_name;  // "cluster", "id"
+  Rgb colour{0, 0, 0};  // of its arrows in OBJ and glTF
+  std::vector<Marker> markers;
+};
+
 struct ExportMesh {
   std::vector<Vec3> vertices;
   std::vector<Rgb> vertex_colour;
@@ -25,6 +40,7 @@ struct ExportMesh {
   std::vector<std::array<std::uint32_t, 3>> faces;
   std::vector<Rgb> face_colour;
   std::vector<std::pair<std::string, std::vector<float>>> face_scalars;
+  std::vector<MarkerElement> elements;
 };
 
 // One polytope: its used vertices (re-indexed from 0), its facets, obstacle flags, and the frontier
@@ -40,11 +56,22 @@ ExportMesh polytopesMesh(const std::vector<formats::PolytopeRecord>& records, co
 
 // A whole Environment Library: every polytope's facets in canonical (robot, sequence) order,
 // coloured by robot, with `frontier` 1 for the live frontier facets (after deletion; coloured
-// orange), and the face scalars `obstacle`, `robot` and `polytope` (index in canonical order).
-ExportMesh libraryMesh(const frontier::EnvironmentLibrary& lib);
+// orange), and the face scalars `obstacle`, `robot`, `polytope` (index in canonical order) and
+// `cluster` (the live frontier's cluster id, -1 for other facets and unclustered frontiers). With
+// `sfi` (its cluster_of parallel to lib.frontiers()), clustered frontiers take a colour per
+// cluster, and the viewpoints and super viewpoints become the elements `viewpoint` (int cluster)
+// and `super_viewpoint` (int id).
+ExportMesh libraryMesh(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords* sfi = nullptr);
+
+// The colour of cluster `id` in exports (distinct hues, none of them the frontier orange).
+Rgb clusterColour(std::uint32_t id);
+
+// `m` with each marker drawn as a small arrow (a four-sided pyramid, 0.6 m long, pointing along
+// its direction) in its element's colour: for OBJ and glTF, which have no custom elements.
+ExportMesh withMarkerArrows(const ExportMesh& m);
 
 // Binary little-endian PLY: vertex float x y z, uchar red green blue, float scalar_*; face
-// list uchar int vertex_indices, uchar red green blue, float scalar_*.
+// list uchar int vertex_indices, uchar red green blue, float scalar_*; then each marker element.
 Bytes writePly(const ExportMesh& m, const std::string& comment = "");
 
 // OBJ (with its material library) or glTF 2.0 binary, through assimp. `format` is "obj" or "glb".

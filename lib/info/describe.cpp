@@ -1,5 +1,6 @@
 #include "info/describe.hpp"
 
+#include <algorithm>
 #include <optional>
 #include <sstream>
 
@@ -61,6 +62,7 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
   std::size_t rays = 0, obstacle_rays = 0;
   std::optional<std::size_t> frontiers;
   double frontier_area = 0;
+  fmt::SfiRecords sfi;
   json polys = json::array();
   json skipped = json::array();
   if (c.kind == fmt::Kind::polytope) {
@@ -91,6 +93,37 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
         j["frontiers"] = list;
       }
     }
+    sfi = f.sfi;
+    if (full && f.sfi.has_clusters) {
+      const auto& cp = f.sfi.cluster_parameters;
+      j["cluster_parameters"] = {{"k", cp.k}, {"sigma", cp.sigma}, {"w_tangential", cp.w_tangential},
+                                 {"w_normal", cp.w_normal}, {"w_normal_diff", cp.w_normal_diff},
+                                 {"max_extent", cp.max_extent}, {"max_normal_spread", cp.max_normal_spread}};
+      json list = json::array();
+      for (const auto& cl : f.sfi.clusters)
+        list.push_back({{"id", cl.id}, {"frontiers", cl.frontiers}, {"centre", {cl.centre.x(), cl.centre.y(), cl.centre.z()}},
+                        {"normal", {cl.normal[0], cl.normal[1], cl.normal[2]}}, {"area", cl.area}, {"extent", cl.extent},
+                        {"normal_spread", cl.normal_spread}});
+      j["clusters"] = list;
+    }
+    if (full && f.sfi.has_viewpoints) {
+      const auto& vp = f.sfi.viewpoint_parameters;
+      j["viewpoint_parameters"] = {{"r_min", vp.r_min}, {"r_max", vp.r_max}, {"r_opt", vp.r_opt}, {"w_theta", vp.w_theta},
+                                   {"w_r", vp.w_r}, {"clearance", vp.clearance}, {"svp_radius", vp.svp_radius},
+                                   {"map_checked", vp.map_checked != 0}};
+      json list = json::array();
+      for (const auto& v : f.sfi.viewpoints)
+        list.push_back({{"cluster", v.cluster}, {"super_viewpoint", v.super_viewpoint},
+                        {"position", {v.position.x(), v.position.y(), v.position.z()}},
+                        {"direction", {v.direction[0], v.direction[1], v.direction[2]}},
+                        {"angle_error", v.angle_error}, {"distance", v.distance}});
+      j["viewpoints"] = list;
+      json svps = json::array();
+      for (const auto& v : f.sfi.super_viewpoints)
+        svps.push_back({{"id", v.id}, {"clusters", v.clusters}, {"position", {v.position.x(), v.position.y(), v.position.z()}},
+                        {"direction", {v.direction[0], v.direction[1], v.direction[2]}}, {"area", v.area}});
+      j["super_viewpoints"] = svps;
+    }
     skipped = f.skipped;
   } else {
     // Kinds whose records later versions define: framing is checked, every chunk listed as skipped.
@@ -107,6 +140,13 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
     // null for a library without a FRNT chunk (format 1.0, or written by mmm-star): not computed
     j["counts"]["frontiers"] = frontiers ? json(*frontiers) : json(nullptr);
     j["counts"]["frontier_area"] = frontiers ? json(frontier_area) : json(nullptr);
+    // null when not computed (no CLST / VIEW chunk: mmm-cluster, mmm-viewpoint)
+    const json none(nullptr);
+    j["counts"]["clusters"] = sfi.has_clusters ? json(sfi.clusters.size()) : none;
+    j["counts"]["unclustered"] = sfi.has_clusters ? json(std::count(sfi.cluster_of.begin(), sfi.cluster_of.end(), fmt::kNoId)) : none;
+    j["counts"]["viewpoints"] = sfi.has_viewpoints ? json(sfi.viewpoints.size()) : none;
+    j["counts"]["clusters_without_viewpoint"] = sfi.has_viewpoints ? json(sfi.clusters.size() - sfi.viewpoints.size()) : none;
+    j["counts"]["super_viewpoints"] = sfi.has_viewpoints ? json(sfi.super_viewpoints.size()) : none;
   }
   j["bounds"] = bounds(box);
   if (full) j["polytopes"] = polys;
@@ -176,6 +216,13 @@ std::string formatText(const json& d) {
       if (c["counts"].contains("frontiers")) {
         if (c["counts"]["frontiers"].is_null()) s << indent << "frontiers not computed (no FRNT chunk)\n";
         else s << indent << "frontiers " << c["counts"]["frontiers"] << ", " << c["counts"]["frontier_area"].get<double>() << " m^2\n";
+      }
+      if (c["counts"].contains("clusters")) {
+        if (c["counts"]["clusters"].is_null()) s << indent << "clusters not computed (no CLST chunk)\n";
+        else s << indent << "clusters " << c["counts"]["clusters"] << " (" << c["counts"]["unclustered"] << " frontiers unclustered)\n";
+        if (!c["counts"]["viewpoints"].is_null())
+          s << indent << "viewpoints " << c["counts"]["viewpoints"] << " (" << c["counts"]["clusters_without_viewpoint"]
+            << " clusters without one), super viewpoints " << c["counts"]["super_viewpoints"] << '\n';
       }
       s << indent << "bounds " << box(c["bounds"]) << '\n';
       if (!c["skipped_chunks"].empty()) s << indent << "skipped unknown chunks " << c["skipped_chunks"].dump() << '\n';

@@ -23,7 +23,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxClustersPerSolve = 10;    // eigengap searched among the first 11 eigenvalues
-constexpr std::size_t kDenseLimit = 200;    // automatic: dense eigensolve up to this many facets
+constexpr std::size_t kDenseLimit = 40;     // automatic: dense eigensolve up to this many facets (measured: BENCHMARKS.md)
 constexpr double kShift = -1e-3;
 constexpr double kMinJump = 3.0;            // the eigengap: lambda_k / lambda_{k-1} at least this            // shift-invert about -1e-3: L + 1e-3 I is positive definite
 
