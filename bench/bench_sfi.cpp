@@ -201,6 +201,7 @@ void SfiRefreshAfterOnePolytope(benchmark::State& state) {
     sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), vo, -1e3, 1e3);
   }
   std::size_t reclustered = 0, generated = 0, frontiers = 0;
+  double ms[3] = {0, 0, 0};  // reconcile, cluster, viewpoints
   for (auto _ : state) {
     if (next >= exploration().polytopes[0].size()) {
       state.SkipWithError("out of polytopes");
@@ -210,9 +211,15 @@ void SfiRefreshAfterOnePolytope(benchmark::State& state) {
     const auto after = lib.frontiers();
     const auto t0 = std::chrono::steady_clock::now();
     sfi::reconcile(s, before, after);
+    const auto t1 = std::chrono::steady_clock::now();
     const auto cu = sfi::updateClusters(s, after, co);
+    const auto t2 = std::chrono::steady_clock::now();
     const auto vu = sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), vo, -1e3, 1e3);
-    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    const auto t3 = std::chrono::steady_clock::now();
+    state.SetIterationTime(std::chrono::duration<double>(t3 - t0).count());
+    ms[0] += std::chrono::duration<double, std::milli>(t1 - t0).count();
+    ms[1] += std::chrono::duration<double, std::milli>(t2 - t1).count();
+    ms[2] += std::chrono::duration<double, std::milli>(t3 - t2).count();
     reclustered += cu.reclustered;
     generated += vu.generated;
     frontiers = after.size();
@@ -222,6 +229,9 @@ void SfiRefreshAfterOnePolytope(benchmark::State& state) {
   state.counters["reclustered_per_update"] = double(reclustered) / double(state.iterations());
   state.counters["viewpoints_per_update"] = double(generated) / double(state.iterations());
   state.counters["clusters"] = double(s.clusters.size());
+  state.counters["reconcile_ms"] = ms[0] / double(state.iterations());
+  state.counters["cluster_ms"] = ms[1] / double(state.iterations());
+  state.counters["viewpoints_ms"] = ms[2] / double(state.iterations());
 }
 BENCHMARK(SfiRefreshAfterOnePolytope)->UseManualTime()->Iterations(30)->Unit(benchmark::kMillisecond);
 

@@ -322,45 +322,104 @@ double similarityDistance(const FrontierFacet& fi, const FrontierFacet& fj, cons
   return o.w_tangential * std::abs(d.dot(nj)) + o.w_normal * d.cross(nj).norm() + o.w_normal_diff * (ni - nj).norm() / 2;
 }
 
-SimilarityGraph similarityGraph(const std::vector<FrontierFacet>& facets, const ClusteringOptions& o) {
-  SimilarityGraph g;
-  const std::size_t n = facets.size();
-  g.offsets.assign(n + 1, 0);
-  if (n < 2) return g;
+struct CentreIndex::Impl {
   using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CentreCloud>, CentreCloud, 3, std::uint32_t>;
-  const CentreCloud cloud{facets};
-  Tree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
-  tree.buildIndex();
-  const std::size_t k = std::min<std::size_t>(o.k, n - 1);
-  // Directed k-nearest edges, then the union of both directions.
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
-  edges.reserve(2 * n * k);
+  CentreCloud cloud;
+  Tree tree;
+  explicit Impl(const std::vector<FrontierFacet>& f) : cloud{f}, tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {
+    tree.buildIndex();
+  }
+};
+
+CentreIndex::CentreIndex(const std::vector<FrontierFacet>& facets) : impl_(std::make_unique<Impl>(facets)) {}
+CentreIndex::~CentreIndex() = default;
+
+std::vector<std::uint32_t> CentreIndex::nearest(std::uint32_t i, std::size_t k) const {
+  const auto& f = impl_->cloud.f;
+  k = std::min(k, f.size() - 1);
   std::vector<std::uint32_t> idx(k + 1);
   std::vector<double> dist(k + 1);
-  for (std::uint32_t i = 0; i < n; ++i) {
-    const double q[3] = {facets[i].centre.x(), facets[i].centre.y(), facets[i].centre.z()};
-    const std::size_t found = tree.knnSearch(q, k + 1, idx.data(), dist.data());
-    for (std::size_t j = 0; j < found; ++j)
-      if (idx[j] != i) {
-        edges.emplace_back(i, idx[j]);
-        edges.emplace_back(idx[j], i);
-      }
-  }
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-  g.targets.resize(edges.size());
-  g.weights.resize(edges.size());
+  const double q[3] = {f[i].centre.x(), f[i].centre.y(), f[i].centre.z()};
+  const std::size_t found = impl_->tree.knnSearch(q, k + 1, idx.data(), dist.data());
+  idx.resize(found);
+  dist.resize(found);
+  // nanoflann orders equal distances arbitrarily: order them by index, then drop i.
+  std::vector<std::pair<double, std::uint32_t>> d;
+  for (std::size_t j = 0; j < found; ++j)
+    if (idx[j] != i) d.emplace_back(dist[j], idx[j]);
+  std::sort(d.begin(), d.end());
+  if (d.size() > k) d.resize(k);
+  std::vector<std::uint32_t> out;
+  out.reserve(d.size());
+  for (const auto& [x, j] : d) out.push_back(j);
+  return out;
+}
+
+namespace {
+
+// The graph from directed neighbour lists (the union of both directions), weights by the kernel.
+SimilarityGraph graphOf(const std::vector<FrontierFacet>& facets, const std::vector<std::uint32_t>& from,
+                        const std::vector<std::vector<std::uint32_t>>& lists, const ClusteringOptions& o,
+                        const std::vector<std::uint8_t>* keep) {
+  const std::size_t n = facets.size();
+  SimilarityGraph g;
+  g.offsets.assign(n + 1, 0);
+  std::vector<std::uint32_t> degree(n, 0);
+  auto kept = [&](std::uint32_t t) { return !keep || (*keep)[t]; };
+  for (std::size_t q = 0; q < from.size(); ++q)
+    for (auto t : lists[q])
+      if (kept(t)) ++degree[from[q]], ++degree[t];
+  std::vector<std::uint32_t> start(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] = start[i] + degree[i];
+  std::vector<std::uint32_t> adj(start[n]);
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t q = 0; q < from.size(); ++q)
+    for (auto t : lists[q])
+      if (kept(t)) adj[fill[from[q]]++] = t, adj[fill[t]++] = from[q];
   const double two_sigma2 = 2.0 * double(o.sigma) * o.sigma;
-  for (std::size_t e = 0; e < edges.size(); ++e) {
-    const auto [i, j] = edges[e];
-    ++g.offsets[i + 1];
-    g.targets[e] = j;
-    const double s = 0.5 * (similarityDistance(facets[i], facets[j], o) + similarityDistance(facets[j], facets[i], o));
-    // A floor keeps every kNN edge in the graph: the kernel of two far-apart neighbours underflows.
-    g.weights[e] = std::max(std::exp(-s * s / two_sigma2), 1e-12);
+  g.targets.reserve(start[n]);
+  g.weights.reserve(start[n]);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    auto* first = adj.data() + start[i];
+    auto* last = adj.data() + start[i + 1];
+    std::sort(first, last);
+    last = std::unique(first, last);
+    for (auto* t = first; t != last; ++t) {
+      const auto j = *t;
+      g.targets.push_back(j);
+      const double s = 0.5 * (similarityDistance(facets[i], facets[j], o) + similarityDistance(facets[j], facets[i], o));
+      // A floor keeps every kNN edge in the graph: the kernel of two far-apart neighbours underflows.
+      g.weights.push_back(std::max(std::exp(-s * s / two_sigma2), 1e-12));
+    }
+    g.offsets[i + 1] = std::uint32_t(g.targets.size());
   }
-  for (std::size_t i = 0; i < n; ++i) g.offsets[i + 1] += g.offsets[i];
   return g;
+}
+
+}  // namespace
+
+SimilarityGraph similarityGraph(const std::vector<FrontierFacet>& facets, const ClusteringOptions& o) {
+  if (facets.size() < 2) {
+    SimilarityGraph g;
+    g.offsets.assign(facets.size() + 1, 0);
+    return g;
+  }
+  const CentreIndex index(facets);
+  std::vector<std::uint32_t> all(facets.size());
+  std::iota(all.begin(), all.end(), 0u);
+  std::vector<std::vector<std::uint32_t>> lists(all.size());
+  for (auto i : all) lists[i] = index.nearest(i, o.k);
+  return graphOf(facets, all, lists, o, nullptr);
+}
+
+SimilarityGraph similaritySubgraph(const std::vector<FrontierFacet>& facets, const CentreIndex& index,
+                                   const std::vector<std::uint32_t>& nodes, const ClusteringOptions& o) {
+  std::vector<std::uint8_t> keep(facets.size(), 0);
+  for (auto i : nodes) keep[i] = 1;
+  std::vector<std::vector<std::uint32_t>> lists(nodes.size());
+  if (facets.size() >= 2)
+    for (std::size_t q = 0; q < nodes.size(); ++q) lists[q] = index.nearest(nodes[q], o.k);
+  return graphOf(facets, nodes, lists, o, &keep);
 }
 
 Spectrum laplacianSpectrum(const SimilarityGraph& g, const std::vector<std::uint32_t>& nodes, int count, Eigensolver solver) {

@@ -21,6 +21,7 @@
 //
 // The result depends only on the set of facets: they are sorted by (robot, sequence, facet) first.
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -47,8 +48,27 @@ struct SimilarityGraph {
 // s(F_i, F_j) of the paper (not symmetric).
 double similarityDistance(const FrontierFacet& fi, const FrontierFacet& fj, const ClusteringOptions& o);
 
+// A k-d tree over facet centres (nanoflann, kept out of this header).
+class CentreIndex {
+ public:
+  explicit CentreIndex(const std::vector<FrontierFacet>& facets);
+  ~CentreIndex();
+  CentreIndex(const CentreIndex&) = delete;
+  CentreIndex& operator=(const CentreIndex&) = delete;
+  // The k facets nearest to facet i by centre, i itself left out, nearest first (ties by index).
+  std::vector<std::uint32_t> nearest(std::uint32_t i, std::size_t k) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 // The k-nearest-neighbour similarity graph of `facets`, in their order.
 SimilarityGraph similarityGraph(const std::vector<FrontierFacet>& facets, const ClusteringOptions& o);
+// The same graph's edges between the facets `nodes` only (the subgraph they induce, exactly, at
+// the cost of their own neighbour searches); offsets still run over all facets.
+SimilarityGraph similaritySubgraph(const std::vector<FrontierFacet>& facets, const CentreIndex& index,
+                                   const std::vector<std::uint32_t>& nodes, const ClusteringOptions& o);
 
 // The `count` smallest eigenvalues (ascending) and their eigenvectors (columns) of the normalised
 // Laplacian of the subgraph of `g` induced by `nodes` (indices into g, any order; rows follow it).

@@ -69,12 +69,14 @@ ClusterUpdate updateClusters(formats::SfiRecords& sfi, const std::vector<Frontie
     refreshSuperViewpoints(sfi);
     return u;
   }
-  const SimilarityGraph g = similarityGraph(frontiers, o);
-  // Clusters next to an unclustered frontier are clustered again with it.
+  // Clusters holding one of an unclustered frontier's k nearest neighbours are clustered again
+  // with it. Only these frontiers' neighbours are searched (not the whole graph's).
+  const CentreIndex index(frontiers);
   std::set<std::uint32_t> touched;
-  for (auto i : todo)
-    for (std::uint32_t e = g.offsets[i]; e < g.offsets[i + 1]; ++e)
-      if (const auto id = sfi.cluster_of[g.targets[e]]; id != kNoId) touched.insert(id);
+  if (frontiers.size() >= 2)
+    for (auto i : todo)
+      for (auto j : index.nearest(i, o.k))
+        if (const auto id = sfi.cluster_of[j]; id != kNoId) touched.insert(id);
   // Old members, to give an id back to a cluster that comes out the same.
   std::map<std::vector<std::uint32_t>, std::uint32_t> old_members;
   {
@@ -94,6 +96,7 @@ ClusterUpdate updateClusters(formats::SfiRecords& sfi, const std::vector<Frontie
     if (sfi.cluster_of[i] == kNoId) todo.push_back(i);
   u.reclustered = todo.size();
 
+  const SimilarityGraph g = similaritySubgraph(frontiers, index, todo, o);
   const auto made = clusterNodes(frontiers, g, todo, o, solver, &u.stats);
   for (const auto& members : made) {
     formats::ClusterRecord c = clusterStatistics(frontiers, members);

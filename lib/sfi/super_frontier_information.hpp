@@ -8,7 +8,8 @@
 //     frontier's cluster across; a cluster that lost a member is dissolved (its other members
 //     become unclustered) with its viewpoint; new frontiers are unclustered;
 //   - updateClusters() (mmm-cluster) clusters the unclustered frontiers together with the clusters
-//     next to them in the similarity graph; every other cluster keeps its id and members, and a
+//     that hold one of their k nearest neighbours (the subgraph of the k-nearest-neighbour graph
+//     they induce, exactly as a full clustering would see it); every other cluster keeps its id and members, and a
 //     cluster that comes out with exactly the members of one it replaced keeps that id too;
 //   - updateViewpoints() (mmm-viewpoint) finds a viewpoint for each cluster that has none (or for
 //     all when the parameters changed) and regroups the super viewpoints.
@@ -30,7 +31,7 @@ struct ClusterUpdate {
   bool full = false;               // everything clustered anew (no clusters before, or other parameters)
   std::size_t reclustered = 0;     // frontiers clustered in this update
   std::size_t kept = 0;            // clusters untouched
-  std::size_t dissolved = 0;       // clusters next to the change, clustered again
+  std::size_t dissolved = 0;       // clusters next to the change (holding a k-nearest neighbour of an unclustered frontier), clustered again
   std::size_t kept_ids = 0;        // of the clusters made, those that got an old id back (same members)
   std::size_t created = 0;         // clusters with a new id
   ClusteringStats stats;

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <numeric>
+#include <tuple>
 
 #include "frontier/environment_library.hpp"
 #include "map/voxel_grid.hpp"
@@ -15,13 +17,16 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kSegmentStep = 0.05;  // metres between the points of a segment tested in a library
 constexpr std::array<double, 5> kHeights{0.0, -0.5, 0.5, -1.0, 1.0};
 
+// The 26 directions to a cube's faces, edges and corners, normalised: the six face directions
+// first (they fail first next to a wall).
 std::array<Vec3, 26> sphereNeighbours() {
   std::array<Vec3, 26> out;
   std::size_t n = 0;
-  for (int x = -1; x <= 1; ++x)
-    for (int y = -1; y <= 1; ++y)
-      for (int z = -1; z <= 1; ++z)
-        if (x || y || z) out[n++] = Vec3(x, y, z).normalized();
+  for (int pass = 1; pass <= 3; ++pass)
+    for (int x = -1; x <= 1; ++x)
+      for (int y = -1; y <= 1; ++y)
+        for (int z = -1; z <= 1; ++z)
+          if (std::abs(x) + std::abs(y) + std::abs(z) == pass) out[n++] = Vec3(x, y, z).normalized();
   return out;
 }
 
@@ -104,13 +109,98 @@ std::vector<ViewpointCandidate> viewpointCandidates(const Vec3& centre, const Ve
   return out;
 }
 
+namespace {
+
+// The candidates of one cylinder ring (a height and a radius) in increasing score: the distance is
+// the same all round, and the angle error grows with the azimuth's distance from the normal's
+// azimuth, so the ring is walked outward from there, left and right.
+class Ring {
+ public:
+  Ring(const Vec3& centre, const Vec3& n, double dz, double r, const ViewpointOptions& o, int azimuths)
+      : centre_(centre), n_(n), dz_(dz), r_(r), d_(std::hypot(r, dz)), n_az_(azimuths),
+        dist_score_(o.w_r * std::abs(d_ - o.r_opt)), w_theta_(o.w_theta) {
+    const double phi_n = std::atan2(n.y(), n.x());
+    const double step = 2 * kPi / azimuths;
+    start_ = int(std::lround(phi_n / step));
+    start_ = ((start_ % n_az_) + n_az_) % n_az_;
+    phi_n_ = phi_n;
+  }
+  bool done() const { return emitted_ >= n_az_; }
+  // The next azimuth index in increasing angle error (ties: the smaller wrapped offset, left first).
+  int peekIndex() const {
+    if (emitted_ == 0) return start_;
+    const double dl = offset(start_ - left_), dr = offset(start_ + right_);
+    return dl <= dr ? wrap(start_ - left_) : wrap(start_ + right_);
+  }
+  void advance() {
+    if (emitted_ > 0) {
+      const double dl = offset(start_ - left_), dr = offset(start_ + right_);
+      if (dl <= dr) ++left_;
+      else ++right_;
+    }
+    ++emitted_;
+  }
+  ViewpointCandidate candidate(int a) const {
+    const double phi = a * kAzimuthStep;
+    const Vec3 p(centre_.x() + r_ * std::cos(phi), centre_.y() + r_ * std::sin(phi), centre_.z() + dz_);
+    const Vec3 d = p - centre_;
+    const double angle = std::acos(std::clamp(d.dot(n_) / d_, -1.0, 1.0));
+    return {p, w_theta_ * angle + dist_score_, angle, d_};
+  }
+
+ private:
+  int wrap(int a) const { return ((a % n_az_) + n_az_) % n_az_; }
+  // Angular distance of azimuth index a (any integer) from the normal's azimuth.
+  double offset(int a) const {
+    double x = std::fmod(std::abs(a * kAzimuthStep - phi_n_), 2 * kPi);
+    return std::min(x, 2 * kPi - x);
+  }
+  Vec3 centre_, n_;
+  double dz_, r_, d_;
+  int n_az_;
+  double dist_score_, w_theta_, phi_n_ = 0;
+  int start_ = 0, left_ = 1, right_ = 1, emitted_ = 0;
+};
+
+}  // namespace
+
 bool generateViewpoint(const formats::ClusterRecord& cluster, const FreeSpace& free, const ViewpointOptions& o,
                        double z_min, double z_max, formats::ViewpointRecord& out, std::size_t* tried) {
-  const Vec3 normal(cluster.normal[0], cluster.normal[1], cluster.normal[2]);
+  const Vec3 normal = Vec3(cluster.normal[0], cluster.normal[1], cluster.normal[2]).normalized();
+  const int radii = std::max(1, int(std::floor((o.r_max - o.r_min) / kRadialStep + 1e-9)) + 1);
+  const int azimuths = int(std::lround(2 * kPi / kAzimuthStep));
+  std::vector<Ring> rings;
+  for (double dz : kHeights) {
+    const double z = cluster.centre.z() + dz;
+    if (z < z_min || z > z_max) continue;
+    for (int ri = 0; ri < radii; ++ri) rings.emplace_back(cluster.centre, normal, dz, std::min<double>(o.r_max, o.r_min + ri * kRadialStep), o, azimuths);
+  }
+  // A k-way merge of the rings, best score first (ties by ring, then azimuth): candidates are tried
+  // in the order of the sorted candidate list without generating or sorting all of them.
+  struct Head {
+    double score;
+    std::size_t ring;
+    int azimuth;
+    bool operator>(const Head& h) const { return std::tie(score, ring, azimuth) > std::tie(h.score, h.ring, h.azimuth); }
+  };
+  std::vector<Head> heap;
+  auto push = [&](std::size_t r) {
+    if (rings[r].done()) return;
+    const int a = rings[r].peekIndex();
+    heap.push_back({rings[r].candidate(a).score, r, a});
+    std::push_heap(heap.begin(), heap.end(), std::greater<>());
+  };
+  for (std::size_t r = 0; r < rings.size(); ++r) push(r);
   std::size_t n = 0;
   bool found = false;
-  for (const auto& c : viewpointCandidates(cluster.centre, normal, o, z_min, z_max)) {
+  while (!heap.empty()) {
+    std::pop_heap(heap.begin(), heap.end(), std::greater<>());
+    const Head h = heap.back();
+    heap.pop_back();
+    rings[h.ring].advance();
+    push(h.ring);
     ++n;
+    const ViewpointCandidate c = rings[h.ring].candidate(h.azimuth);
     if (!free.isFree(c.position, o.clearance) || !free.segmentFree(c.position, cluster.centre, kSegmentTail)) continue;
     const Vec3 dir = (cluster.centre - c.position).normalized();
     out.cluster = cluster.id;
