@@ -11,6 +11,7 @@
 #include <numeric>
 #include <random>
 #include <set>
+#include <tuple>
 
 #include <Eigen/Eigenvalues>
 
@@ -518,6 +519,42 @@ TEST(Viewpoints, SuperViewpointsPartitionTheClustersWithViewpoints) {
   EXPECT_EQ(total, c.sfi.viewpoints.size());
   EXPECT_EQ(count.size(), c.sfi.super_viewpoints.size());
   EXPECT_LT(c.sfi.super_viewpoints.size(), c.sfi.viewpoints.size());
+}
+
+// The grid grouping against the plain quadratic rule: seeds in (x, y, z, cluster) order, each
+// taking every ungrouped viewpoint within the radius.
+TEST(Viewpoints, SuperViewpointGroupingEqualsTheQuadraticRule) {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(0, 20);
+  std::vector<formats::ViewpointRecord> v(600);
+  std::vector<formats::ClusterRecord> clusters(600);
+  for (std::uint32_t i = 0; i < v.size(); ++i) {
+    v[i].cluster = i;
+    v[i].position = Vec3(u(rng), u(rng), u(rng) / 10);
+    clusters[i].id = i;
+    clusters[i].area = float(u(rng));
+  }
+  for (const double radius : {0.0, 0.7, 2.5, 30.0}) {
+    auto grid = v;
+    const auto svp = sfi::groupSuperViewpoints(grid, clusters, radius);
+    auto ref = v;
+    std::vector<std::size_t> order(ref.size());
+    std::iota(order.begin(), order.end(), std::size_t(0));
+    std::sort(order.begin(), order.end(), [&](auto a, auto b) {
+      return std::make_tuple(ref[a].position.x(), ref[a].position.y(), ref[a].position.z(), ref[a].cluster) <
+             std::make_tuple(ref[b].position.x(), ref[b].position.y(), ref[b].position.z(), ref[b].cluster);
+    });
+    for (auto& x : ref) x.super_viewpoint = formats::kNoId;
+    std::uint32_t next = 0;
+    for (auto a : order) {
+      if (ref[a].super_viewpoint != formats::kNoId) continue;
+      for (auto b : order)
+        if (ref[b].super_viewpoint == formats::kNoId && (ref[b].position - ref[a].position).norm() <= radius) ref[b].super_viewpoint = next;
+      ++next;
+    }
+    EXPECT_EQ(svp.size(), next) << radius;
+    for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(grid[i].super_viewpoint, ref[i].super_viewpoint) << radius;
+  }
 }
 
 // --- SFI chunks ------------------------------------------------------------------------------

@@ -6,6 +6,7 @@
 #include <functional>
 #include <numeric>
 #include <tuple>
+#include <unordered_map>
 
 #include "frontier/environment_library.hpp"
 #include "map/voxel_grid.hpp"
@@ -231,19 +232,51 @@ std::vector<formats::SuperViewpointRecord> groupSuperViewpoints(std::vector<form
     return it != clusters.end() && it->id == id ? it->area : 0.f;
   };
   for (auto& v : viewpoints) v.super_viewpoint = formats::kNoId;
+  // A hash grid of cells `radius` wide: the viewpoints within radius of a seed lie in the 27 cells
+  // around the seed's.
+  const double cell = std::max(radius, 1e-3);
+  struct Key {
+    std::int64_t x, y, z;
+    bool operator==(const Key&) const = default;
+  };
+  struct Hash {
+    std::size_t operator()(const Key& k) const {
+      return std::size_t(k.x) * 73856093u ^ std::size_t(k.y) * 19349663u ^ std::size_t(k.z) * 83492791u;
+    }
+  };
+  auto keyOf = [&](const Vec3& p) {
+    return Key{std::int64_t(std::floor(p.x() / cell)), std::int64_t(std::floor(p.y() / cell)), std::int64_t(std::floor(p.z() / cell))};
+  };
+  std::unordered_map<Key, std::vector<std::size_t>, Hash> grid;
+  std::vector<std::size_t> rank(viewpoints.size());
+  for (std::size_t i = 0; i < order.size(); ++i) rank[order[i]] = i;
+  for (std::size_t a : order) grid[keyOf(viewpoints[a].position)].push_back(a);  // each cell in `order`
   std::vector<formats::SuperViewpointRecord> out;
+  std::vector<std::size_t> members;
   for (std::size_t a : order) {
     if (viewpoints[a].super_viewpoint != formats::kNoId) continue;
     formats::SuperViewpointRecord s;
     s.id = std::uint32_t(out.size());
     s.position = viewpoints[a].position;
     s.direction = viewpoints[a].direction;
-    for (std::size_t b : order)
-      if (viewpoints[b].super_viewpoint == formats::kNoId && (viewpoints[b].position - s.position).norm() <= radius) {
-        viewpoints[b].super_viewpoint = s.id;
-        ++s.clusters;
-        s.area += areaOf(viewpoints[b].cluster);
-      }
+    const Key k = keyOf(s.position);
+    members.clear();
+    for (std::int64_t dz = -1; dz <= 1; ++dz)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dx = -1; dx <= 1; ++dx) {
+          const auto it = grid.find(Key{k.x + dx, k.y + dy, k.z + dz});
+          if (it == grid.end()) continue;
+          for (std::size_t b : it->second)
+            if (viewpoints[b].super_viewpoint == formats::kNoId && (viewpoints[b].position - s.position).norm() <= radius)
+              members.push_back(b);
+        }
+    // In `order`, so that the area adds up the same way whatever the grid.
+    std::sort(members.begin(), members.end(), [&](auto x, auto y) { return rank[x] < rank[y]; });
+    for (std::size_t b : members) {
+      viewpoints[b].super_viewpoint = s.id;
+      ++s.clusters;
+      s.area += areaOf(viewpoints[b].cluster);
+    }
     out.push_back(s);
   }
   return out;
