@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # A round on a generated world with the binaries alone: make a seeded world, sample star-convex
 # free-space polytopes along a short path, describe them, add them to the robot's Environment
-# Library (its live frontiers), and export both as meshes to open in MeshLab, CloudCompare or
-# Blender (frontier facets orange, surfaces grey, obstacle vertices red).
+# Library (its live frontiers), cluster the frontiers and find their viewpoints (the Super Frontier
+# Information), and export the lot as meshes to open in MeshLab, CloudCompare or Blender (frontier
+# facets orange or a colour per cluster, surfaces grey, obstacle vertices red, viewpoints as arrows).
 # Usage: pipelines/world-round.sh OUT_DIR [SEED]
 # Tools are taken from $MMM_BIN (default: build/release/tools), else from PATH.
 set -euo pipefail
@@ -30,6 +31,12 @@ rm -f "$out/library.mmm"
 mmm-frontier --library "$out/library.mmm" --robot 1 --region 0,0,0,50,50,3 "$out/polytopes.mmm" \
   -o "$out/library.mmm" --json "$out/frontier.json"
 mmm-info "$out/library.mmm" | grep -E "polytopes|frontiers"
+
+# The Super Frontier Information: clusters of frontier facets, a viewpoint each, super viewpoints.
+mmm-cluster "$out/library.mmm" -o "$out/library.mmm" --json "$out/cluster.json"
+mmm-viewpoint "$out/library.mmm" -o "$out/library.mmm" --json "$out/viewpoint.json"
+mmm-info "$out/library.mmm" | grep -E "clusters|viewpoints"
 mmm-export "$out/library.mmm" -o "$out/library.ply"
-echo "wrote $out/polytopes.ply (and .obj) and $out/library.ply (live frontiers orange) beside $out/world.ply:" \
-  "open them together in MeshLab or CloudCompare" >&2
+mmm-export "$out/library.mmm" -o "$out/library.obj"
+echo "wrote $out/polytopes.ply (and .obj) and $out/library.ply (and .obj: frontiers in a colour per cluster," \
+  "viewpoints as arrows) beside $out/world.ply: open them together in MeshLab or CloudCompare" >&2

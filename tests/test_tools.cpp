@@ -1,5 +1,7 @@
 // The built tools as a user runs them: --help/--version, exit codes, stdin, JSON, the shared data.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include <random>
@@ -13,7 +15,22 @@ namespace {
 using test::run;
 using test::toolPath;
 
-const std::vector<std::string> kTools = {"mmm-info", "mmm-world", "mmm-star", "mmm-export"};
+// Every tool built (each mmm-* binary in the tools folder): a new tool is covered without a list to keep.
+const std::vector<std::string> kTools = [] {
+  std::vector<std::string> out;
+  for (const auto& e : test::fs::directory_iterator(MMM_TOOLS_DIR)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("mmm-", 0) == 0 && e.is_regular_file() && (e.status().permissions() & test::fs::perms::owner_exec) != test::fs::perms::none)
+      out.push_back(name);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}();
+
+TEST(Tools, AllToolsAreBuilt) {
+  for (const std::string t : {"mmm-info", "mmm-world", "mmm-star", "mmm-frontier", "mmm-cluster", "mmm-viewpoint", "mmm-export"})
+    EXPECT_NE(std::find(kTools.begin(), kTools.end(), t), kTools.end()) << t;
+}
 const test::fs::path kSamples = test::fs::path(MMM_SOURCE_DIR) / "formats" / "samples";
 
 TEST(Tools, HelpAndVersionGoToStdoutWithExitZero) {
@@ -107,7 +124,7 @@ TEST(MmmInfo, SeveralFilesGiveAnArray) {
   EXPECT_EQ(j[1]["counts"]["polytopes"], 2);
   const auto text = run(toolPath("mmm-info") + " polytope.mmm stream.mmm", kSamples.string());
   EXPECT_EQ(text.code, 0);
-  EXPECT_NE(text.out.find("polytope.mmm: mmm polytope 1.1"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("polytope.mmm: mmm polytope 1." + std::to_string(formats::kMinor)), std::string::npos) << text.out;
 }
 
 struct DataCase {
