@@ -5,7 +5,7 @@
 // The frontier sets are real: two robots' exploration of the 100 x 100 m world (mmm-world's
 // default) with mmm-star's default sampling, their library's live frontiers, and of those the n
 // nearest to the start (a library of that many frontiers, spatially contiguous).
-// Run: build/release/bench/bench_sfi  (the first call casts 440 polytopes: about half a minute)
+// Run: build/release/bench/bench_sfi  (the first call casts 500 polytopes: about half a minute)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -25,6 +25,7 @@ namespace {
 using namespace mmm;
 
 constexpr std::size_t kPolytopes = 200;  // per robot
+constexpr std::size_t kRefreshes = 100;  // more polytopes of robot 0, one per refresh
 
 struct Exploration {
   world::World world;
@@ -42,7 +43,7 @@ const Exploration& exploration() {
       std::mt19937_64 rng(1 + robot);
       Vec3 pose = w.start;
       std::vector<Vec3> visited;
-      for (std::size_t k = 0; k < kPolytopes + (robot == 0 ? 40 : 0); ++k) {
+      for (std::size_t k = 0; k < kPolytopes + (robot == 0 ? kRefreshes : 0); ++k) {
         freespace::StarConvexPolytope p;
         freespace::castPolytope(w.grid, "world100", pose, 0.0, freespace::StarOptions{}, {robot, std::uint32_t(k), double(k)},
                                 nullptr, &p);
@@ -119,8 +120,8 @@ void ClusterDense(benchmark::State& s) { Cluster(s, sfi::Eigensolver::dense); }
 BENCHMARK(ClusterAutomatic)->Arg(500)->Arg(2000)->Arg(10000)->Unit(benchmark::kMillisecond);
 BENCHMARK(ClusterShiftInvert)->Arg(500)->Arg(2000)->Arg(10000)->Unit(benchmark::kMillisecond);
 BENCHMARK(ClusterSpectra)->Arg(500)->Arg(2000)->Arg(10000)->Unit(benchmark::kMillisecond);
-// Dense is cubic in the component size: 10,000 facets in one component would need an 800 MB matrix.
-BENCHMARK(ClusterDense)->Arg(500)->Arg(2000)->Unit(benchmark::kMillisecond)->Iterations(3);
+// Dense is cubic in the component size (the largest component at 10,000 facets has 774).
+BENCHMARK(ClusterDense)->Arg(500)->Arg(2000)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(2);
 
 void SimilarityGraph(benchmark::State& state) {
   const auto f = frontiers(std::size_t(state.range(0)));
@@ -202,6 +203,7 @@ void SfiRefreshAfterOnePolytope(benchmark::State& state) {
   }
   std::size_t reclustered = 0, generated = 0, frontiers = 0;
   double ms[3] = {0, 0, 0};  // reconcile, cluster, viewpoints
+  std::vector<double> each;
   for (auto _ : state) {
     if (next >= exploration().polytopes[0].size()) {
       state.SkipWithError("out of polytopes");
@@ -217,6 +219,7 @@ void SfiRefreshAfterOnePolytope(benchmark::State& state) {
     const auto vu = sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), vo, -1e3, 1e3);
     const auto t3 = std::chrono::steady_clock::now();
     state.SetIterationTime(std::chrono::duration<double>(t3 - t0).count());
+    each.push_back(std::chrono::duration<double, std::milli>(t3 - t0).count());
     ms[0] += std::chrono::duration<double, std::milli>(t1 - t0).count();
     ms[1] += std::chrono::duration<double, std::milli>(t2 - t1).count();
     ms[2] += std::chrono::duration<double, std::milli>(t3 - t2).count();
@@ -229,6 +232,11 @@ void SfiRefreshAfterOnePolytope(benchmark::State& state) {
   state.counters["reclustered_per_update"] = double(reclustered) / double(state.iterations());
   state.counters["viewpoints_per_update"] = double(generated) / double(state.iterations());
   state.counters["clusters"] = double(s.clusters.size());
+  std::sort(each.begin(), each.end());
+  if (!each.empty()) {
+    state.counters["median_ms"] = each[each.size() / 2];
+    state.counters["max_ms"] = each.back();
+  }
   state.counters["reconcile_ms"] = ms[0] / double(state.iterations());
   state.counters["cluster_ms"] = ms[1] / double(state.iterations());
   state.counters["viewpoints_ms"] = ms[2] / double(state.iterations());

@@ -61,7 +61,8 @@ SpMat normalisedAdjacency(const SimilarityGraph& g, const std::vector<std::uint3
 class CholmodShiftSolve {
  public:
   using Scalar = double;
-  explicit CholmodShiftSolve(const SpMat& adjacency) : a_(adjacency) {}
+  // CHOLMOD prints its warnings on stdout, which may be a tool's data stream: silenced.
+  explicit CholmodShiftSolve(const SpMat& adjacency) : a_(adjacency) { solver_.cholmod().print = 0; }
   Eigen::Index rows() const { return a_.rows(); }
   Eigen::Index cols() const { return a_.cols(); }
   void set_shift(double sigma) {
@@ -221,8 +222,8 @@ class Clusterer {
     Spectrum s;
     try {
       s = laplacianSpectrum(g_, c, count, solver_);
-    } catch (const Error&) {
-      return {};  // the caller cuts geometrically
+    } catch (const std::exception&) {
+      return {};  // no convergence (or Spectra refused the sizes): the caller cuts geometrically
     }
     ++stats_.eigensolves;
     // The eigengap, read as a relative jump: k clusters when the first k eigenvalues are at least
