@@ -16,6 +16,7 @@
 #include "frontier/environment_library.hpp"
 #include "frontier/mesh_table.hpp"
 #include "world/world.hpp"
+#include "exploration.hpp"
 
 namespace {
 
@@ -25,40 +26,10 @@ constexpr std::size_t kPolytopes = 1000;
 
 struct Exploration {
   std::vector<freespace::StarConvexPolytope> polytopes;  // in the order visited
-  Box3 box;                                             // of the origins, at robot height
 };
 
 const Exploration& exploration() {
-  static const Exploration e = [] {
-    Exploration out;
-    const auto w = world::generateWorld(world::WorldSpec{});
-    std::mt19937_64 rng(1);
-    Vec3 pose = w.start;
-    std::vector<Vec3> visited;
-    for (std::size_t k = 0; k < kPolytopes; ++k) {
-      freespace::StarConvexPolytope p;
-      freespace::castPolytope(w.grid, "world100", pose, 0.0, freespace::StarOptions{}, {0, std::uint32_t(k), double(k)},
-                              nullptr, &p);
-      visited.push_back(pose);
-      out.box.extend(pose);
-      Vec3 best = pose;
-      double best_d = -1;
-      for (const auto& x : p.sampleInside(rng, 300)) {
-        const double d = (x - pose).norm();
-        if (d < 2 || d > 4 || std::abs(x.z() - pose.z()) > 0.05) continue;
-        bool clear = true;
-        for (double dx : {-0.3, 0.3})
-          for (double dy : {-0.3, 0.3}) clear = clear && w.grid.state(x + Vec3(dx, dy, 0)) == map::Occupancy::free;
-        if (!clear) continue;
-        double nearest = 1e9;
-        for (const auto& v : visited) nearest = std::min(nearest, (v - x).squaredNorm());
-        if (nearest > best_d) best_d = nearest, best = x;
-      }
-      pose = Vec3(best.x(), best.y(), w.start.z());
-      out.polytopes.push_back(std::move(p));
-    }
-    return out;
-  }();
+  static const Exploration e{bench::greedyExploration(world::generateWorld(world::WorldSpec{}), 0, kPolytopes, 1)};
   return e;
 }
 

@@ -19,6 +19,7 @@
 #include "sfi/super_frontier_information.hpp"
 #include "sfi/viewpoints.hpp"
 #include "world/world.hpp"
+#include "exploration.hpp"
 
 namespace {
 
@@ -32,41 +33,13 @@ struct Exploration {
   std::vector<freespace::StarConvexPolytope> polytopes[2];  // per robot, in the order visited
 };
 
-// Two greedy explorers from opposite corners of the start area: each next pose the point of the
-// current polytope, 2 to 4 m away, farthest from every pose so far (as bench_library). One robot
-// alone leaves at most about 9,800 live frontiers in this world.
+// Two greedy explorers (exploration.hpp) from the start: robot 0 spreads out at once, robot 1 first
+// heads +x for 20 poses. One robot alone leaves at most about 9,800 live frontiers in this world.
 const Exploration& exploration() {
   static const Exploration e = [] {
     Exploration out{world::generateWorld(world::WorldSpec{}), {}};
-    const auto& w = out.world;
-    for (std::uint32_t robot = 0; robot < 2; ++robot) {
-      std::mt19937_64 rng(1 + robot);
-      Vec3 pose = w.start;
-      std::vector<Vec3> visited;
-      for (std::size_t k = 0; k < kPolytopes + (robot == 0 ? kRefreshes : 0); ++k) {
-        freespace::StarConvexPolytope p;
-        freespace::castPolytope(w.grid, "world100", pose, 0.0, freespace::StarOptions{}, {robot, std::uint32_t(k), double(k)},
-                                nullptr, &p);
-        visited.push_back(pose);
-        Vec3 best = pose;
-        double best_d = -1;
-        for (const auto& x : p.sampleInside(rng, 300)) {
-          const double d = (x - pose).norm();
-          if (d < 2 || d > 4 || std::abs(x.z() - pose.z()) > 0.05) continue;
-          // Robot 1 heads the other way: it scores distance from robot 0's first pose too.
-          bool clear = true;
-          for (double dx : {-0.3, 0.3})
-            for (double dy : {-0.3, 0.3}) clear = clear && w.grid.state(x + Vec3(dx, dy, 0)) == map::Occupancy::free;
-          if (!clear) continue;
-          double nearest = 1e9;
-          for (const auto& v : visited) nearest = std::min(nearest, (v - x).squaredNorm());
-          if (robot == 1 && k < 20) nearest = (x - w.start).squaredNorm() + (x.x() > w.start.x() ? 0 : -1e6);
-          if (nearest > best_d) best_d = nearest, best = x;
-        }
-        pose = Vec3(best.x(), best.y(), w.start.z());
-        out.polytopes[robot].push_back(std::move(p));
-      }
-    }
+    out.polytopes[0] = bench::greedyExploration(out.world, 0, kPolytopes + kRefreshes, 1);
+    out.polytopes[1] = bench::greedyExploration(out.world, 1, kPolytopes, 2, 20);
     return out;
   }();
   return e;

@@ -2,21 +2,28 @@
 # The test command (README "Quick start", second command; .ci/run runs exactly this).
 # Installs what is missing, builds the release preset and runs its tests, then builds the asan
 # preset (AddressSanitizer + UndefinedBehaviorSanitizer) and runs the tests again under it.
-# MMM_SKIP_ASAN=1 skips the sanitizer pass (for a quick local run); CI never sets it.
+# MMM_SKIP_ASAN=1 skips the sanitizer pass (for a quick local run); CI never sets it. The sanitizer
+# pass runs the heaviest randomised tests at a third of their size (MMM_TEST_SCALE, tests/support.hpp):
+# ASan makes them several times slower, and the release pass has run them whole.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 jobs=$(nproc)
 
+start=$SECONDS
 cmake --preset release >/dev/null
 cmake --build --preset release -j"$jobs"
+echo "test.sh: release build $((SECONDS - start)) s" >&2
 ctest --preset release -LE slow
+echo "test.sh: release build and tests $((SECONDS - start)) s" >&2
 
 if [ "${MMM_SKIP_ASAN:-0}" != "1" ]; then
   cmake --preset asan >/dev/null
   cmake --build --preset asan -j"$jobs"
   # PCL and OctoMap hold some allocations until exit; leaks in our code are looked for in issue 11's
   # fuzz runs. Every other sanitizer report fails the run.
-  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  echo "test.sh: asan build done at $((SECONDS - start)) s" >&2
+  MMM_TEST_SCALE=0.35 ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --preset asan -LE slow
+  echo "test.sh: everything in $((SECONDS - start)) s" >&2
 fi

@@ -17,7 +17,7 @@ mmm_test(test_map unit mmm_world octomap octomath pcl_common pcl_io)
 target_include_directories(test_map SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
 mmm_test(test_world unit mmm_world octomap octomath)
 target_include_directories(test_world SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
-mmm_test(test_tools tool mmm_sfi nlohmann_json::nlohmann_json)
+mmm_test(test_tools tool mmm_info mmm_sfi nlohmann_json::nlohmann_json)
 
 # Tool tests run the binaries: build them first.
 add_dependencies(test_samples mmm-info)

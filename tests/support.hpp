@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -21,6 +23,19 @@ namespace mmm::test {
 namespace fs = std::filesystem;
 
 inline std::string toolPath(const std::string& name) { return std::string(MMM_TOOLS_DIR) + "/" + name; }
+
+// The size of the heaviest randomised tests (trajectories, poses, probe points) as a share of their
+// full size: MMM_TEST_SCALE (0.05 to 1, default 1). The sanitizer pass of scripts/test.sh runs the
+// same tests at a smaller size, since ASan makes them several times slower; the release pass runs
+// them whole.
+inline double testScale() {
+  const char* s = std::getenv("MMM_TEST_SCALE");
+  if (!s) return 1.0;
+  const double v = std::atof(s);
+  return v > 0 ? std::min(1.0, std::max(0.05, v)) : 1.0;
+}
+// `n` scaled, at least `least`.
+inline int scaled(int n, int least = 1) { return std::max(least, int(std::lround(n * testScale()))); }
 
 // ../shared/data beside the project, or $MMM_DATA_DIR.
 inline fs::path dataDir() {

@@ -34,7 +34,8 @@ const std::vector<std::pair<const Scene*, Built>>& polytopes() {
     std::vector<std::pair<const Scene*, Built>> out;
     std::uint32_t seq = 0;
     for (const auto& sc : scenes())
-      for (const auto& p : sc.poses) {
+      for (std::size_t i = 0; i < std::min(sc.poses.size(), std::size_t(test::scaled(int(sc.poses.size()), 2))); ++i) {
+        const Vec3& p = sc.poses[i];
         auto rec = freespace::castPolytope(sc.grid, sc.name, p, 0.3, freespace::StarOptions{}, {7, seq++, 1.5});
         auto poly = freespace::buildPolytope(rec);
         out.push_back({&sc, Built{std::move(rec), std::move(poly)}});

@@ -97,7 +97,7 @@ TEST(MeshTable, EqualsBruteForceAtEveryResolution) {
   std::size_t queries = 0, inside = 0;
   for (const auto& sc : test::scenes())
     for (const auto& p : scenePolytopes(sc, 2)) {
-      const auto points = probePoints(p, rng, 3000);
+      const auto points = probePoints(p, rng, std::size_t(test::scaled(3000, 300)));
       std::vector<char> want;  // brute force once per point (the slow side, under ASan above all)
       for (const auto& x : points) want.push_back(frontier::insideByBruteForce(p, x));
       for (int res : {0, 1, 3, 64}) {
@@ -160,7 +160,7 @@ TEST_P(LibraryOnTrajectories, SurvivorsEqualBruteForceAndAgreeWithCgal) {
   if (std::size_t(GetParam()) >= all.size()) GTEST_SKIP() << "scene " << GetParam() << " absent (shared data missing)";
   const auto& sc = all[GetParam()];
   std::size_t candidates_total = 0, live_total = 0, cgal_near = 0;
-  for (int t = 0; t < 7; ++t) {  // 7 trajectories a scene: 56 over the 8 scenes
+  for (int t = 0; t < test::scaled(7, 2); ++t) {  // 7 trajectories a scene: 56 over the 8 scenes
     const auto recs = trajectory(sc, 1000 * GetParam() + t, 6, std::uint32_t(t % 3));
     ASSERT_GE(recs.size(), 2u) << sc.name;
     EnvironmentLibrary lib(0);

@@ -84,9 +84,10 @@ TEST(MmmStar, ErrorsHaveTheirCodesAndNameTheMap) {
 
 TEST(MmmStar, ManyPosesAsAStreamOrALibraryWithOneMapLoad) {
   test::TempDir d;
+  const int n = test::scaled(100, 20);
   {
     std::ofstream p(d / "poses.txt");
-    for (int i = 0; i < 100; ++i)  // inside the clear area around the start (15, 12)
+    for (int i = 0; i < n; ++i)  // inside the clear area around the start (15, 12)
       p << 15 + 2 * std::cos(0.0628 * i) << "," << 12 + 2 * std::sin(0.0628 * i) << ",1," << 0.01 * i << "\n";
   }
   auto r = run(toolPath("mmm-star") + " --map " + worldPath() + " --poses " + (d / "poses.txt") + " --robot 2 -o " +
@@ -94,15 +95,15 @@ TEST(MmmStar, ManyPosesAsAStreamOrALibraryWithOneMapLoad) {
   ASSERT_EQ(r.code, 0) << r.err;
   auto j = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + (d / "s.mmm")).out);
   EXPECT_EQ(j["kind"], "stream");
-  EXPECT_EQ(j["counts"]["containers"], 100);
-  EXPECT_EQ(j["containers"][99]["counts"]["polytopes"], 1);
+  EXPECT_EQ(j["counts"]["containers"], n);
+  EXPECT_EQ(j["containers"][n - 1]["counts"]["polytopes"], 1);
   r = run(toolPath("mmm-star") + " --map " + worldPath() + " --poses " + (d / "poses.txt") +
           " --robot 2 --sequence 10 --layout library -o " + (d / "l.mmm"));
   ASSERT_EQ(r.code, 0) << r.err;
   j = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + (d / "l.mmm")).out);
   EXPECT_EQ(j["kind"], "library");
-  EXPECT_EQ(j["counts"]["polytopes"], 100);
-  EXPECT_EQ(j["version_vector"][0]["next_sequence"], 110);
+  EXPECT_EQ(j["counts"]["polytopes"], n);
+  EXPECT_EQ(j["version_vector"][0]["next_sequence"], 10 + n);
   // Stdout and stdin: a pipe through mmm-info.
   r = run(toolPath("mmm-star") + " --map " + worldPath() + kPose + "-o - | " + toolPath("mmm-info") + " --json -");
   ASSERT_EQ(r.code, 0) << r.err;

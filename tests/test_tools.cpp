@@ -6,6 +6,8 @@
 
 #include <random>
 
+#include "core/error.hpp"
+#include "info/describe.hpp"
 #include "samples.hpp"
 #include "support.hpp"
 
@@ -87,22 +89,44 @@ TEST(MmmInfo, MissingInputIs66AndCorruptInputIs65) {
   EXPECT_EQ(run(toolPath("mmm-info") + " " + (d / "empty.mmm")).code, 65);
 }
 
+// Every truncation and 200 seeded bit flips of the samples are refused by the reader mmm-info uses
+// (in process: a process each is slow under the sanitizers); a few of each go through the tool for
+// its exit code and message.
 TEST(MmmInfo, EveryTruncationAndSeededCorruptionExits65) {
   test::TempDir d;
   const auto samples = test::goldenSamples();
-  const Bytes& poly = samples[0].second;
-  for (std::size_t n = 0; n < poly.size(); n += 3) {
-    test::spit(d / "t.mmm", ByteSpan(poly.data(), n));
-    const auto r = run(toolPath("mmm-info") + " --json " + (d / "t.mmm"));
-    ASSERT_EQ(r.code, 65) << "truncated to " << n << ": " << r.err;
-  }
+  auto refused = [](const Bytes& b, const std::string& what) {
+    try {
+      info::describeFile(b, "t.mmm", {});
+      ADD_FAILURE() << what << " accepted";
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("t.mmm"), std::string::npos) << e.what();
+    }
+  };
   std::mt19937_64 rng(42);
+  std::vector<std::pair<Bytes, std::string>> through_tool;
+  for (const auto& [name, bytes] : samples)
+    for (std::size_t n = 0; n < bytes.size(); ++n) {
+      // A stream cut exactly between its containers is a valid shorter stream.
+      if (name == "stream.mmm" && n == formats::parseStream(bytes, name).front().size) continue;
+      const Bytes cut(bytes.begin(), bytes.begin() + std::ptrdiff_t(n));
+      refused(cut, name + " truncated to " + std::to_string(n));
+      if (rng() % 200 == 0) through_tool.emplace_back(cut, name + " truncated to " + std::to_string(n));
+    }
   for (int i = 0; i < 200; ++i) {
-    Bytes b = samples[rng() % samples.size()].second;
+    const auto& [name, bytes] = samples[rng() % samples.size()];
+    Bytes b = bytes;
     b[rng() % b.size()] ^= std::uint8_t(1u << (rng() % 8));
-    test::spit(d / "f.mmm", b);
-    const auto r = run(toolPath("mmm-info") + " " + (d / "f.mmm"));
-    ASSERT_EQ(r.code, 65) << "flip " << i << ": " << r.err;
+    refused(b, name + " flip " + std::to_string(i));
+    if (i % 20 == 0) through_tool.emplace_back(b, name + " flip " + std::to_string(i));
+  }
+  ASSERT_GE(through_tool.size(), 10u);
+  for (const auto& [b, what] : through_tool) {
+    test::spit(d / "t.mmm", b);
+    const auto r = run(toolPath("mmm-info") + " --json " + (d / "t.mmm"));
+    EXPECT_EQ(r.code, 65) << what << ": " << r.err;
+    EXPECT_NE(r.err.find("t.mmm"), std::string::npos) << r.err;
+    EXPECT_EQ(r.out, "") << what;
   }
 }
 

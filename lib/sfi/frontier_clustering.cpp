@@ -1,6 +1,7 @@
 #include "sfi/frontier_clustering.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 
@@ -335,48 +336,52 @@ struct CentreIndex::Impl {
 CentreIndex::CentreIndex(const std::vector<FrontierFacet>& facets) : impl_(std::make_unique<Impl>(facets)) {}
 CentreIndex::~CentreIndex() = default;
 
-std::vector<std::uint32_t> CentreIndex::nearest(std::uint32_t i, std::size_t k) const {
+std::size_t CentreIndex::nearest(std::uint32_t i, std::size_t k, std::uint32_t* out) const {
   const auto& f = impl_->cloud.f;
-  k = std::min(k, f.size() - 1);
-  std::vector<std::uint32_t> idx(k + 1);
-  std::vector<double> dist(k + 1);
+  k = std::min({k, f.size() - 1, kMaxNeighbours});
+  std::array<std::uint32_t, kMaxNeighbours + 1> idx;
+  std::array<double, kMaxNeighbours + 1> dist;
   const double q[3] = {f[i].centre.x(), f[i].centre.y(), f[i].centre.z()};
   const std::size_t found = impl_->tree.knnSearch(q, k + 1, idx.data(), dist.data());
-  idx.resize(found);
-  dist.resize(found);
-  // nanoflann orders equal distances arbitrarily: order them by index, then drop i.
-  std::vector<std::pair<double, std::uint32_t>> d;
+  // nanoflann orders equal distances arbitrarily: order by (distance, index), then drop i.
+  std::array<std::pair<double, std::uint32_t>, kMaxNeighbours + 1> d;
+  std::size_t m = 0;
   for (std::size_t j = 0; j < found; ++j)
-    if (idx[j] != i) d.emplace_back(dist[j], idx[j]);
-  std::sort(d.begin(), d.end());
-  if (d.size() > k) d.resize(k);
-  std::vector<std::uint32_t> out;
-  out.reserve(d.size());
-  for (const auto& [x, j] : d) out.push_back(j);
+    if (idx[j] != i) d[m++] = {dist[j], idx[j]};
+  std::sort(d.begin(), d.begin() + std::ptrdiff_t(m));
+  m = std::min(m, k);
+  for (std::size_t j = 0; j < m; ++j) out[j] = d[j].second;
+  return m;
+}
+
+std::vector<std::uint32_t> CentreIndex::nearest(std::uint32_t i, std::size_t k) const {
+  std::vector<std::uint32_t> out(std::min(k, kMaxNeighbours));
+  out.resize(nearest(i, k, out.data()));
   return out;
 }
 
 namespace {
 
 // The graph from directed neighbour lists (the union of both directions), weights by the kernel.
+// lists[q * k .. q * k + count[q]) are the neighbours of from[q].
 SimilarityGraph graphOf(const std::vector<FrontierFacet>& facets, const std::vector<std::uint32_t>& from,
-                        const std::vector<std::vector<std::uint32_t>>& lists, const ClusteringOptions& o,
-                        const std::vector<std::uint8_t>* keep) {
+                        const std::vector<std::uint32_t>& lists, const std::vector<std::uint32_t>& count, std::size_t k,
+                        const ClusteringOptions& o, const std::vector<std::uint8_t>* keep) {
   const std::size_t n = facets.size();
   SimilarityGraph g;
   g.offsets.assign(n + 1, 0);
   std::vector<std::uint32_t> degree(n, 0);
   auto kept = [&](std::uint32_t t) { return !keep || (*keep)[t]; };
   for (std::size_t q = 0; q < from.size(); ++q)
-    for (auto t : lists[q])
-      if (kept(t)) ++degree[from[q]], ++degree[t];
+    for (std::size_t j = 0; j < count[q]; ++j)
+      if (const auto t = lists[q * k + j]; kept(t)) ++degree[from[q]], ++degree[t];
   std::vector<std::uint32_t> start(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i) start[i + 1] = start[i] + degree[i];
   std::vector<std::uint32_t> adj(start[n]);
   std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
   for (std::size_t q = 0; q < from.size(); ++q)
-    for (auto t : lists[q])
-      if (kept(t)) adj[fill[from[q]]++] = t, adj[fill[t]++] = from[q];
+    for (std::size_t j = 0; j < count[q]; ++j)
+      if (const auto t = lists[q * k + j]; kept(t)) adj[fill[from[q]]++] = t, adj[fill[t]++] = from[q];
   const double two_sigma2 = 2.0 * double(o.sigma) * o.sigma;
   g.targets.reserve(start[n]);
   g.weights.reserve(start[n]);
@@ -399,28 +404,35 @@ SimilarityGraph graphOf(const std::vector<FrontierFacet>& facets, const std::vec
 
 }  // namespace
 
+namespace {
+
+// Neighbour lists of `nodes`, flat (k a node) with their counts.
+void neighbourLists(const CentreIndex& index, const std::vector<std::uint32_t>& nodes, std::size_t k,
+                    std::vector<std::uint32_t>& lists, std::vector<std::uint32_t>& count) {
+  lists.assign(nodes.size() * k, 0);
+  count.assign(nodes.size(), 0);
+  for (std::size_t q = 0; q < nodes.size(); ++q) count[q] = std::uint32_t(index.nearest(nodes[q], k, lists.data() + q * k));
+}
+
+}  // namespace
+
 SimilarityGraph similarityGraph(const std::vector<FrontierFacet>& facets, const ClusteringOptions& o) {
-  if (facets.size() < 2) {
-    SimilarityGraph g;
-    g.offsets.assign(facets.size() + 1, 0);
-    return g;
-  }
-  const CentreIndex index(facets);
   std::vector<std::uint32_t> all(facets.size());
   std::iota(all.begin(), all.end(), 0u);
-  std::vector<std::vector<std::uint32_t>> lists(all.size());
-  for (auto i : all) lists[i] = index.nearest(i, o.k);
-  return graphOf(facets, all, lists, o, nullptr);
+  std::vector<std::uint32_t> lists, count(all.size(), 0);
+  const std::size_t k = std::min<std::size_t>(o.k, kMaxNeighbours);
+  if (facets.size() >= 2) neighbourLists(CentreIndex(facets), all, k, lists, count);
+  return graphOf(facets, all, lists, count, k, o, nullptr);
 }
 
 SimilarityGraph similaritySubgraph(const std::vector<FrontierFacet>& facets, const CentreIndex& index,
                                    const std::vector<std::uint32_t>& nodes, const ClusteringOptions& o) {
   std::vector<std::uint8_t> keep(facets.size(), 0);
   for (auto i : nodes) keep[i] = 1;
-  std::vector<std::vector<std::uint32_t>> lists(nodes.size());
-  if (facets.size() >= 2)
-    for (std::size_t q = 0; q < nodes.size(); ++q) lists[q] = index.nearest(nodes[q], o.k);
-  return graphOf(facets, nodes, lists, o, &keep);
+  std::vector<std::uint32_t> lists, count(nodes.size(), 0);
+  const std::size_t k = std::min<std::size_t>(o.k, kMaxNeighbours);
+  if (facets.size() >= 2) neighbourLists(index, nodes, k, lists, count);
+  return graphOf(facets, nodes, lists, count, k, o, &keep);
 }
 
 Spectrum laplacianSpectrum(const SimilarityGraph& g, const std::vector<std::uint32_t>& nodes, int count, Eigensolver solver) {

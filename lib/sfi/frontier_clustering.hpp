@@ -32,6 +32,7 @@ namespace mmm::sfi {
 
 using FrontierFacet = formats::FrontierRecord;
 using ClusteringOptions = formats::ClusterParameters;
+inline constexpr std::size_t kMaxNeighbours = 100;  // the largest k (formats: ClusterParameters::k <= 100)
 
 // How the eigenpairs are found: `automatic` is dense up to 200 facets a component, shift-invert
 // (CHOLMOD factorisation of L + 1e-3 I, Lanczos in Spectra) above.
@@ -55,8 +56,10 @@ class CentreIndex {
   ~CentreIndex();
   CentreIndex(const CentreIndex&) = delete;
   CentreIndex& operator=(const CentreIndex&) = delete;
-  // The k facets nearest to facet i by centre, i itself left out, nearest first (ties by index).
+  // The k facets nearest to facet i by centre, i itself left out, nearest first (ties by index);
+  // k at most kMaxNeighbours. The second form writes them to `out` and returns how many.
   std::vector<std::uint32_t> nearest(std::uint32_t i, std::size_t k) const;
+  std::size_t nearest(std::uint32_t i, std::size_t k, std::uint32_t* out) const;
 
  private:
   struct Impl;
