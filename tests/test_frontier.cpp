@@ -18,6 +18,7 @@
 #include "freespace/cast_polytope.hpp"
 #include "frontier/environment_library.hpp"
 #include "frontier/mesh_table.hpp"
+#include "library_files.hpp"
 #include "scenes.hpp"
 
 namespace mmm {
@@ -314,16 +315,7 @@ formats::LibraryFile smallLibrary() {
   return lib.toFile();
 }
 
-void expectRefused(const formats::LibraryFile& f, const std::string& what) {
-  const Bytes b = formats::writeLibraryFile(f);
-  try {
-    formats::readLibraryFile(formats::parseContainer(b, "bad.mmm"), "bad.mmm");
-    ADD_FAILURE() << "accepted: " << what;
-  } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.mmm"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-  }
-}
+using test::expectRefused;
 
 TEST(LibraryFile, RefusesInconsistentContent) {
   const auto good = smallLibrary();

@@ -18,6 +18,7 @@
 #include "core/error.hpp"
 #include "formats/container.hpp"
 #include "frontier/environment_library.hpp"
+#include "library_files.hpp"
 #include "scenes.hpp"
 #include "sfi/frontier_clustering.hpp"
 #include "sfi/super_frontier_information.hpp"
@@ -568,15 +569,7 @@ formats::LibraryFile clusteredFile() {
   return f;
 }
 
-void expectRefused(const formats::LibraryFile& f, const std::string& what) {
-  const Bytes b = formats::writeLibraryFile(f);
-  try {
-    formats::readLibraryFile(formats::parseContainer(b, "bad.mmm"), "bad.mmm");
-    ADD_FAILURE() << "accepted: " << what;
-  } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-  }
-}
+using test::expectRefused;
 
 TEST(SfiChunks, RoundTripAndRefuseInconsistentContent) {
   const auto f = clusteredFile();

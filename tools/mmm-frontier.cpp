@@ -76,7 +76,8 @@ int main(int argc, char** argv) {
         } else {
           lib = mmm::frontier::EnvironmentLibrary(robot.value_or(0), region);
         }
-        const auto frontiers_before = lib.frontiers();
+        // The frontier set before the change, for carrying clusters across (only a clustered library needs it).
+        const auto frontiers_before = sfi.has_clusters ? lib.frontiers() : std::vector<mmm::frontier::FrontierFacet>{};
         tool.setTiming("library_load", mmm::msSince(t0));
 
         t0 = std::chrono::steady_clock::now();

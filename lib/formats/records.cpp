@@ -324,6 +324,12 @@ std::uint32_t getCount(ByteReader& r, const char* what, std::size_t record_bytes
 
 }  // namespace
 
+std::size_t clusterIndex(const std::vector<ClusterRecord>& clusters, std::uint32_t id) {
+  const auto it = std::lower_bound(clusters.begin(), clusters.end(), id,
+                                   [](const ClusterRecord& c, std::uint32_t v) { return c.id < v; });
+  return it != clusters.end() && it->id == id ? std::size_t(it - clusters.begin()) : clusters.size();
+}
+
 Bytes encodeClusters(const SfiRecords& s) {
   Bytes out;
   out.reserve(36 + s.clusters.size() * kClusterRecordBytes);
@@ -479,15 +485,10 @@ void checkSfi(const LibraryFile& lib, const std::string& file, std::uint64_t clu
   if (s.cluster_of.size() != lib.frontiers.size())
     throw DataError(file, cluster_at, "FCID has " + std::to_string(s.cluster_of.size()) + " entries for " +
                                           std::to_string(lib.frontiers.size()) + " frontiers");
-  auto clusterIndex = [&](std::uint32_t id) -> std::size_t {
-    const auto it = std::lower_bound(s.clusters.begin(), s.clusters.end(), id,
-                                     [](const ClusterRecord& c, std::uint32_t v) { return c.id < v; });
-    return it != s.clusters.end() && it->id == id ? std::size_t(it - s.clusters.begin()) : s.clusters.size();
-  };
   std::vector<std::uint32_t> members(s.clusters.size(), 0);
   for (auto id : s.cluster_of) {
     if (id == kNoId) continue;
-    const std::size_t i = clusterIndex(id);
+    const std::size_t i = clusterIndex(s.clusters, id);
     if (i == s.clusters.size())
       throw DataError(file, cluster_at, "a frontier is assigned to cluster " + std::to_string(id) + ", which CLST does not hold");
     ++members[i];
@@ -500,7 +501,7 @@ void checkSfi(const LibraryFile& lib, const std::string& file, std::uint64_t clu
   if (!s.has_viewpoints) return;
   std::vector<std::uint32_t> held(s.super_viewpoints.size(), 0);
   for (const auto& v : s.viewpoints) {
-    if (clusterIndex(v.cluster) == s.clusters.size())
+    if (clusterIndex(s.clusters, v.cluster) == s.clusters.size())
       throw DataError(file, view_at, "a viewpoint names cluster " + std::to_string(v.cluster) + ", which CLST does not hold");
     const auto it = std::lower_bound(s.super_viewpoints.begin(), s.super_viewpoints.end(), v.super_viewpoint,
                                      [](const SuperViewpointRecord& x, std::uint32_t id) { return x.id < id; });

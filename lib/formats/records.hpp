@@ -180,6 +180,9 @@ struct SfiRecords {
   std::vector<SuperViewpointRecord> super_viewpoints;  // ascending id
   bool operator==(const SfiRecords&) const = default;
 };
+// The index of cluster `id` in `clusters` (ascending id), or clusters.size() when it is not there.
+std::size_t clusterIndex(const std::vector<ClusterRecord>& clusters, std::uint32_t id);
+
 Bytes encodeClusters(const SfiRecords& s);
 Bytes encodeClusterOf(const SfiRecords& s);
 Bytes encodeViewpoints(const SfiRecords& s);

@@ -8,12 +8,8 @@
 namespace mmm::sfi {
 namespace {
 
+using formats::clusterIndex;
 using formats::kNoId;
-
-std::size_t clusterIndex(const std::vector<formats::ClusterRecord>& clusters, std::uint32_t id) {
-  const auto it = std::lower_bound(clusters.begin(), clusters.end(), id, [](const auto& c, std::uint32_t v) { return c.id < v; });
-  return it != clusters.end() && it->id == id ? std::size_t(it - clusters.begin()) : clusters.size();
-}
 
 // Removes the clusters in `gone` (ids) and their members' assignments.
 void dissolve(formats::SfiRecords& sfi, const std::set<std::uint32_t>& gone) {

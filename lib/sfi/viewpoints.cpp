@@ -228,8 +228,8 @@ std::vector<formats::SuperViewpointRecord> groupSuperViewpoints(std::vector<form
     return std::tie(p.x(), p.y(), p.z(), viewpoints[a].cluster) < std::tie(q.x(), q.y(), q.z(), viewpoints[b].cluster);
   });
   auto areaOf = [&](std::uint32_t id) {
-    const auto it = std::lower_bound(clusters.begin(), clusters.end(), id, [](const auto& c, std::uint32_t v) { return c.id < v; });
-    return it != clusters.end() && it->id == id ? it->area : 0.f;
+    const std::size_t i = formats::clusterIndex(clusters, id);
+    return i < clusters.size() ? clusters[i].area : 0.f;
   };
   for (auto& v : viewpoints) v.super_viewpoint = formats::kNoId;
   // A hash grid of cells `radius` wide: the viewpoints within radius of a seed lie in the 27 cells
