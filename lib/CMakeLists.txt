@@ -7,9 +7,9 @@ target_include_directories(mmm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOU
 target_compile_definitions(mmm_core PUBLIC MMM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(mmm_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json CLI11::CLI11 PRIVATE ZLIB::ZLIB)
 
-add_library(mmm_formats STATIC formats/container.cpp formats/records.cpp)
+add_library(mmm_formats STATIC formats/container.cpp formats/records.cpp formats/packet.cpp)
 add_library(mmm::formats ALIAS mmm_formats)
-target_link_libraries(mmm_formats PUBLIC mmm_core)
+target_link_libraries(mmm_formats PUBLIC mmm_core PRIVATE ZLIB::ZLIB)
 
 add_library(mmm_map STATIC map/voxel_grid.cpp map/map_io.cpp map/octomap_io.cpp map/pointcloud_io.cpp)
 add_library(mmm::map ALIAS mmm_map)
@@ -38,6 +38,11 @@ target_link_libraries(mmm_frontier PUBLIC mmm_freespace PRIVATE nanoflann::nanof
 add_library(mmm_sfi STATIC sfi/frontier_clustering.cpp sfi/viewpoints.cpp sfi/super_frontier_information.cpp)
 add_library(mmm::sfi ALIAS mmm_sfi)
 target_link_libraries(mmm_sfi PUBLIC mmm_frontier PRIVATE Spectra::Spectra SuiteSparse::CHOLMOD nanoflann::nanoflann)
+
+# Meetings (paper IV-A): merging libraries and packets, the SFI refreshed.
+add_library(mmm_merge STATIC merge/library_merge.cpp)
+add_library(mmm::merge ALIAS mmm_merge)
+target_link_libraries(mmm_merge PUBLIC mmm_sfi)
 
 # Exports for viewers: our PLY writer, assimp for OBJ and glTF (PRIVATE: only this layer sees it).
 add_library(mmm_export STATIC export/mesh_export.cpp export/assimp_export.cpp)

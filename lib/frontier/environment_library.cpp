@@ -320,11 +320,17 @@ AddResult EnvironmentLibrary::add(freespace::StarConvexPolytope polytope, const 
   cells_->add(std::uint32_t(idx), *e->polytope, *e->table);
   entries_.push_back(std::move(e));
   index_.emplace(key(robot, sequence), idx);
-  auto it = std::lower_bound(versions_.begin(), versions_.end(), robot,
-                             [](const formats::VersionEntry& v, std::uint32_t r) { return v.robot < r; });
-  if (it == versions_.end() || it->robot != robot) it = versions_.insert(it, formats::VersionEntry{robot, 0});
-  it->next_sequence = std::max(it->next_sequence, sequence + 1);
+  raiseVersions({formats::VersionEntry{robot, sequence + 1}});
   return result;
+}
+
+void EnvironmentLibrary::raiseVersions(const formats::VersionVector& v) {
+  for (const auto& e : v) {
+    auto it = std::lower_bound(versions_.begin(), versions_.end(), e.robot,
+                               [](const formats::VersionEntry& x, std::uint32_t r) { return x.robot < r; });
+    if (it == versions_.end() || it->robot != e.robot) it = versions_.insert(it, formats::VersionEntry{e.robot, 0});
+    it->next_sequence = std::max(it->next_sequence, e.next_sequence);
+  }
 }
 
 EnvironmentLibrary EnvironmentLibrary::fromFile(formats::LibraryFile file, const std::string& name, FrontierRule rule) {

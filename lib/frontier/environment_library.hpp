@@ -60,6 +60,9 @@ class EnvironmentLibrary {
   // Adds a polytope already built (the simulator has it at hand).
   AddResult add(freespace::StarConvexPolytope polytope, const std::string& source = "<polytope>");
 
+  // Raises the version vector to at least `v` entry by entry (a merge: what the peers had accounted for).
+  void raiseVersions(const formats::VersionVector& v);
+
   // Whether x lies inside any polytope of the library (by the MeshTable test), ignoring the
   // polytope (robot, sequence) `except` when given.
   bool contains(const Vec3& x, std::optional<std::pair<std::uint32_t, std::uint32_t>> except = std::nullopt) const;

@@ -1,0 +1,45 @@
+#pragma once
+// Packets (formats/SPEC.md, "Packets"): what one robot sends another in a meeting. A packet carries
+// the polytopes the peer lacks by its version vector, and nothing the peer can recompute (frontiers,
+// clusters, viewpoints). Polytopes travel in the packed form: ranges predicted from their
+// neighbours in the sampling pattern, residuals as variable-length integers, all deflated (zlib).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "formats/container.hpp"
+#include "formats/records.hpp"
+
+namespace mmm::formats {
+
+inline constexpr ChunkType kPacketHeaderChunk = chunkType("PHDR");
+inline constexpr ChunkType kBaseVersionChunk = chunkType("VBAS");
+inline constexpr ChunkType kPackedPolytopesChunk = chunkType("ZPOL");
+inline constexpr std::uint32_t kMaxPacketPolytopes = 1u << 24;
+
+// Version vectors as sets of what is held: entry lookup, element-wise maximum, and comparison.
+std::uint32_t nextSequence(const VersionVector& v, std::uint32_t robot);  // 0 when the robot is absent
+VersionVector maxVersions(const VersionVector& a, const VersionVector& b);
+bool dominates(const VersionVector& a, const VersionVector& b);  // a >= b entry by entry
+
+struct PacketFile {
+  LibraryHeader sender;          // the sending library's owner and region (LHDR)
+  std::uint32_t recipient = kNoId;  // the peer it was made for, kNoId when made for a bare version vector
+  VersionVector head;            // what the sender holds (VVEC)
+  VersionVector base;            // what the peer held when the packet was made (VBAS)
+  // Every polytope of the sender whose sequence is at or above the base's entry for its robot,
+  // sorted by (robot, sequence).
+  std::vector<PolytopeRecord> polytopes;
+  std::vector<std::string> skipped;
+};
+
+// The packed polytopes (the ZPOL payload), and back. unpackPolytopes checks every polytope as
+// decodePolytope does; `file` and `offset` (of the payload) name the place of an error.
+Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes);
+std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string& file, std::uint64_t offset);
+
+Bytes writePacketFile(const PacketFile& p);
+// Also checks the packet's integrity: polytopes unique, each within [base, head) of its robot.
+PacketFile readPacketFile(const Container& c, const std::string& file);
+
+}  // namespace mmm::formats

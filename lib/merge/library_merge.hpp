@@ -1,0 +1,61 @@
+#pragma once
+// A meeting's merge (paper IV-A; README, mmm-merge): the union of Environment Libraries and packets.
+//
+// Content: the polytopes (deduplicated by robot id and sequence number), the version vector (the
+// element-wise maximum) and the live frontiers (the frontier rule and MeshTable deletion of
+// mmm-frontier, which do not depend on the order polytopes arrive in). The Super Frontier
+// Information is a function of the content: clustered and given viewpoints from scratch (viewpoints
+// checked against the merged polytopes), so the merged library is what one robot would hold had it
+// seen everything itself and clustered it with `mmm-cluster --full`, and every host computes the same.
+//
+// When the inputs add nothing to the first library, the result is that library unchanged (its
+// clusters and viewpoints included): a replayed packet or a meeting with nothing new leaves it as
+// it was. Hence merge(A, A) = A; commutativity and associativity hold for the content always,
+// and for the whole file when the inputs are merge results (their SFI is already the function of their content).
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "formats/packet.hpp"
+#include "formats/records.hpp"
+
+namespace mmm::merge {
+
+struct NamedLibrary {
+  formats::LibraryFile file;
+  std::string name;  // for messages
+};
+struct NamedPacket {
+  formats::PacketFile packet;
+  std::string name;
+};
+
+struct MergeOptions {
+  std::optional<std::uint32_t> owner;  // of the result; default: the first library's owner
+};
+
+struct MergeReport {
+  bool changed = false;           // the content differs from the first library's
+  std::size_t polytopes = 0;      // in the result
+  std::size_t added = 0;          // polytopes the first library did not hold
+  std::size_t duplicates = 0;     // polytopes offered more than once (held already, or repeated)
+  std::size_t frontiers = 0;
+  std::size_t packets_applied = 0;
+  std::size_t packets_ignored = 0;  // replays: nothing the library lacked
+  std::vector<std::string> ignored;  // names of the packets ignored
+};
+
+// Merges `libraries` (at least one; the first is the one packets apply to) and `packets`. Packets
+// apply in an order that respects their bases (any order given works); a packet whose base the
+// union does not reach (it was made for a library holding more) is refused, as are inputs whose
+// regions or SFI parameters disagree: DataError naming the input, and nothing is returned.
+formats::LibraryFile mergeLibraries(const std::vector<NamedLibrary>& libraries, const std::vector<NamedPacket>& packets,
+                                    const MergeOptions& o = {}, MergeReport* report = nullptr);
+
+// What the library `from` sends a peer that holds `peer` (its version vector): every polytope at or
+// above the peer's entry for its robot. `recipient`: the peer's robot id, when known.
+formats::PacketFile makePacket(const formats::LibraryFile& from, const formats::VersionVector& peer,
+                               std::uint32_t recipient = formats::kNoId);
+
+}  // namespace mmm::merge
