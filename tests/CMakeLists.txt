@@ -21,7 +21,7 @@ mmm_test(test_tools tool mmm_info mmm_sfi nlohmann_json::nlohmann_json)
 
 # Tool tests run the binaries: build them first.
 add_dependencies(test_samples mmm-info)
-add_dependencies(test_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export)
+add_dependencies(test_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export mmm-merge)
 mmm_test(test_freespace unit mmm_freespace mmm_world)
 mmm_test(test_star_tools tool mmm_core nlohmann_json::nlohmann_json assimp::assimp)
 add_dependencies(test_star_tools mmm-info mmm-world mmm-star mmm-export)
@@ -34,3 +34,7 @@ add_dependencies(test_frontier_tools mmm-info mmm-world mmm-star mmm-frontier mm
 mmm_test(test_sfi unit mmm_sfi mmm_world)
 mmm_test(test_sfi_tools tool mmm_core nlohmann_json::nlohmann_json assimp::assimp)
 add_dependencies(test_sfi_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export)
+# Meetings: merge properties over random libraries, packets against the full merge.
+mmm_test(test_merge unit mmm_merge mmm_world)
+mmm_test(test_merge_tools tool mmm_core nlohmann_json::nlohmann_json)
+add_dependencies(test_merge_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge)

@@ -2,6 +2,7 @@
 // The records behind the golden files in formats/samples/. test_samples regenerates the files from
 // these and compares bytes; MMM_WRITE_SAMPLES=1 rewrites them (after a deliberate format change).
 #include "formats/container.hpp"
+#include "formats/packet.hpp"
 #include "formats/records.hpp"
 #include "frontier/environment_library.hpp"
 #include "sfi/super_frontier_information.hpp"
@@ -76,6 +77,18 @@ inline std::vector<std::pair<std::string, Bytes>> goldenSamples() {
     w.add(formats::kVersionVectorChunk, formats::encodeVersionVector(lib.versions));
     w.add(formats::kPolytopeChunk, formats::encodePolytope(lib.polytopes[0]));
     out.emplace_back("library-unknown-chunk.mmm", w.finish());
+  }
+  {
+    // What robot 1 sends a peer that holds robot 2's polytope already: its own, packed.
+    const auto lib = sampleLibrary();
+    formats::PacketFile p;
+    p.sender = lib.header;
+    p.recipient = 2;
+    p.head = lib.versions;
+    p.base = {{2, 1}};
+    for (const auto& q : lib.polytopes)
+      if (q.robot == 1) p.polytopes.push_back(q);
+    out.emplace_back("packet.mmm", formats::writePacketFile(p));
   }
   {
     Bytes s = formats::writePolytopeFile(samplePolytope(3, 0, Vec3(1, 2, 1)));

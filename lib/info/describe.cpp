@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "formats/container.hpp"
+#include "formats/packet.hpp"
 #include "formats/records.hpp"
 #include "freespace/star_convex_polytope.hpp"
 #include "map/map_io.hpp"
@@ -125,6 +126,23 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
       j["super_viewpoints"] = svps;
     }
     skipped = f.skipped;
+  } else if (c.kind == fmt::Kind::packet) {
+    const auto f = fmt::readPacketFile(c, name);
+    for (const auto& p : f.polytopes) {
+      polys.push_back(polytopeJson(p, full, box, obstacle_rays, name));
+      rays += p.rayCount();
+    }
+    const auto vv = [](const fmt::VersionVector& v) {
+      json out = json::array();
+      for (const auto& e : v) out.push_back({{"robot", e.robot}, {"next_sequence", e.next_sequence}});
+      return out;
+    };
+    j["sender"] = f.sender.owner;
+    j["recipient"] = f.recipient == fmt::kNoId ? json(nullptr) : json(f.recipient);
+    j["region"] = f.sender.bounded ? bounds(f.sender.region) : json(nullptr);
+    j["version_vector"] = vv(f.head);
+    j["base_version_vector"] = vv(f.base);
+    skipped = f.skipped;
   } else {
     // Kinds whose records later versions define: framing is checked, every chunk listed as skipped.
     for (const auto& ch : c.chunks) skipped.push_back(fmt::typeName(ch.type));
@@ -212,6 +230,9 @@ std::string formatText(const json& d) {
     auto one = [&](const json& c, const std::string& indent) {
       for (const auto& ch : c["chunks"]) s << indent << "chunk " << ch["type"].get<std::string>() << " at byte " << ch["offset"] << ", " << ch["bytes"] << " bytes\n";
       s << indent << "polytopes " << c["counts"]["polytopes"] << ", rays " << c["counts"]["rays"] << " (" << c["counts"]["obstacle_rays"] << " at obstacles), mesh " << c["counts"]["vertices"] << " vertices, " << c["counts"]["facets"] << " facets\n";
+      if (c.contains("sender"))
+        s << indent << "packet from robot " << c["sender"] << " for " << (c["recipient"].is_null() ? std::string("a version vector") : "robot " + c["recipient"].dump())
+          << ", region " << box(c["region"]) << ", carries " << c["version_vector"].dump() << " above " << c["base_version_vector"].dump() << '\n';
       if (c.contains("owner")) s << indent << "owner robot " << c["owner"] << ", region " << box(c["region"]) << ", version vector " << c["version_vector"].dump() << '\n';
       if (c["counts"].contains("frontiers")) {
         if (c["counts"]["frontiers"].is_null()) s << indent << "frontiers not computed (no FRNT chunk)\n";

@@ -1,0 +1,335 @@
+// mmm-merge and packets (issue 6), property tests over random libraries from random trajectories:
+// merge is idempotent, commutative and associative; the merged frontiers and SFI are those of one
+// library built from all the polytopes (and the frontiers survive a brute-force test); a packet
+// brings its peer to the full merge, twice changes nothing; the packed polytopes decode to the same
+// records; forged, corrupted and out-of-order packets are refused.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "core/error.hpp"
+#include "formats/container.hpp"
+#include "formats/packet.hpp"
+#include "formats/records.hpp"
+#include "frontier/environment_library.hpp"
+#include "merge/library_merge.hpp"
+#include "scenes.hpp"
+#include "sfi/super_frontier_information.hpp"
+#include "sfi/viewpoints.hpp"
+
+namespace mmm {
+namespace {
+
+using formats::LibraryFile;
+using formats::PacketFile;
+using formats::PolytopeRecord;
+
+Bytes bytesOf(const LibraryFile& f) { return formats::writeLibraryFile(f); }
+
+LibraryFile merged(const std::vector<LibraryFile>& libs, std::optional<std::uint32_t> owner = 0,
+                   const std::vector<PacketFile>& packets = {}, merge::MergeReport* report = nullptr) {
+  std::vector<merge::NamedLibrary> in;
+  for (std::size_t i = 0; i < libs.size(); ++i) in.push_back({libs[i], "lib" + std::to_string(i)});
+  std::vector<merge::NamedPacket> ps;
+  for (std::size_t i = 0; i < packets.size(); ++i) ps.push_back({packets[i], "packet" + std::to_string(i)});
+  merge::MergeOptions o;
+  o.owner = owner;
+  return merge::mergeLibraries(in, ps, o, report);
+}
+
+// The SFI of `lib` from scratch (what merge promises): clusters, then viewpoints in its own free space.
+formats::SfiRecords sfiFromScratch(const frontier::EnvironmentLibrary& lib) {
+  formats::SfiRecords s;
+  sfi::updateClusters(s, lib.frontiers(), sfi::ClusteringOptions{});
+  sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), sfi::ViewpointOptions{}, lib.region()->min.z(), lib.region()->max.z());
+  return s;
+}
+
+// A robot's library as a robot builds it: polytopes added in the order given, a few at a time, the
+// SFI kept up to date incrementally (mmm-frontier, mmm-cluster, mmm-viewpoint after each batch).
+LibraryFile robotLibrary(std::uint32_t owner, const Box3& region, const std::vector<PolytopeRecord>& polytopes) {
+  frontier::EnvironmentLibrary lib(owner, region);
+  formats::SfiRecords s;
+  std::vector<frontier::FrontierFacet> before;
+  for (std::size_t i = 0; i < polytopes.size(); ++i) {
+    lib.add(polytopes[i]);
+    if (i % 3 != 2 && i + 1 != polytopes.size()) continue;
+    const auto after = lib.frontiers();
+    if (s.has_clusters) sfi::reconcile(s, before, after);
+    sfi::updateClusters(s, after, sfi::ClusteringOptions{});
+    sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), sfi::ViewpointOptions{}, region.min.z(), region.max.z());
+    before = after;
+  }
+  LibraryFile f = lib.toFile();
+  f.sfi = s;
+  return f;
+}
+
+struct Team {
+  Box3 region;
+  std::vector<std::vector<PolytopeRecord>> trajectories;  // robot r's polytopes, sequence 0..
+  LibraryFile a, b, c;  // robot 0: its own and robot 1's first 3; robot 1: its own and robot 2's first 2; robot 2: its own
+};
+
+Team makeTeam(const test::Scene& sc, std::uint64_t seed) {
+  Team t;
+  t.region = sc.grid.bounds();
+  for (std::uint32_t r = 0; r < 3; ++r) t.trajectories.push_back(test::trajectory(sc, seed * 31 + r, test::scaled(6, 3), r));
+  std::mt19937_64 rng(seed);
+  auto libraryOf = [&](std::uint32_t owner, std::uint32_t other, std::size_t prefix) {
+    std::vector<PolytopeRecord> p = t.trajectories[owner];
+    const auto& o = t.trajectories[other];
+    p.insert(p.end(), o.begin(), o.begin() + std::ptrdiff_t(std::min(prefix, o.size())));
+    std::shuffle(p.begin(), p.end(), rng);
+    return robotLibrary(owner, t.region, p);
+  };
+  t.a = libraryOf(0, 1, 3);
+  t.b = libraryOf(1, 2, 2);
+  t.c = robotLibrary(2, t.region, t.trajectories[2]);
+  return t;
+}
+
+std::vector<test::Scene> mergeScenes() {
+  std::vector<test::Scene> out;
+  for (const auto& sc : test::scenes())
+    if (sc.name != "room_scan2.pcd") out.push_back(sc);  // room_scan1 is the same kind of room
+  return out;
+}
+
+TEST(Merge, IdempotentCommutativeAssociativeAndEquivalent) {
+  std::uint64_t seed = 1;
+  for (const auto& sc : mergeScenes()) {
+    SCOPED_TRACE(sc.name);
+    const Team t = makeTeam(sc, seed++);
+    const auto& [a, b, c] = std::tie(t.a, t.b, t.c);
+
+    // Idempotent: merge(A, A) = A, byte for byte (incremental SFI included), and so for a merge result.
+    EXPECT_EQ(bytesOf(merged({a, a}, std::nullopt)), bytesOf(a));
+    const LibraryFile ab = merged({a, b});
+    EXPECT_EQ(bytesOf(merged({ab, ab})), bytesOf(ab));
+
+    // Commutative and associative: the same bytes whatever the order and grouping.
+    const Bytes abc = bytesOf(merged({a, b, c}));
+    EXPECT_EQ(bytesOf(merged({b, a})), bytesOf(ab));
+    EXPECT_EQ(bytesOf(merged({c, b, a})), abc);
+    EXPECT_EQ(bytesOf(merged({b, c, a})), abc);
+    EXPECT_EQ(bytesOf(merged({ab, c})), abc);
+    EXPECT_EQ(bytesOf(merged({a, merged({b, c})})), abc);
+    EXPECT_EQ(bytesOf(merged({merged({a, c}), b})), abc);
+    // A merge result holding everything absorbs its parts, in either position.
+    const LibraryFile m = merged({a, b, c});
+    EXPECT_EQ(bytesOf(merged({m, a})), abc);
+    EXPECT_EQ(bytesOf(merged({b, m})), abc);
+
+    // Equivalent: one library built from every polytope (in a random order) has the same
+    // polytopes, version vector, frontiers and, from scratch, SFI.
+    std::vector<PolytopeRecord> all;
+    for (const auto& tr : t.trajectories) all.insert(all.end(), tr.begin(), tr.end());
+    std::shuffle(all.begin(), all.end(), std::mt19937_64(seed));
+    frontier::EnvironmentLibrary single(0, t.region);
+    for (const auto& p : all) single.add(p);
+    const LibraryFile s = single.toFile();
+    EXPECT_EQ(m.polytopes.size(), all.size());
+    EXPECT_EQ(m.versions, s.versions);
+    ASSERT_EQ(m.frontiers, s.frontiers);
+    EXPECT_GT(m.frontiers.size(), 0u);
+    EXPECT_EQ(m.sfi, sfiFromScratch(single));
+    EXPECT_TRUE(m.sfi.has_viewpoints);
+    // ... and merged frontiers lie inside no other polytope, by brute force (every third: issue 4's
+    // tests hold the whole live set to brute force; here the single library is the reference).
+    for (std::size_t i = 0; i < m.frontiers.size(); i += 3) {
+      const auto& f = m.frontiers[i];
+      ASSERT_FALSE(single.containsByBruteForce(f.centre, std::make_pair(f.robot, f.sequence)));
+    }
+    // The merged file reads back.
+    EXPECT_NO_THROW(formats::readLibraryFile(formats::parseContainer(abc, "abc.mmm"), "abc.mmm"));
+  }
+}
+
+TEST(Merge, PacketsBringThePeerToTheFullMerge) {
+  std::uint64_t seed = 100;
+  const auto all = mergeScenes();
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    // Seeded worlds, the first and every other map (the rest: same kinds of maps as those tried).
+    const auto& sc = all[k];
+    if (k > 2 && k % 2 == 0) continue;
+    SCOPED_TRACE(sc.name);
+    const Team t = makeTeam(sc, seed++);
+    const std::vector<const LibraryFile*> libs = {&t.a, &t.b, &t.c};
+    for (const auto* from : libs)
+      for (const auto* to : libs) {
+        if (from == to) continue;
+        const PacketFile made = merge::makePacket(*from, to->versions, to->header.owner);
+        // Through bytes, as on the wire.
+        const Bytes wire = formats::writePacketFile(made);
+        const PacketFile p = formats::readPacketFile(formats::parseContainer(wire, "p.mmm"), "p.mmm");
+        ASSERT_EQ(p.polytopes.size(), made.polytopes.size());
+        for (std::size_t i = 0; i < p.polytopes.size(); ++i)
+          ASSERT_EQ(formats::encodePolytope(p.polytopes[i]), formats::encodePolytope(made.polytopes[i]));
+        merge::MergeReport rep;
+        const LibraryFile applied = merged({*to}, to->header.owner, {p}, &rep);
+        EXPECT_EQ(bytesOf(applied), bytesOf(merged({*to, *from}, to->header.owner)));
+        EXPECT_EQ(rep.packets_applied, 1u);
+        // Twice: nothing changes, and the replay is reported.
+        const LibraryFile again = merged({applied}, std::nullopt, {p}, &rep);
+        EXPECT_EQ(bytesOf(again), bytesOf(applied));
+        EXPECT_FALSE(rep.changed);
+        EXPECT_EQ(rep.packets_ignored, 1u);
+        // The packet is far smaller than the polytopes it carries (3.7x in the worst map, fr_078 with its unknown space).
+        Bytes plain;
+        for (const auto& q : made.polytopes) {
+          const Bytes e = formats::encodePolytope(q);
+          plain.insert(plain.end(), e.begin(), e.end());
+        }
+        if (!made.polytopes.empty()) {
+          EXPECT_LT(wire.size() * 3, plain.size());
+        }
+      }
+    // Two packets that build on each other apply in either order given.
+    const PacketFile pa = merge::makePacket(t.a, t.b.versions);
+    const LibraryFile ba = merged({t.b}, 1, {pa});
+    const PacketFile pc = merge::makePacket(t.c, ba.versions);
+    const Bytes want = bytesOf(merged({t.b, t.a, t.c}, 1));
+    EXPECT_EQ(bytesOf(merged({t.b}, 1, {pc, pa})), want);
+    EXPECT_EQ(bytesOf(merged({t.b}, 1, {pa, pc})), want);
+  }
+}
+
+TEST(Merge, RefusesWhatWouldCorruptTheLibrary) {
+  const auto& sc = test::scenes().front();
+  const Team t = makeTeam(sc, 7);
+  auto refused = [](const std::function<void()>& f, const std::string& what) {
+    try {
+      f();
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  // A packet made for a peer holding more than this library: applying it would leave a gap.
+  frontier::EnvironmentLibrary small(1, t.region);
+  small.add(t.trajectories[1][0]);
+  const LibraryFile y = small.toFile();
+  const PacketFile ahead = merge::makePacket(t.b, {{1, 3}});
+  refused([&] { merged({y}, std::nullopt, {ahead}); }, "was made for a library holding robot 1's polytopes up to sequence 3");
+  // Another exploration's region.
+  LibraryFile other = t.a;
+  other.header.region.max.x() += 1;
+  refused([&] { merged({t.b, other}); }, "exploration region");
+  // Two different polytopes under one (robot, sequence).
+  LibraryFile forged = t.a;
+  forged.polytopes[0].stamp += 1;
+  refused([&] { merged({t.a, forged}); }, "differs from the one with the same robot and sequence");
+  // Other clustering parameters.
+  LibraryFile reclustered = t.b;
+  reclustered.sfi.cluster_parameters.k = 7;
+  refused([&] { merged({t.a, reclustered}); }, "clustered with other parameters");
+}
+
+// The packed form is lossless for any record, not only castPolytope's: random patterns, random
+// refinement parents, random ranges and bits.
+TEST(Packet, PackedPolytopesDecodeToTheSameRecords) {
+  std::mt19937_64 rng(5);
+  std::vector<PolytopeRecord> recs;
+  for (int n = 0; n < 60; ++n) {
+    PolytopeRecord p;
+    p.robot = std::uint32_t(rng() % 4);
+    p.sequence = std::uint32_t(n);
+    p.stamp = double(n) * 0.5;
+    p.origin = Vec3(double(rng() % 1000) / 10, double(rng() % 1000) / 10, 1.0);
+    p.pattern.range = float(1 + rng() % 20);
+    p.pattern.fov_h = (rng() % 2) ? 360.0f : float(30 + rng() % 300);
+    p.pattern.yaw = float(rng() % 600) / 100.0f - 3.0f;
+    p.pattern.rings = std::uint16_t(1 + rng() % 4);
+    p.pattern.rays_h = std::uint16_t(1 + rng() % 50);
+    p.pattern.rays_v = std::uint16_t(1 + rng() % 9);
+    p.pattern.z_min = 0.0f;
+    p.pattern.z_max = 3.0f;
+    p.quantum = (rng() % 2) ? 0.01f : 0.003f;
+    const std::uint32_t base = p.pattern.baseRays();
+    const std::uint32_t extra = std::uint32_t(rng() % (base + 1));
+    for (std::uint32_t e = 0; e < extra; ++e) {
+      const std::uint32_t upto = base + e;
+      std::uint32_t a = std::uint32_t(rng() % upto), b = std::uint32_t(rng() % upto);
+      if (a == b) b = (a + 1) % upto;
+      if (a == b) continue;  // a single earlier ray: no pair
+      p.extra.push_back({a, b});
+    }
+    const auto offsets = formats::sampleOffsets(p);
+    for (const auto& s : offsets) {
+      const double len = formats::maxRayLength(p, s.normalized());
+      const bool hit = rng() % 3 == 0;
+      const double frac = hit ? double(rng() % 1000) / 1000 : (rng() % 4 ? 1.0 : double(rng() % 1000) / 1000);
+      p.range.push_back(std::uint16_t(std::floor(std::min(len * frac, 65535 * double(p.quantum)) / p.quantum)));
+      p.obstacle.push_back(hit ? 1 : 0);
+    }
+    recs.push_back(std::move(p));
+  }
+  const Bytes packed = formats::packPolytopes(recs);
+  const auto back = formats::unpackPolytopes(packed, "packed", 0);
+  ASSERT_EQ(back.size(), recs.size());
+  for (std::size_t i = 0; i < recs.size(); ++i) ASSERT_EQ(formats::encodePolytope(back[i]), formats::encodePolytope(recs[i])) << i;
+  EXPECT_EQ(formats::unpackPolytopes(formats::packPolytopes({}), "empty", 0).size(), 0u);
+}
+
+// Payloads with valid CRCs but impossible content are refused without allocating what they declare.
+TEST(Packet, ForgedPayloadsAreRefused) {
+  const auto& sc = test::scenes().front();
+  const auto traj = test::trajectory(sc, 3, 2, 0);
+  auto refused = [](const Bytes& payload, const std::string& what) {
+    try {
+      formats::unpackPolytopes(payload, "forged.mmm", 0);
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  auto header = [](std::uint32_t count, std::uint32_t size, std::size_t tail) {
+    Bytes b(8 + tail, 0);
+    std::memcpy(b.data(), &count, 4);
+    std::memcpy(b.data() + 4, &size, 4);
+    return b;
+  };
+  refused(header(1000000000u, 100, 92), "more than the limit");
+  refused(header(1000, 1000000000u, 92), "impossible for deflate");
+  refused(header(1, 100, 20), "deflate stream is corrupt");
+  Bytes good = formats::packPolytopes(traj);
+  Bytes shorter = good;
+  std::uint32_t size;
+  std::memcpy(&size, good.data() + 4, 4);
+  size -= 1;
+  std::memcpy(shorter.data() + 4, &size, 4);
+  refused(shorter, "packed polytopes");
+  Bytes fewer = good;
+  const std::uint32_t one = 1;
+  std::memcpy(fewer.data(), &one, 4);
+  refused(fewer, "bytes after the last packed polytope");
+  Bytes cut(good.begin(), good.end() - 3);
+  refused(cut, "deflate stream");
+  // A packet whose polytope lies outside [base, head): refused on reading.
+  PacketFile p;
+  p.sender.bounded = false;
+  p.head = {{0, 1}};
+  p.polytopes = {traj[1]};  // sequence 1, beyond head
+  const Bytes wire = formats::writePacketFile(p);
+  EXPECT_THROW(formats::readPacketFile(formats::parseContainer(wire, "p.mmm"), "p.mmm"), DataError);
+  // A library is not a packet.
+  const Bytes lib = formats::writeLibraryFile(frontier::EnvironmentLibrary().toFile());
+  EXPECT_THROW(formats::readPacketFile(formats::parseContainer(lib, "l.mmm"), "l.mmm"), DataError);
+}
+
+TEST(Packet, VersionVectors) {
+  using formats::VersionVector;
+  const VersionVector a = {{0, 3}, {2, 5}}, b = {{1, 4}, {2, 7}};
+  EXPECT_EQ(formats::maxVersions(a, b), (VersionVector{{0, 3}, {1, 4}, {2, 7}}));
+  EXPECT_EQ(formats::maxVersions(a, {}), a);
+  EXPECT_TRUE(formats::dominates(formats::maxVersions(a, b), a));
+  EXPECT_FALSE(formats::dominates(a, b));
+  EXPECT_TRUE(formats::dominates(a, {}));
+  EXPECT_EQ(formats::nextSequence(a, 2), 5u);
+  EXPECT_EQ(formats::nextSequence(a, 1), 0u);
+}
+
+}  // namespace
+}  // namespace mmm
