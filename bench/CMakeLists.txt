@@ -10,3 +10,9 @@ mmm_bench(bench_star mmm_freespace mmm_world)
 mmm_bench(profile_star mmm_freespace)
 mmm_bench(bench_library mmm_frontier mmm_world)
 mmm_bench(bench_sfi mmm_sfi mmm_world)
+
+# A small driver, not Google Benchmark: bytes, not time (bench/bench_bandwidth.cpp says what it compares).
+add_executable(bench_bandwidth bench_bandwidth.cpp)
+target_link_libraries(bench_bandwidth PRIVATE mmm_merge mmm_world octomap octomath ZLIB::ZLIB)
+target_include_directories(bench_bandwidth SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_compile_definitions(bench_bandwidth PRIVATE MMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -15,14 +15,15 @@
 namespace mmm::bench {
 
 inline std::vector<freespace::StarConvexPolytope> greedyExploration(const world::World& w, std::uint32_t robot, std::size_t n,
-                                                                    std::uint64_t seed, std::size_t eastward_steps = 0) {
+                                                                    std::uint64_t seed, std::size_t eastward_steps = 0,
+                                                                    const freespace::StarOptions& sensing = {}) {
   std::mt19937_64 rng(seed);
   Vec3 pose = w.start;
   std::vector<Vec3> visited;
   std::vector<freespace::StarConvexPolytope> out;
   for (std::size_t k = 0; k < n; ++k) {
     freespace::StarConvexPolytope p;
-    freespace::castPolytope(w.grid, "world", pose, 0.0, freespace::StarOptions{}, {robot, std::uint32_t(k), double(k)}, nullptr, &p);
+    freespace::castPolytope(w.grid, "world", pose, 0.0, sensing, {robot, std::uint32_t(k), double(k)}, nullptr, &p);
     visited.push_back(pose);
     Vec3 best = pose;
     double best_d = -1;
