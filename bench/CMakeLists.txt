@@ -10,6 +10,7 @@ mmm_bench(bench_star mmm_freespace mmm_world)
 mmm_bench(profile_star mmm_freespace)
 mmm_bench(bench_library mmm_frontier mmm_world)
 mmm_bench(bench_sfi mmm_sfi mmm_world)
+mmm_bench(bench_merge mmm_merge mmm_world)
 
 # A small driver, not Google Benchmark: bytes, not time (bench/bench_bandwidth.cpp says what it compares).
 add_executable(bench_bandwidth bench_bandwidth.cpp)

@@ -6,9 +6,11 @@
 // (mmm-merge --packet: the polytopes the peer lacks, packed). Against, for the same frames:
 //   - a GMM of each frame's raw cloud with J = |Z| / 160 components of 10 float32 (Corah 2019);
 //     |Z| = the returns of a simulated 16-beam lidar (elevations -15..15 degrees every 2, 1,800
-//     azimuths every 0.2 degrees: 28,800 beams a frame) within the sensor range in the ground truth;
+//     azimuths every 0.2 degrees: 28,800 beams a frame) within the sensor range in the ground truth,
+//     and, as the example counts it, the whole frame (|Z| = 28,800: 7,200 bytes a frame);
 //   - the OctoMap .bt of the space those lidar frames explored (free along each beam, occupied at
 //     each return; the map's resolution), as the robot would send its new map;
+//   - the .bt of what the polytopes know (free along their rays, occupied at obstacle ends), stricter;
 //   - that space as voxel chunks of 5 bytes a voxel (RACER's message);
 //   - the polytopes' facets sent naively, 52 bytes each (centre, normal, area as FRNT records);
 //   - for reference: the polytopes as plain POLY chunks, and their centimetre ranges after zlib -9.
@@ -54,7 +56,7 @@ struct Scenario {
 
 struct Totals {
   std::size_t meetings = 0, frames = 0, polytopes = 0, rays = 0, returns = 0;
-  double packet = 0, plain = 0, zlib_ranges = 0, gmm = 0, bt = 0, voxels = 0, facets = 0;
+  double packet = 0, plain = 0, zlib_ranges = 0, gmm = 0, gmm_frame = 0, bt = 0, voxels = 0, facets = 0, bt_polytopes = 0;
 };
 
 // The simulated lidar: returns within `range`, and the explored space into `tree`.
@@ -103,6 +105,30 @@ std::pair<std::size_t, std::size_t> octomapOf(const map::VoxelGrid& g, const std
   return {bt.str().size(), voxels};
 }
 
+// Bytes of the .bt of what the polytopes themselves know: free along every ray, occupied at obstacle ends.
+std::size_t octomapOfPolytopes(double resolution, const std::vector<formats::PolytopeRecord>& polys) {
+  octomap::OcTree tree(resolution);
+  octomap::KeySet free_keys, occupied_keys;
+  octomap::KeyRay ray;
+  for (const auto& p : polys) {
+    const auto ends = formats::rayEndPoints(p, formats::sampleOffsets(p));
+    const octomap::point3d origin(float(p.origin.x()), float(p.origin.y()), float(p.origin.z()));
+    for (std::size_t i = 0; i < ends.size(); ++i) {
+      const octomap::point3d e3(float(ends[i].x()), float(ends[i].y()), float(ends[i].z()));
+      if (tree.computeRayKeys(origin, e3, ray)) free_keys.insert(ray.begin(), ray.end());
+      octomap::OcTreeKey k;
+      if (tree.coordToKeyChecked(e3, k)) (p.obstacle[i] ? occupied_keys : free_keys).insert(k);
+    }
+  }
+  for (const auto& k : free_keys)
+    if (!occupied_keys.count(k)) tree.updateNode(k, false, true);
+  for (const auto& k : occupied_keys) tree.updateNode(k, true, true);
+  tree.updateInnerOccupancy();
+  std::ostringstream bt;
+  tree.writeBinary(bt);
+  return bt.str().size();
+}
+
 std::size_t zlibRanges(const std::vector<formats::PolytopeRecord>& polys) {
   std::vector<std::uint8_t> raw;
   for (const auto& p : polys)
@@ -144,11 +170,13 @@ Totals run(const Scenario& sc, std::size_t frames_per_meeting, std::size_t meeti
         t.plain += double(formats::encodePolytope(p).size() + formats::kChunkOverhead);
       }
       t.zlib_ranges += double(zlibRanges(fresh));
+      t.bt_polytopes += double(octomapOfPolytopes(sc.world.grid.resolution(), fresh));
       t.facets += 52.0 * double(facets);
       std::size_t returns = 0;
       const auto [bt, voxels] = octomapOf(sc.world.grid, poses, sc.range, returns);
       t.returns += returns;
       t.gmm += double(returns) / 160.0 * 10 * 4;
+      t.gmm_frame += double(poses.size()) * 28800.0 / 160.0 * 10 * 4;
       t.bt += double(bt);
       t.voxels += 5.0 * double(voxels);
     }
@@ -222,11 +250,12 @@ void writeSvg(const std::string& path, const std::vector<Row>& rows) {
     const char* colour;
     double Totals::*field;
   };
-  const std::vector<Series> series = {{"mmm packets", "#d62728", &Totals::packet},  {"GMM, J = |Z|/160", "#1f77b4", &Totals::gmm},
+  const std::vector<Series> series = {{"mmm packets", "#d62728", &Totals::packet},  {"GMM, |Z| = lidar returns", "#1f77b4", &Totals::gmm},
                                       {"OctoMap .bt", "#2ca02c", &Totals::bt},      {"voxels, 5 B", "#9467bd", &Totals::voxels},
-                                      {"facets, 52 B", "#8c564b", &Totals::facets}, {"POLY, plain", "#7f7f7f", &Totals::plain}};
+                                      {"facets, 52 B", "#8c564b", &Totals::facets}, {"POLY, plain", "#7f7f7f", &Totals::plain},
+                                      {"GMM, |Z| = 28,800", "#9ecae1", &Totals::gmm_frame}};
   std::ostringstream s;
-  const int W = 900, H = 420, top = 40, bottom = 350, left0 = 70, pw = 340, gap = 110;
+  const int W = 900, H = 450, top = 40, bottom = 350, left0 = 70, pw = 340, gap = 110;
   s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H << "' font-family='sans-serif' font-size='12'>\n";
   s << "<rect width='100%' height='100%' fill='white'/>\n";
   const double lo = 2, hi = 8;  // log10 bytes
@@ -264,11 +293,11 @@ void writeSvg(const std::string& path, const std::vector<Row>& rows) {
         s << "<circle cx='" << xOf(xval(r)) << "' cy='" << yOf(r->t.*se.field / double(r->t.meetings)) << "' r='3' fill='" << se.colour << "'/>\n";
     }
   }
-  int ly = top + 8;
-  for (const auto& se : series) {
-    s << "<rect x='" << left0 + 10 << "' y='" << ly - 9 << "' width='12' height='4' fill='" << se.colour << "'/><text x='" << left0 + 28
-      << "' y='" << ly - 4 << "'>" << se.name << "</text>\n";
-    ly += 16;
+  // The legend in two rows under the panels.
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    const int lx = 20 + int(i % 4) * 220, ly = H - 36 + int(i / 4) * 18;
+    s << "<rect x='" << lx << "' y='" << ly - 6 << "' width='14' height='4' fill='" << series[i].colour << "'/><text x='" << lx + 20
+      << "' y='" << ly << "'>" << series[i].name << "</text>\n";
   }
   s << "</svg>\n";
   std::ofstream(path) << s.str();
@@ -334,18 +363,18 @@ int main(int argc, char** argv) {
   }
 
   std::vector<Row> rows;
-  std::printf("| scenario | range | density | frames | rays/frame | lidar returns/frame | mmm packets | GMM | .bt | voxels 5 B | facets 52 B | POLY plain | zlib ranges | GMM / mmm | .bt / mmm | voxels / mmm |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| scenario | range | density | frames | rays/frame | lidar returns/frame | mmm packets | GMM | GMM, 28,800 | .bt | .bt of the polytopes | voxels 5 B | facets 52 B | POLY plain | zlib ranges | GMM / mmm | GMM 28,800 / mmm | .bt / mmm | voxels / mmm |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& sc : scenarios) {
     const auto t0 = std::chrono::steady_clock::now();
     const Totals t = run(sc, per_meeting, meetings);
     const double m = double(t.meetings);
     const std::string name = sc.lever.empty() ? sc.name : sc.name + " (" + sc.lever + ")";
-    std::printf("| %s | %.0f m | %.1f%% | %zu | %.0f | %.0f | %s | %s | %s | %s | %s | %s | %s | %.1f | %.1f | %.0f |\n", name.c_str(), sc.range,
+    std::printf("| %s | %.0f m | %.1f%% | %zu | %.0f | %.0f | %s | %s | %s | %s | %s | %s | %s | %s | %s | %.1f | %.1f | %.1f | %.0f |\n", name.c_str(), sc.range,
                 sc.density, t.frames, double(t.rays) / double(t.polytopes), double(t.returns) / double(t.frames),
-                fmtBytes(t.packet / m).c_str(), fmtBytes(t.gmm / m).c_str(), fmtBytes(t.bt / m).c_str(), fmtBytes(t.voxels / m).c_str(),
+                fmtBytes(t.packet / m).c_str(), fmtBytes(t.gmm / m).c_str(), fmtBytes(t.gmm_frame / m).c_str(), fmtBytes(t.bt / m).c_str(), fmtBytes(t.bt_polytopes / m).c_str(), fmtBytes(t.voxels / m).c_str(),
                 fmtBytes(t.facets / m).c_str(), fmtBytes(t.plain / m).c_str(), fmtBytes(t.zlib_ranges / m).c_str(), t.gmm / t.packet,
-                t.bt / t.packet, t.voxels / t.packet);
+                t.gmm_frame / t.packet, t.bt / t.packet, t.voxels / t.packet);
     std::fflush(stdout);
     std::fprintf(stderr, "bench_bandwidth: %s, %.0f m: %.1f s\n", sc.name.c_str(), sc.range,
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
@@ -353,10 +382,10 @@ int main(int argc, char** argv) {
   }
   if (!csv.empty()) {
     std::ofstream out(csv);
-    out << "scenario,range_m,density_pct,meetings,frames,rays,lidar_returns,packet_B,gmm_B,bt_B,voxels_B,facets_B,poly_plain_B,zlib_ranges_B\n";
+    out << "scenario,range_m,density_pct,meetings,frames,rays,lidar_returns,packet_B,gmm_B,gmm_frame_B,bt_B,bt_polytopes_B,voxels_B,facets_B,poly_plain_B,zlib_ranges_B\n";
     for (const auto& r : rows)
       out << '"' << r.sc.name << (r.sc.lever.empty() ? "" : " (" + r.sc.lever + ")") << "\"," << r.sc.range << ',' << r.sc.density << ',' << r.t.meetings << ',' << r.t.frames << ',' << r.t.rays << ','
-          << r.t.returns << ',' << r.t.packet << ',' << r.t.gmm << ',' << r.t.bt << ',' << r.t.voxels << ',' << r.t.facets << ',' << r.t.plain
+          << r.t.returns << ',' << r.t.packet << ',' << r.t.gmm << ',' << r.t.gmm_frame << ',' << r.t.bt << ',' << r.t.bt_polytopes << ',' << r.t.voxels << ',' << r.t.facets << ',' << r.t.plain
           << ',' << r.t.zlib_ranges << '\n';
   }
   if (!svg.empty()) writeSvg(svg, rows);

@@ -2,8 +2,9 @@
 # A round on a generated world with the binaries alone: make a seeded world, sample star-convex
 # free-space polytopes along a short path, describe them, add them to the robot's Environment
 # Library (its live frontiers), cluster the frontiers and find their viewpoints (the Super Frontier
-# Information), and export the lot as meshes to open in MeshLab, CloudCompare or Blender (frontier
-# facets orange or a colour per cluster, surfaces grey, obstacle vertices red, viewpoints as arrows).
+# Information), meet a second robot (packets both ways, mmm-merge), and export the lot as meshes to
+# open in MeshLab, CloudCompare or Blender (frontier facets orange or a colour per cluster, surfaces
+# grey, obstacle vertices red, viewpoints as arrows).
 # Usage: pipelines/world-round.sh OUT_DIR [SEED]
 # Tools are taken from $MMM_BIN (default: build/release/tools), else from PATH.
 set -euo pipefail
@@ -38,5 +39,25 @@ mmm-viewpoint "$out/library.mmm" -o "$out/library.mmm" --json "$out/viewpoint.js
 mmm-info "$out/library.mmm" | grep -E "clusters|viewpoints"
 mmm-export "$out/library.mmm" -o "$out/library.ply"
 mmm-export "$out/library.mmm" -o "$out/library.obj"
+
+# A second robot leaves the start the other way, then they meet: each sends the other a packet of what
+# it lacks (by the other's version vector), and each applies the one it got. Both end with the same
+# library, the one a host would make by merging the two whole libraries.
+printf '%s\n' 25,25,1 23.5,25,1 23.5,23.5,1 > "$out/poses2.txt"
+rm -f "$out/library2.mmm"
+mmm-star --map "$out/world.bt" --poses "$out/poses2.txt" --robot 2 -o - |
+  mmm-frontier --library "$out/library2.mmm" --robot 2 --region 0,0,0,50,50,3 - -o "$out/library2.mmm"
+mmm-cluster "$out/library2.mmm" -o "$out/library2.mmm"
+mmm-viewpoint "$out/library2.mmm" -o "$out/library2.mmm"
+mmm-merge --packet --for "$(mmm-info --versions "$out/library2.mmm")" "$out/library.mmm" -o "$out/to2.mmm"
+mmm-merge --packet --for "$(mmm-info --versions "$out/library.mmm")" "$out/library2.mmm" -o "$out/to1.mmm"
+mmm-merge "$out/library.mmm" "$out/library2.mmm" -o "$out/host.mmm"
+mmm-merge "$out/library.mmm" "$out/to1.mmm" -o "$out/library.mmm"
+mmm-merge "$out/library2.mmm" "$out/to2.mmm" --robot 1 -o "$out/library2-as-1.mmm"
+cmp "$out/library.mmm" "$out/host.mmm" && cmp "$out/library.mmm" "$out/library2-as-1.mmm"
+echo "meeting: packets of $(wc -c < "$out/to2.mmm") and $(wc -c < "$out/to1.mmm") bytes; both robots now hold" \
+  "$(mmm-info --versions "$out/library.mmm") ($(wc -c < "$out/library.mmm") bytes as a library)" >&2
+mmm-export "$out/host.mmm" -o "$out/host.ply"
+
 echo "wrote $out/polytopes.ply (and .obj) and $out/library.ply (and .obj: frontiers in a colour per cluster," \
   "viewpoints as arrows) beside $out/world.ply: open them together in MeshLab or CloudCompare" >&2

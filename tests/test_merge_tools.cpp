@@ -67,6 +67,11 @@ TEST(MmmMerge, MergesInEitherOrderAndPacketsMatchTheFullMerge) {
   const auto info = nlohmann::json::parse(r.out);
   EXPECT_EQ(info["owner"].get<int>(), 0);
   EXPECT_EQ(info["version_vector"].size(), 2u);
+  // --versions prints it in the form --for takes.
+  r = run(toolPath("mmm-info") + " --versions " + ab + " " + f.a);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, "0:3,1:3\n0:3\n");
+  EXPECT_EQ(run(toolPath("mmm-info") + " --versions " + (d / "m.json")).code, 65);
 
   // Robot 0's packet for robot 1, by robot 1's library: applied, robot 1 holds the full merge.
   const std::string packet = d / "p.mmm", b1 = d / "b1.mmm", full = d / "full.mmm";
@@ -165,6 +170,16 @@ TEST(MmmMerge, UsageErrors) {
   EXPECT_EQ(run(toolPath("mmm-merge") + " " + f.a + " missing.mmm -o " + out).code, 66);
   EXPECT_EQ(run(toolPath("mmm-merge") + " --packet --for none " + packet + " -o " + out).code, 65);     // not a library
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+// The README's round through the binaries alone: one robot's round, a second robot, the meeting by
+// packets both ways; the script itself checks (cmp) that both robots end with the host's merge.
+TEST(Pipelines, WorldRoundWithAMeeting) {
+  test::TempDir d;
+  const auto r = run("MMM_BIN=" + std::string(MMM_TOOLS_DIR) + " bash " + MMM_SOURCE_DIR + "/pipelines/world-round.sh " + (d / "round"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("meeting: packets of"), std::string::npos) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(d / "round/host.ply"));
 }
 
 }  // namespace
