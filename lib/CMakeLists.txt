@@ -44,6 +44,11 @@ add_library(mmm_merge STATIC merge/library_merge.cpp)
 add_library(mmm::merge ALIAS mmm_merge)
 target_link_libraries(mmm_merge PUBLIC mmm_sfi)
 
+# Planning (paper IV-B to IV-D): the pose graph, the meeting planner, lonely routes; mission and route files.
+add_library(mmm_plan STATIC plan/routing.cpp plan/pose_graph.cpp plan/mission.cpp plan/plan_library.cpp)
+add_library(mmm::plan ALIAS mmm_plan)
+target_link_libraries(mmm_plan PUBLIC mmm_sfi PRIVATE nlohmann_json::nlohmann_json)
+
 # Exports for viewers: our PLY writer, assimp for OBJ and glTF (PRIVATE: only this layer sees it).
 add_library(mmm_export STATIC export/mesh_export.cpp export/assimp_export.cpp)
 add_library(mmm::export ALIAS mmm_export)
@@ -52,4 +57,4 @@ target_link_libraries(mmm_export PUBLIC mmm_frontier PRIVATE assimp::assimp)
 # What mmm-info reports: a reporting layer over formats, map and freespace (it rebuilds meshes to count them).
 add_library(mmm_info STATIC info/describe.cpp)
 add_library(mmm::info ALIAS mmm_info)
-target_link_libraries(mmm_info PUBLIC mmm_formats mmm_map mmm_freespace)
+target_link_libraries(mmm_info PUBLIC mmm_formats mmm_map mmm_freespace mmm_plan)

@@ -11,17 +11,17 @@ function(mmm_test name labels)
 endfunction()
 
 mmm_test(test_core unit mmm_core)
-mmm_test(test_container format mmm_info mmm_sfi)
-mmm_test(test_samples format mmm_info mmm_sfi)
+mmm_test(test_container format mmm_info mmm_sfi mmm_plan)
+mmm_test(test_samples format mmm_info mmm_sfi mmm_plan)
 mmm_test(test_map unit mmm_world octomap octomath pcl_common pcl_io)
 target_include_directories(test_map SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
 mmm_test(test_world unit mmm_world octomap octomath)
 target_include_directories(test_world SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
-mmm_test(test_tools tool mmm_info mmm_sfi nlohmann_json::nlohmann_json)
+mmm_test(test_tools tool mmm_info mmm_sfi mmm_plan nlohmann_json::nlohmann_json)
 
 # Tool tests run the binaries: build them first.
 add_dependencies(test_samples mmm-info)
-add_dependencies(test_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export mmm-merge)
+add_dependencies(test_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export mmm-merge mmm-plan)
 mmm_test(test_freespace unit mmm_freespace mmm_world)
 mmm_test(test_star_tools tool mmm_core nlohmann_json::nlohmann_json assimp::assimp)
 add_dependencies(test_star_tools mmm-info mmm-world mmm-star mmm-export)
@@ -38,3 +38,5 @@ add_dependencies(test_sfi_tools mmm-info mmm-world mmm-star mmm-frontier mmm-clu
 mmm_test(test_merge unit mmm_merge mmm_world)
 mmm_test(test_merge_tools "tool;pipeline" mmm_core nlohmann_json::nlohmann_json)
 add_dependencies(test_merge_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-export)
+# Planners against CBC's exact optimum (coinor-cbc) and brute force.
+mmm_test(test_plan unit mmm_plan)

@@ -5,6 +5,7 @@
 #include "formats/packet.hpp"
 #include "formats/records.hpp"
 #include "frontier/environment_library.hpp"
+#include "plan/mission.hpp"
 #include "sfi/super_frontier_information.hpp"
 
 namespace mmm::test {
@@ -89,6 +90,33 @@ inline std::vector<std::pair<std::string, Bytes>> goldenSamples() {
     for (const auto& q : lib.polytopes)
       if (q.robot == 1) p.polytopes.push_back(q);
     out.emplace_back("packet.mmm", formats::writePacketFile(p));
+  }
+  {
+    // A mission for two robots: robot 1 visits one super viewpoint on its way, robot 2 goes straight.
+    plan::MissionFile m;
+    m.now = 10;
+    m.extra_time = 5;
+    m.meeting_position = Vec3(3, 1, 1);
+    m.meeting_id = 4;
+    m.strategy = 0;
+    m.total = 9;
+    m.makespan = 6;
+    m.cost = 9;
+    m.meeting_time = 21;
+    m.routes.push_back({1, 1.0, 6.0, {{2, Vec3(1, 2, 1), 13.0, 0}}, {Vec3(0, 0, 1), Vec3(1, 2, 1), Vec3(3, 1, 1)}});
+    m.routes.push_back({2, 0.5, 3.0, {}, {Vec3(2.5, 0, 1), Vec3(3, 1, 1)}});
+    out.emplace_back("mission.mmm", plan::writeMissionFile(m));
+    plan::RouteFile r;
+    r.robot = 1;
+    r.now = 12;
+    r.deadline = 21;
+    r.position = Vec3(0.5, 1, 1);
+    r.meeting = m.meeting_position;
+    r.time = 4.5;
+    r.value = 2.25;
+    r.visits = {{2, Vec3(1, 2, 1), 13.1, 2.25}};
+    r.polyline = {r.position, Vec3(1, 2, 1), Vec3(3, 1, 1)};
+    out.emplace_back("route.mmm", plan::writeRouteFile(r));
   }
   {
     Bytes s = formats::writePolytopeFile(samplePolytope(3, 0, Vec3(1, 2, 1)));

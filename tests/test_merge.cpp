@@ -90,10 +90,16 @@ Team makeTeam(const test::Scene& sc, std::uint64_t seed) {
   return t;
 }
 
+// Every scene but room_scan2 (room_scan1 is the same kind of room); the sanitizer pass (a scaled
+// run) takes every third: a seeded world and two real maps.
 std::vector<test::Scene> mergeScenes() {
   std::vector<test::Scene> out;
-  for (const auto& sc : test::scenes())
-    if (sc.name != "room_scan2.pcd") out.push_back(sc);  // room_scan1 is the same kind of room
+  std::size_t k = 0;
+  for (const auto& sc : test::scenes()) {
+    if (sc.name == "room_scan2.pcd") continue;
+    if (test::testScale() >= 1 || k % 3 == 0) out.push_back(sc);
+    ++k;
+  }
   return out;
 }
 
@@ -153,7 +159,7 @@ TEST(Merge, PacketsBringThePeerToTheFullMerge) {
   for (std::size_t k = 0; k < all.size(); ++k) {
     // Seeded worlds, the first and every other map (the rest: same kinds of maps as those tried).
     const auto& sc = all[k];
-    if (k > 2 && k % 2 == 0) continue;
+    if (test::testScale() >= 1 && k > 2 && k % 2 == 0) continue;
     SCOPED_TRACE(sc.name);
     const Team t = makeTeam(sc, seed++);
     const std::vector<const LibraryFile*> libs = {&t.a, &t.b, &t.c};

@@ -196,6 +196,7 @@ const EnvironmentLibrary::Entry& EnvironmentLibrary::built(std::size_t i) const 
 
 const freespace::StarConvexPolytope& EnvironmentLibrary::polytope(std::size_t i) const { return *built(i).polytope; }
 const formats::PolytopeRecord& EnvironmentLibrary::record(std::size_t i) const { return entries_[i]->record; }
+bool EnvironmentLibrary::polytopeContains(std::size_t i, const Vec3& x) const { return built(i).table->contains(x); }
 
 std::vector<std::size_t> EnvironmentLibrary::canonicalOrder() const {
   std::vector<std::size_t> out;

@@ -79,6 +79,8 @@ class EnvironmentLibrary {
   std::vector<FrontierFacet> frontiers() const;
   bool holds(std::uint32_t robot, std::uint32_t sequence) const { return index_.count(key(robot, sequence)) != 0; }
 
+  // Whether x lies inside polytope i (its MeshTable: the deletion test).
+  bool polytopeContains(std::size_t i, const Vec3& x) const;
   // Polytope i in the order added (or read); rebuilt on first use.
   const freespace::StarConvexPolytope& polytope(std::size_t i) const;
   const formats::PolytopeRecord& record(std::size_t i) const;

@@ -8,6 +8,7 @@
 #include "formats/container.hpp"
 #include "formats/packet.hpp"
 #include "formats/records.hpp"
+#include "plan/mission.hpp"
 #include "freespace/star_convex_polytope.hpp"
 #include "map/map_io.hpp"
 
@@ -143,6 +144,35 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
     j["version_vector"] = vv(f.head);
     j["base_version_vector"] = vv(f.base);
     skipped = f.skipped;
+  } else if (c.kind == fmt::Kind::mission) {
+    const auto m = plan::readMissionFile(c, name);
+    static const char* strategies[] = {"furthest", "nearest", "shortest"};
+    j["meeting"] = {{"super_viewpoint", m.meeting_id},
+                    {"position", {m.meeting_position.x(), m.meeting_position.y(), m.meeting_position.z()}},
+                    {"time", m.meeting_time}, {"planned_at", m.now}, {"extra_time", m.extra_time},
+                    {"strategy", strategies[m.strategy]}, {"makespan_weight", m.makespan_weight},
+                    {"total", m.total}, {"makespan", m.makespan}, {"cost", m.cost}};
+    json routes = json::array();
+    for (const auto& r : m.routes) {
+      json visits = json::array();
+      for (const auto& v : r.visits) visits.push_back(v.super_viewpoint);
+      json route = {{"robot", r.robot}, {"speed", r.speed}, {"time", r.time}, {"visits", visits}, {"polyline_points", r.polyline.size()}};
+      if (full) {
+        json line = json::array();
+        for (const auto& p : r.polyline) line.push_back({p.x(), p.y(), p.z()});
+        route["polyline"] = line;
+      }
+      routes.push_back(route);
+    }
+    j["routes"] = routes;
+  } else if (c.kind == fmt::Kind::route) {
+    const auto r = plan::readRouteFile(c, name);
+    json visits = json::array();
+    for (const auto& v : r.visits) visits.push_back({{"super_viewpoint", v.super_viewpoint}, {"arrival", v.arrival}, {"value", v.value}});
+    j["route"] = {{"robot", r.robot}, {"late", r.late}, {"planned_at", r.now}, {"deadline", r.deadline},
+                  {"position", {r.position.x(), r.position.y(), r.position.z()}},
+                  {"meeting", {r.meeting.x(), r.meeting.y(), r.meeting.z()}}, {"time", r.time}, {"value", r.value},
+                  {"visits", visits}, {"polyline_points", r.polyline.size()}};
   } else {
     // Kinds whose records later versions define: framing is checked, every chunk listed as skipped.
     for (const auto& ch : c.chunks) skipped.push_back(fmt::typeName(ch.type));
@@ -233,6 +263,14 @@ std::string formatText(const json& d) {
       if (c.contains("sender"))
         s << indent << "packet from robot " << c["sender"] << " for " << (c["recipient"].is_null() ? std::string("a version vector") : "robot " + c["recipient"].dump())
           << ", region " << box(c["region"]) << ", carries " << c["version_vector"].dump() << " above " << c["base_version_vector"].dump() << '\n';
+      if (c.contains("meeting"))
+        s << indent << "rendezvous at super viewpoint " << c["meeting"]["super_viewpoint"] << " " << c["meeting"]["position"].dump() << " at "
+          << c["meeting"]["time"].get<double>() << " s (" << c["meeting"]["strategy"].get<std::string>() << "), " << c["routes"].size()
+          << " routes, cost " << c["meeting"]["cost"].get<double>() << " s\n";
+      if (c.contains("route"))
+        s << indent << "route of robot " << c["route"]["robot"] << ": " << c["route"]["visits"].size() << " visits, "
+          << c["route"]["time"].get<double>() << " s to the meeting, deadline " << c["route"]["deadline"].get<double>() << " s"
+          << (c["route"]["late"].get<bool>() ? " (late)" : "") << '\n';
       if (c.contains("owner")) s << indent << "owner robot " << c["owner"] << ", region " << box(c["region"]) << ", version vector " << c["version_vector"].dump() << '\n';
       if (c["counts"].contains("frontiers")) {
         if (c["counts"]["frontiers"].is_null()) s << indent << "frontiers not computed (no FRNT chunk)\n";

@@ -25,13 +25,8 @@ std::string describe(const LibraryHeader& h) {
 bool sameRegion(const LibraryHeader& a, const LibraryHeader& b) {
   return a.bounded == b.bounded && (!a.bounded || (a.region.min == b.region.min && a.region.max == b.region.max));
 }
-bool samePolytope(const PolytopeRecord& a, const PolytopeRecord& b) {
-  return a.stamp == b.stamp && a.origin == b.origin && a.quantum == b.quantum && a.extra == b.extra && a.range == b.range &&
-         a.obstacle == b.obstacle && a.pattern.rings == b.pattern.rings && a.pattern.rays_h == b.pattern.rays_h &&
-         a.pattern.rays_v == b.pattern.rays_v && a.pattern.range == b.pattern.range && a.pattern.yaw == b.pattern.yaw &&
-         a.pattern.fov_h == b.pattern.fov_h && a.pattern.fov_v == b.pattern.fov_v && a.pattern.z_min == b.pattern.z_min &&
-         a.pattern.z_max == b.pattern.z_max;
-}
+// Every field, as on the wire (the same key with other refinement parameters is another polytope too).
+bool samePolytope(const PolytopeRecord& a, const PolytopeRecord& b) { return formats::encodePolytope(a) == formats::encodePolytope(b); }
 std::uint64_t key(const PolytopeRecord& p) { return std::uint64_t(p.robot) << 32 | p.sequence; }
 
 // A packet applies when the library holds, from every robot, at least what the packet's peer held

@@ -1,0 +1,365 @@
+#include "plan/plan_library.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "core/error.hpp"
+#include "frontier/environment_library.hpp"
+#include "plan/pose_graph.hpp"
+
+namespace mmm::plan {
+namespace {
+
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+std::string where(const Vec3& p) {
+  char s[96];
+  std::snprintf(s, sizeof s, "(%.3f, %.3f, %.3f)", p.x(), p.y(), p.z());
+  return s;
+}
+
+Vec3 vec3(const json& j, const std::string& file, const std::string& field) {
+  if (!j.is_array() || j.size() != 3) throw DataError(file, field + ": expected [x, y, z]");
+  Vec3 v;
+  for (int a = 0; a < 3; ++a) {
+    if (!j[std::size_t(a)].is_number()) throw DataError(file, field + ": expected three numbers");
+    v[a] = j[std::size_t(a)].get<double>();
+    if (!std::isfinite(v[a]) || std::abs(v[a]) > 1e7) throw DataError(file, field + ": coordinates must be finite and within 1e7 m");
+  }
+  return v;
+}
+
+// The polyline of a route through terminals `stops` (indices into `paths`), joints once.
+std::vector<Vec3> polylineOf(const std::vector<std::vector<PosePath>>& paths, const std::vector<std::size_t>& stops) {
+  std::vector<Vec3> out;
+  for (std::size_t i = 0; i + 1 < stops.size(); ++i) {
+    const auto& line = paths[stops[i]][stops[i + 1]].polyline;
+    for (std::size_t p = out.empty() ? 0 : 1; p < line.size(); ++p) out.push_back(line[p]);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<RobotState> parseRobots(const std::string& text, const std::string& file) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw DataError(file, e.byte > 0 ? e.byte - 1 : 0, std::string("not valid JSON: ") + e.what());
+  }
+  const json& list = j.is_object() && j.contains("robots") ? j["robots"] : j;
+  if (!list.is_array() || list.empty()) throw DataError(file, "expected {\"robots\": [...]} with at least one robot");
+  std::vector<RobotState> out;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string at = "robots[" + std::to_string(i) + "]";
+    const json& r = list[i];
+    if (!r.is_object()) throw DataError(file, at + ": expected an object");
+    for (const auto& [key, value] : r.items())
+      if (key != "id" && key != "position" && key != "speed" && key != "last_mission")
+        throw DataError(file, at + ": unknown field \"" + key + "\" (id, position, speed, last_mission)");
+    RobotState s;
+    if (!r.contains("id") || !r["id"].is_number_unsigned() || r["id"].get<std::uint64_t>() > 0xFFFFFFFEu)
+      throw DataError(file, at + ".id: expected an unsigned 32-bit robot id");
+    s.id = r["id"].get<std::uint32_t>();
+    if (!r.contains("position")) throw DataError(file, at + ".position: missing");
+    s.position = vec3(r["position"], file, at + ".position");
+    if (r.contains("speed")) {
+      if (!r["speed"].is_number() || !(r["speed"].get<double>() > 0) || r["speed"].get<double>() > 1e3)
+        throw DataError(file, at + ".speed: expected a number in (0, 1000] m/s");
+      s.speed = r["speed"].get<double>();
+    }
+    if (r.contains("last_mission")) {
+      const json& m = r["last_mission"];
+      if (!m.is_object() || !m.contains("position") || !m.contains("time") || !m["time"].is_number() ||
+          !std::isfinite(m["time"].get<double>()))
+        throw DataError(file, at + ".last_mission: expected {\"position\": [x, y, z], \"time\": seconds}");
+      s.last_mission_position = vec3(m["position"], file, at + ".last_mission.position");
+      s.last_mission_time = m["time"].get<double>();
+    }
+    for (const auto& o : out)
+      if (o.id == s.id) throw DataError(file, at + ".id: robot " + std::to_string(s.id) + " is listed twice");
+    out.push_back(s);
+  }
+  std::sort(out.begin(), out.end(), [](const RobotState& a, const RobotState& b) { return a.id < b.id; });
+  return out;
+}
+
+MatrixProblem parseMatrixInstance(const std::string& text, const std::string& file) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw DataError(file, e.byte > 0 ? e.byte - 1 : 0, std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object()) throw DataError(file, "expected a JSON object");
+  static const std::vector<std::string> known = {"problem", "robots", "nodes", "lengths", "makespan_weight", "speed", "budget", "warm_start"};
+  for (const auto& [key, value] : j.items())
+    if (std::find(known.begin(), known.end(), key) == known.end()) throw DataError(file, "unknown field \"" + key + "\"");
+  MatrixProblem p;
+  const std::string problem = j.value("problem", std::string("meeting"));
+  if (problem != "meeting" && problem != "lonely") throw DataError(file, "problem: expected \"meeting\" or \"lonely\"");
+  p.lonely = problem == "lonely";
+  auto number = [&](const json& v, const std::string& field, double lo, double hi) {
+    if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < lo || v.get<double>() > hi)
+      throw DataError(file, field + ": expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return v.get<double>();
+  };
+  auto id = [&](const json& v, const std::string& field) {
+    if (!v.is_number_unsigned() || v.get<std::uint64_t>() > 0xFFFFFFFEu) throw DataError(file, field + ": expected an unsigned 32-bit id");
+    return v.get<std::uint32_t>();
+  };
+  if (!j.contains("nodes") || !j["nodes"].is_array()) throw DataError(file, "nodes: expected an array");
+  const std::size_t nodes = j["nodes"].size();
+  if (nodes > 100000) throw DataError(file, "nodes: more than 100,000");
+  std::vector<double> value;
+  for (std::size_t i = 0; i < nodes; ++i) {
+    const json& n = j["nodes"][i];
+    const std::string at = "nodes[" + std::to_string(i) + "]";
+    if (!n.is_object() || !n.contains("id")) throw DataError(file, at + ": expected {\"id\": ...}");
+    p.node_ids.push_back(id(n["id"], at + ".id"));
+    const double prize = n.contains("prize") ? number(n["prize"], at + ".prize", -1e12, 1e12) : 1.0;
+    const double penalty = n.contains("penalty") ? number(n["penalty"], at + ".penalty", -1e12, 1e12) : 0.0;
+    value.push_back(prize - penalty);
+  }
+  std::size_t robots = 1;
+  if (!p.lonely) {
+    if (!j.contains("robots") || !j["robots"].is_array() || j["robots"].empty()) throw DataError(file, "robots: expected a non-empty array");
+    robots = j["robots"].size();
+    if (robots > 10000) throw DataError(file, "robots: more than 10,000");
+    for (std::size_t k = 0; k < robots; ++k) {
+      const json& r = j["robots"][k];
+      const std::string at = "robots[" + std::to_string(k) + "]";
+      if (!r.is_object() || !r.contains("id")) throw DataError(file, at + ": expected {\"id\": ..., \"speed\": ...}");
+      p.robot_ids.push_back(id(r["id"], at + ".id"));
+      p.meeting.speed.push_back(r.contains("speed") ? number(r["speed"], at + ".speed", 1e-6, 1e3) : 1.0);
+    }
+  }
+  const std::size_t T = p.lonely ? nodes + 2 : robots + nodes;
+  if (!j.contains("lengths") || !j["lengths"].is_array() || j["lengths"].size() != T)
+    throw DataError(file, "lengths: expected " + std::to_string(T) + " rows (" + (p.lonely ? "robot, meeting, then the nodes" : "robots, then the nodes") + ")");
+  std::vector<double> len(T * T);
+  for (std::size_t a = 0; a < T; ++a) {
+    const json& row = j["lengths"][a];
+    if (!row.is_array() || row.size() != T) throw DataError(file, "lengths[" + std::to_string(a) + "]: expected " + std::to_string(T) + " entries");
+    for (std::size_t b = 0; b < T; ++b)
+      len[a * T + b] = row[b].is_null() ? kUnreachable : number(row[b], "lengths[" + std::to_string(a) + "][" + std::to_string(b) + "]", 0, 1e12);
+  }
+  if (p.lonely) {
+    const double speed = j.contains("speed") ? number(j["speed"], "speed", 1e-6, 1e3) : 1.0;
+    if (!j.contains("budget")) throw DataError(file, "budget: missing (seconds until the meeting)");
+    p.lone.nodes = nodes;
+    p.lone.budget = number(j["budget"], "budget", -1e12, 1e12);
+    p.lone.value = value;
+    p.lone.time.resize(T * T);
+    for (std::size_t i = 0; i < T * T; ++i) p.lone.time[i] = len[i] / speed;
+    if (j.contains("warm_start")) {
+      if (!j["warm_start"].is_array()) throw DataError(file, "warm_start: expected an array of node ids");
+      for (const auto& w : j["warm_start"]) {
+        const auto wid = id(w, "warm_start");
+        const auto it = std::find(p.node_ids.begin(), p.node_ids.end(), wid);
+        if (it != p.node_ids.end()) p.warm.push_back(std::uint32_t(it - p.node_ids.begin()));  // unknown ids: dropped
+      }
+    }
+  } else {
+    p.meeting.robots = robots;
+    p.meeting.nodes = nodes;
+    p.meeting.length = std::move(len);
+    p.meeting.makespan_weight = j.contains("makespan_weight") ? number(j["makespan_weight"], "makespan_weight", 0, 1e6) : 0.0;
+  }
+  return p;
+}
+
+MissionFile planMission(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi, const std::vector<RobotState>& robots,
+                        const MeetingRequest& request, const std::string& name, PlanReport* report) {
+  PlanReport rep;
+  if (robots.empty()) throw UsageError("a meeting needs at least one robot");
+  const auto& svps = sfi.super_viewpoints;
+  if (svps.empty())
+    throw DataError(name, "the library has no super viewpoints (run mmm-cluster and mmm-viewpoint; none left means exploration is done)");
+  auto t0 = Clock::now();
+  const PoseGraph graph(lib);
+  std::vector<Vec3> points;
+  for (const auto& r : robots) points.push_back(r.position);
+  for (const auto& s : svps) points.push_back(s.position);
+  std::vector<std::size_t> last_index(robots.size(), 0);
+  for (std::size_t k = 0; k < robots.size(); ++k)
+    if (robots[k].last_mission_position) last_index[k] = points.size(), points.push_back(*robots[k].last_mission_position);
+  std::vector<std::vector<PosePath>> paths;
+  const auto len = graph.lengths(points, &paths);
+  rep.matrix_ms = msSince(t0);
+  rep.pose_nodes = graph.polytopes();
+  rep.pose_edges = graph.edges();
+  rep.super_viewpoints = svps.size();
+  for (const auto& r : robots)
+    if (graph.containing(r.position).empty())
+      throw DataError(name, "robot " + std::to_string(r.id) + " at " + where(r.position) +
+                                " lies in no polytope of the library: outside its known free space");
+
+  MeetingInstance inst;
+  inst.robots = robots.size();
+  inst.nodes = svps.size();
+  inst.makespan_weight = request.makespan_weight;
+  const std::size_t n = points.size(), T = inst.terminals();
+  inst.length.resize(T * T);
+  for (std::size_t a = 0; a < T; ++a)
+    for (std::size_t b = 0; b < T; ++b) inst.length[a * T + b] = len[a * n + b];
+  for (const auto& r : robots) inst.speed.push_back(r.speed);
+  t0 = Clock::now();
+  MeetingPlan plan;
+  try {
+    plan = planMeeting(inst, request.strategy, request.solve);
+  } catch (const DataError&) {
+    throw;
+  } catch (const Error& e) {
+    throw DataError(name, e.what());
+  }
+  rep.solve_ms = msSince(t0);
+  rep.unreachable = plan.unreachable.size();
+  rep.iterations = plan.iterations;
+  rep.exact = plan.exact;
+
+  MissionFile m;
+  m.now = request.now;
+  m.extra_time = request.extra_time;
+  m.meeting_id = svps[plan.meeting].id;
+  m.meeting_position = svps[plan.meeting].position;
+  m.strategy = std::uint8_t(request.strategy);
+  m.makespan_weight = float(request.makespan_weight);
+  m.total = plan.total;
+  m.makespan = plan.makespan;
+  m.cost = plan.cost;
+  const std::size_t meet = robots.size() + plan.meeting;
+  // T_c: everyone can finish the longest route, and everyone can come from its last rendezvous.
+  double latest = plan.makespan + request.now;
+  for (std::size_t k = 0; k < robots.size(); ++k) {
+    if (!robots[k].last_mission_position) continue;
+    double d = len[last_index[k] * n + meet];
+    if (d == kUnreachable) d = (*robots[k].last_mission_position - m.meeting_position).norm();  // no path known: straight line
+    latest = std::max(latest, robots[k].last_mission_time + d / robots[k].speed);
+  }
+  m.meeting_time = request.extra_time + latest;
+  for (std::size_t k = 0; k < robots.size(); ++k) {
+    MissionRoute r;
+    r.robot = robots[k].id;
+    r.speed = robots[k].speed;
+    r.time = plan.route_time[k];
+    std::vector<std::size_t> stops = {k};
+    double t = request.now;
+    std::size_t at = k;
+    for (auto v : plan.routes[k]) {
+      const std::size_t term = robots.size() + v;
+      t += inst.time(k, at, term);
+      r.visits.push_back({svps[v].id, svps[v].position, t, 0.0});
+      stops.push_back(term);
+      at = term;
+    }
+    stops.push_back(meet);
+    r.polyline = polylineOf(paths, stops);
+    m.routes.push_back(std::move(r));
+  }
+  if (report) *report = rep;
+  return m;
+}
+
+RouteFile planLonelyRoute(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi, const MissionFile& mission,
+                          const LonelyRequest& request, const RouteFile* previous, const std::string& name, PlanReport* report) {
+  PlanReport rep;
+  const auto own = std::find_if(mission.routes.begin(), mission.routes.end(), [&](const MissionRoute& r) { return r.robot == request.robot; });
+  if (own == mission.routes.end())
+    throw DataError(request.mission_name, "the mission has no route for robot " + std::to_string(request.robot));
+  Vec3 position;
+  if (request.position) {
+    position = *request.position;
+  } else {
+    // The origin of the robot's latest polytope.
+    bool found = false;
+    std::uint32_t latest = 0;
+    for (std::size_t i = 0; i < lib.size(); ++i) {
+      const auto& rec = lib.record(i);
+      if (rec.robot == request.robot && (!found || rec.sequence >= latest)) latest = rec.sequence, position = rec.origin, found = true;
+    }
+    if (!found) throw DataError(name, "robot " + std::to_string(request.robot) + " has no polytope in the library: give its position");
+  }
+  auto t0 = Clock::now();
+  const PoseGraph graph(lib);
+  if (graph.containing(position).empty())
+    throw DataError(name, "robot " + std::to_string(request.robot) + " at " + where(position) +
+                              " lies in no polytope of the library: outside its known free space");
+  const auto& svps = sfi.super_viewpoints;
+  std::vector<Vec3> points = {position, mission.meeting_position};
+  for (const auto& s : svps) points.push_back(s.position);
+  std::vector<std::vector<PosePath>> paths;
+  const auto len = graph.lengths(points, &paths);
+  rep.matrix_ms = msSince(t0);
+  rep.pose_nodes = graph.polytopes();
+  rep.pose_edges = graph.edges();
+  rep.super_viewpoints = svps.size();
+  if (len[1] == kUnreachable)
+    throw DataError(name, "no path through the library's free space from robot " + std::to_string(request.robot) + " at " + where(position) +
+                              " to the meeting position " + where(mission.meeting_position));
+
+  LonelyInstance inst;
+  inst.nodes = svps.size();
+  inst.budget = mission.meeting_time - request.now;
+  inst.time.resize(points.size() * points.size());
+  for (std::size_t i = 0; i < inst.time.size(); ++i) inst.time[i] = len[i] / own->speed;
+  // Values: the frontier area, less the penalty on super viewpoints another robot was sent to.
+  auto near = [&](const Vec3& p, bool others) {
+    for (const auto& r : mission.routes) {
+      if ((r.robot == request.robot) == others) continue;
+      for (const auto& v : r.visits)
+        if ((v.position - p).norm() <= request.match_radius) return true;
+    }
+    return false;
+  };
+  for (const auto& s : svps) {
+    const bool theirs = near(s.position, true) && !near(s.position, false);
+    inst.value.push_back(double(s.area) * (theirs ? 1.0 - request.penalty : 1.0));
+  }
+  std::vector<std::uint32_t> warm;
+  if (previous)
+    for (const auto& v : previous->visits) {
+      double best = request.match_radius;
+      std::uint32_t pick = std::uint32_t(svps.size());
+      for (std::uint32_t i = 0; i < svps.size(); ++i) {
+        const double d = (svps[i].position - v.position).norm();
+        if (d <= best) best = d, pick = i;
+      }
+      if (pick < svps.size()) warm.push_back(pick);
+    }
+  t0 = Clock::now();
+  const LonelyRoute route = planLonely(inst, warm, request.solve);
+  rep.solve_ms = msSince(t0);
+  rep.iterations = route.iterations;
+  rep.exact = route.exact;
+
+  RouteFile out;
+  out.robot = request.robot;
+  out.late = route.late;
+  out.now = request.now;
+  out.deadline = mission.meeting_time;
+  out.position = position;
+  out.meeting = mission.meeting_position;
+  out.time = route.time;
+  out.value = route.value;
+  std::vector<std::size_t> stops = {0};
+  double t = request.now;
+  std::size_t at = 0;
+  for (auto v : route.visit) {
+    t += inst.at(at, v + 2);
+    out.visits.push_back({svps[v].id, svps[v].position, t, inst.value[v]});
+    stops.push_back(v + 2);
+    at = v + 2;
+  }
+  stops.push_back(1);
+  out.polyline = polylineOf(paths, stops);
+  if (report) *report = rep;
+  return out;
+}
+
+}  // namespace mmm::plan

@@ -1,0 +1,79 @@
+#pragma once
+// Planning on a library (mmm-plan meeting, mmm-plan lonely): the pose graph's shortest paths between
+// the robots and the super viewpoints become the cost matrix of plan/routing.hpp, and the answer
+// becomes a mission (the host's) or a route (a robot's own), with polylines through known free space.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/geometry.hpp"
+#include "formats/records.hpp"
+#include "plan/mission.hpp"
+#include "plan/routing.hpp"
+
+namespace mmm::frontier { class EnvironmentLibrary; }
+
+namespace mmm::plan {
+
+// A robot as robots.json describes it (formats/PLANNING.md).
+struct RobotState {
+  std::uint32_t id = 0;
+  Vec3 position = Vec3::Zero();
+  double speed = 1.0;  // m/s
+  std::optional<Vec3> last_mission_position;  // (P_l, T_l) of the paper's T_c
+  double last_mission_time = 0;
+};
+
+// Parses robots.json (text `json` read from `file`); DataError naming the file and the field.
+std::vector<RobotState> parseRobots(const std::string& json, const std::string& file);
+
+struct MeetingRequest {
+  MeetingStrategy strategy = MeetingStrategy::furthest;
+  SolveOptions solve;
+  double makespan_weight = 0;
+  double extra_time = 0;  // T_e
+  double now = 0;         // T_cur
+};
+
+struct PlanReport {
+  std::size_t pose_nodes = 0, pose_edges = 0, super_viewpoints = 0, unreachable = 0, iterations = 0;
+  bool exact = false;
+  double matrix_ms = 0, solve_ms = 0;
+};
+
+// The host's mission: the rendezvous by the strategy, a route per robot, T_c as in the paper
+// (T_e + max(T_b + T_cur, max_k T_l^k + T_m(P_l^k, P_c)), T_b the longest route). Throws DataError
+// (naming `name`) when the library has no super viewpoints, a robot lies outside its polytopes, or
+// no super viewpoint is reachable by every robot.
+MissionFile planMission(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi, const std::vector<RobotState>& robots,
+                        const MeetingRequest& request, const std::string& name, PlanReport* report = nullptr);
+
+struct LonelyRequest {
+  std::uint32_t robot = 0;
+  std::optional<Vec3> position;  // default: the origin of the robot's latest polytope in the library
+  double now = 0;
+  double penalty = 1.0;          // a super viewpoint on another robot's route is worth (1 - penalty) x its area
+  double match_radius = 1.0;     // metres: a super viewpoint this close to one of the mission's is that one
+  std::string mission_name = "<mission>";  // for messages
+  SolveOptions solve;
+};
+
+// A robot's own route to the mission's rendezvous by its time, visiting the super viewpoints of its
+// library worth the most. `previous`: the last route, the warm start (its visits matched to the
+// library's super viewpoints by position). Late (straight to the meeting) when the deadline cannot be met.
+RouteFile planLonelyRoute(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi, const MissionFile& mission,
+                          const LonelyRequest& request, const RouteFile* previous, const std::string& name, PlanReport* report = nullptr);
+
+// A problem given as a cost matrix (mmm-plan matrix; formats/PLANNING.md, instance.json).
+struct MatrixProblem {
+  bool lonely = false;
+  MeetingInstance meeting;               // problem "meeting"
+  LonelyInstance lone;                   // problem "lonely"
+  std::vector<std::uint32_t> robot_ids;  // meeting: the robots' ids, in matrix order
+  std::vector<std::uint32_t> node_ids;   // the nodes' ids, in matrix order
+  std::vector<std::uint32_t> warm;       // lonely: the warm start, as node indices
+};
+MatrixProblem parseMatrixInstance(const std::string& json, const std::string& file);
+
+}  // namespace mmm::plan

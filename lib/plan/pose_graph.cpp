@@ -1,0 +1,108 @@
+#include "plan/pose_graph.hpp"
+
+#include <algorithm>
+#include <queue>
+
+#include "frontier/environment_library.hpp"
+#include "plan/routing.hpp"
+
+namespace mmm::plan {
+
+PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib) : lib_(lib) {
+  const std::size_t n = lib.size();
+  origins_.reserve(n);
+  radius_.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& r = lib.record(i);
+    origins_.push_back(r.origin);
+    double reach = 0;
+    for (auto q : r.range) reach = std::max(reach, double(q) * r.quantum);
+    radius_.push_back(reach);
+  }
+  adjacent_.assign(n, {});
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const double d = (origins_[i] - origins_[j]).norm();
+      const bool ij = d <= radius_[i] && lib.polytopeContains(i, origins_[j]);
+      const bool ji = !ij && d <= radius_[j] && lib.polytopeContains(j, origins_[i]);
+      if (ij || ji) {
+        adjacent_[i].push_back({std::uint32_t(j), d});
+        adjacent_[j].push_back({std::uint32_t(i), d});
+      }
+    }
+}
+
+std::size_t PoseGraph::edges() const {
+  std::size_t e = 0;
+  for (const auto& a : adjacent_) e += a.size();
+  return e / 2;
+}
+
+std::vector<std::size_t> PoseGraph::containing(const Vec3& p) const {
+  std::vector<std::pair<double, std::size_t>> hits;
+  for (std::size_t i = 0; i < origins_.size(); ++i) {
+    const double d = (p - origins_[i]).norm();
+    if (d <= radius_[i] + 1e-9 && lib_.polytopeContains(i, p)) hits.push_back({d, i});
+  }
+  std::sort(hits.begin(), hits.end());
+  std::vector<std::size_t> out;
+  for (const auto& h : hits) out.push_back(h.second);
+  return out;
+}
+
+std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>* paths) const {
+  const std::size_t n = points.size(), m = origins_.size();
+  std::vector<std::vector<std::size_t>> attach(n);
+  for (std::size_t a = 0; a < n; ++a) attach[a] = containing(points[a]);
+  std::vector<double> out(n * n, kUnreachable);
+  if (paths) paths->assign(n, std::vector<PosePath>(n));
+  std::vector<double> dist(m);
+  std::vector<std::int64_t> prev(m);
+  for (std::size_t a = 0; a < n; ++a) {
+    out[a * n + a] = 0;
+    if (paths) (*paths)[a][a].polyline = {points[a]};
+    if (attach[a].empty()) continue;
+    // Dijkstra from the point over the origins (prev -1: joined to the point directly).
+    std::fill(dist.begin(), dist.end(), kUnreachable);
+    std::fill(prev.begin(), prev.end(), -2);
+    using Item = std::pair<double, std::uint32_t>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+    for (auto i : attach[a]) {
+      dist[i] = (points[a] - origins_[i]).norm();
+      prev[i] = -1;
+      queue.push({dist[i], std::uint32_t(i)});
+    }
+    while (!queue.empty()) {
+      const auto [d, i] = queue.top();
+      queue.pop();
+      if (d > dist[i]) continue;
+      for (const auto& [j, w] : adjacent_[i])
+        if (d + w < dist[j]) dist[j] = d + w, prev[j] = i, queue.push({dist[j], j});
+    }
+    for (std::size_t b = a + 1; b < n; ++b) {
+      double best = kUnreachable;
+      std::int64_t via = -1;
+      for (auto i : attach[b]) {
+        const double d = dist[i] + (points[b] - origins_[i]).norm();
+        if (d < best) best = d, via = std::int64_t(i);
+      }
+      out[a * n + b] = out[b * n + a] = best;
+      if (!paths || via < 0) continue;
+      std::vector<Vec3> line = {points[b]};
+      for (std::int64_t i = via; i >= 0; i = prev[std::size_t(i)]) line.push_back(origins_[std::size_t(i)]);
+      line.push_back(points[a]);
+      std::reverse(line.begin(), line.end());
+      (*paths)[a][b].length = best;
+      (*paths)[a][b].polyline = line;
+      (*paths)[b][a].length = best;
+      (*paths)[b][a].polyline.assign(line.rbegin(), line.rend());
+    }
+  }
+  if (paths)
+    for (std::size_t a = 0; a < n; ++a)
+      for (std::size_t b = 0; b < n; ++b)
+        if (out[a * n + b] == kUnreachable) (*paths)[a][b].length = kUnreachable;
+  return out;
+}
+
+}  // namespace mmm::plan

@@ -1,0 +1,44 @@
+#pragma once
+// The motion cost of a library (paper IV-B; DESIGN.md section 4, "Motion cost"): a graph over the
+// polytopes' origins, certified free by star-convexity (the segment from a polytope's origin to any
+// point inside it lies inside it): polytope i is joined to polytope j when j's origin lies inside i.
+// A point (a robot, a super viewpoint) is joined to the origins of the polytopes that contain it.
+// Shortest paths (Dijkstra) give lengths in metres and polylines through known free space.
+#include <cstdint>
+#include <vector>
+
+#include "core/geometry.hpp"
+
+namespace mmm::frontier { class EnvironmentLibrary; }
+
+namespace mmm::plan {
+
+struct PosePath {
+  double length = 0;            // metres; kUnreachable when there is no path
+  std::vector<Vec3> polyline;   // from the start point to the end point, through polytope origins
+};
+
+class PoseGraph {
+ public:
+  // Builds the edges between polytopes (each polytope's origin tested against the polytopes whose
+  // reach includes it).
+  explicit PoseGraph(const frontier::EnvironmentLibrary& lib);
+
+  // The polytopes containing `p` (indices in the library's order), nearest origin first.
+  std::vector<std::size_t> containing(const Vec3& p) const;
+  // Shortest paths between every pair of `points`: lengths[a * n + b] and, when `paths` is given,
+  // the polyline of each pair (a < b stored as a -> b; b -> a is its reverse). A point inside no
+  // polytope is unreachable from everything but itself.
+  std::vector<double> lengths(const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>* paths = nullptr) const;
+
+  std::size_t polytopes() const { return origins_.size(); }
+  std::size_t edges() const;
+
+ private:
+  const frontier::EnvironmentLibrary& lib_;
+  std::vector<Vec3> origins_;
+  std::vector<double> radius_;
+  std::vector<std::vector<std::pair<std::uint32_t, double>>> adjacent_;
+};
+
+}  // namespace mmm::plan

@@ -1,0 +1,654 @@
+#include "plan/routing.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "core/error.hpp"
+
+namespace mmm::plan {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// ---------------------------------------------------------------------------------------------
+// Centralized: routes to a fixed meeting.
+
+// The problem as the solvers see it: terminals of the instance, the nodes to route.
+struct Routing {
+  const MeetingInstance& inst;
+  std::uint32_t meet;               // terminal index of the meeting node
+  std::vector<std::uint32_t> todo;  // terminal indices of the nodes to route
+  double len(std::uint32_t a, std::uint32_t b) const { return inst.lengthBetween(a, b); }
+  double time(std::size_t k, std::uint32_t a, std::uint32_t b) const { return inst.time(k, a, b); }
+  // Time of robot k along `route` (terminal indices) from its start to the meeting.
+  double routeTime(std::size_t k, const std::vector<std::uint32_t>& route) const {
+    std::uint32_t at = std::uint32_t(k);
+    double t = 0;
+    for (auto v : route) t += time(k, at, v), at = v;
+    return t + time(k, at, meet);
+  }
+  double objective(const std::vector<double>& t) const {
+    double sum = 0, mx = 0;
+    for (double x : t) sum += x, mx = std::max(mx, x);
+    return sum + inst.makespan_weight * mx;
+  }
+};
+
+// Exact, by dynamic programming over subsets: per robot the cheapest path from its start through a
+// subset to the meeting (Held-Karp), then the cheapest split of the nodes among the robots (with a
+// makespan weight: the Pareto front of (sum, longest) per subset).
+std::vector<std::vector<std::uint32_t>> exactRoutes(const Routing& R) {
+  const std::size_t n = R.todo.size(), robots = R.inst.robots, full = std::size_t(1) << n;
+  // best[k][mask]: robot k's cheapest time covering exactly `mask`, and its order.
+  std::vector<std::vector<double>> best(robots, std::vector<double>(full, kUnreachable));
+  std::vector<std::vector<std::uint8_t>> last(robots, std::vector<std::uint8_t>(full, 0xff));
+  std::vector<double> h(full * n);
+  std::vector<std::uint8_t> from(full * n);
+  std::vector<std::vector<std::vector<std::uint8_t>>> order_parent(robots);  // kept for reconstruction
+  for (std::size_t k = 0; k < robots; ++k) {
+    std::fill(h.begin(), h.end(), kUnreachable);
+    for (std::size_t j = 0; j < n; ++j) {
+      h[(std::size_t(1) << j) * n + j] = R.time(k, std::uint32_t(k), R.todo[j]);
+      from[(std::size_t(1) << j) * n + j] = 0xff;
+    }
+    for (std::size_t mask = 1; mask < full; ++mask)
+      for (std::size_t j = 0; j < n; ++j) {
+        if (!(mask >> j & 1)) continue;
+        const double here = h[mask * n + j];
+        if (here == kUnreachable) continue;
+        for (std::size_t i = 0; i < n; ++i) {
+          if (mask >> i & 1) continue;
+          const std::size_t next = mask | std::size_t(1) << i;
+          const double t = here + R.time(k, R.todo[j], R.todo[i]);
+          if (t < h[next * n + i]) h[next * n + i] = t, from[next * n + i] = std::uint8_t(j);
+        }
+      }
+    best[k][0] = R.time(k, std::uint32_t(k), R.meet);
+    for (std::size_t mask = 1; mask < full; ++mask)
+      for (std::size_t j = 0; j < n; ++j) {
+        if (!(mask >> j & 1) || h[mask * n + j] == kUnreachable) continue;
+        const double t = h[mask * n + j] + R.time(k, R.todo[j], R.meet);
+        if (t < best[k][mask]) best[k][mask] = t, last[k][mask] = std::uint8_t(j);
+      }
+    order_parent[k].assign(1, std::vector<std::uint8_t>(from));
+  }
+  auto pathOf = [&](std::size_t k, std::size_t mask) {
+    std::vector<std::uint32_t> out;
+    std::size_t j = last[k][mask];
+    const auto& fr = order_parent[k][0];
+    while (mask) {
+      out.push_back(R.todo[j]);
+      const std::size_t prev = fr[mask * n + j];
+      mask &= ~(std::size_t(1) << j);
+      j = prev;
+    }
+    std::reverse(out.begin(), out.end());
+    return out;
+  };
+
+  // Split the nodes: front[k][mask] = non-dominated (sum, longest, choice) for robots 0..k covering mask.
+  struct Entry {
+    double sum, longest;
+    std::size_t sub;    // robot k's subset
+    std::size_t prev;   // index in front[k-1][mask ^ sub]
+  };
+  const double w = R.inst.makespan_weight;
+  std::vector<std::vector<std::vector<Entry>>> front(robots, std::vector<std::vector<Entry>>(full));
+  auto add = [&](std::vector<Entry>& f, Entry e) {
+    if (e.sum == kUnreachable) return;
+    if (w == 0) {  // only the sum matters: keep one
+      if (f.empty() || e.sum < f[0].sum) f.assign(1, e);
+      return;
+    }
+    for (const auto& x : f)
+      if (x.sum <= e.sum && x.longest <= e.longest) return;
+    std::erase_if(f, [&](const Entry& x) { return e.sum <= x.sum && e.longest <= x.longest; });
+    f.push_back(e);
+  };
+  for (std::size_t mask = 0; mask < full; ++mask) add(front[0][mask], {best[0][mask], best[0][mask], mask, 0});
+  for (std::size_t k = 1; k < robots; ++k)
+    for (std::size_t mask = 0; mask < full; ++mask)
+      for (std::size_t sub = mask;; sub = (sub - 1) & mask) {
+        if (best[k][sub] != kUnreachable) {
+          const auto& prev = front[k - 1][mask ^ sub];
+          for (std::size_t p = 0; p < prev.size(); ++p)
+            add(front[k][mask], {prev[p].sum + best[k][sub], std::max(prev[p].longest, best[k][sub]), sub, p});
+        }
+        if (sub == 0) break;
+      }
+  const auto& top = front[robots - 1][full - 1];
+  if (top.empty()) throw Error(ExitCode::data, "no robot can reach the meeting");
+  std::size_t pick = 0;
+  for (std::size_t p = 1; p < top.size(); ++p)
+    if (top[p].sum + w * top[p].longest < top[pick].sum + w * top[pick].longest) pick = p;
+  std::vector<std::vector<std::uint32_t>> routes(robots);
+  std::size_t mask = full - 1;
+  for (std::size_t k = robots; k-- > 0;) {
+    const Entry& e = front[k][mask][pick];
+    routes[k] = pathOf(k, e.sub);
+    pick = e.prev;
+    mask ^= e.sub;
+  }
+  return routes;
+}
+
+// Cheapest-arc construction (the paper's initial solution): repeatedly extend the route whose end
+// has the cheapest arc to an unvisited node (the arc's time, plus the makespan weight times any
+// growth of the longest route).
+std::vector<std::vector<std::uint32_t>> cheapestArc(const Routing& R) {
+  const std::size_t robots = R.inst.robots;
+  std::vector<std::vector<std::uint32_t>> routes(robots);
+  std::vector<std::uint32_t> end(robots);
+  std::vector<double> t(robots, 0);
+  for (std::size_t k = 0; k < robots; ++k) end[k] = std::uint32_t(k);
+  std::vector<bool> done(R.todo.size(), false);
+  for (std::size_t step = 0; step < R.todo.size(); ++step) {
+    const double longest = *std::max_element(t.begin(), t.end());
+    double best = kUnreachable;
+    std::size_t bk = 0, bj = 0;
+    for (std::size_t k = 0; k < robots; ++k)
+      for (std::size_t j = 0; j < R.todo.size(); ++j) {
+        if (done[j]) continue;
+        const double arc = R.time(k, end[k], R.todo[j]);
+        // The robot must still get to the meeting from there.
+        if (arc == kUnreachable || R.time(k, R.todo[j], R.meet) == kUnreachable) continue;
+        const double score = arc + R.inst.makespan_weight * std::max(0.0, t[k] + arc - longest);
+        if (score < best) best = score, bk = k, bj = j;
+      }
+    if (best == kUnreachable) break;  // (cannot happen: todo holds only nodes some robot can route)
+    done[bj] = true;
+    t[bk] += R.time(bk, end[bk], R.todo[bj]);
+    end[bk] = R.todo[bj];
+    routes[bk].push_back(R.todo[bj]);
+  }
+  return routes;
+}
+
+// Guided local search (Voudouris and Tsang; the extended form the paper cites adds aspiration and
+// random move order): local search on the cost augmented by lambda x the penalties of the arcs used;
+// at each local optimum the arcs of highest utility length / (1 + penalty) are penalised. Moves:
+// relocate and or-opt (a chain of 1 to 3 nodes moved, within or between routes, either way round),
+// exchange (two nodes swapped), 2-opt (a chain reversed), cross-exchange (two routes' tails
+// swapped). The best solution by the true cost is kept.
+class GuidedLocalSearch {
+ public:
+  GuidedLocalSearch(const Routing& R, const SolveOptions& o) : R_(R), o_(o), rng_(o.seed) {
+    T_ = R.inst.terminals();
+    penalty_.assign(T_ * T_, 0.0);
+  }
+
+  std::vector<std::vector<std::uint32_t>> run(std::vector<std::vector<std::uint32_t>> routes, std::size_t& iterations) {
+    const auto t0 = Clock::now();
+    routes_ = std::move(routes);
+    best_routes_ = routes_;
+    best_cost_ = trueCost(routes_);
+    lambda_ = 0;
+    bool first_optimum = true;
+    while (msSince(t0) < o_.time_budget_ms) {
+      const bool improved = sweep(iterations);
+      const double c = trueCost(routes_);
+      if (c < best_cost_ - 1e-12) best_cost_ = c, best_routes_ = routes_;
+      if (improved) continue;
+      // A local optimum of the augmented cost: penalise.
+      if (first_optimum) {
+        std::size_t arcs = 0;
+        for (const auto& r : routes_) arcs += r.size() + 1;
+        lambda_ = 0.1 * c / double(std::max<std::size_t>(arcs, 1));
+        first_optimum = false;
+        if (lambda_ == 0) break;
+      }
+      penalise();
+    }
+    return best_routes_;
+  }
+
+ private:
+  double arcCost(std::size_t k, std::uint32_t a, std::uint32_t b) const {
+    return R_.time(k, a, b) + lambda_ * penalty_[std::size_t(a) * T_ + b];
+  }
+  // Augmented time of robot k's route (its own part: the makespan is added separately).
+  double augmented(std::size_t k, const std::vector<std::uint32_t>& r) const {
+    std::uint32_t at = std::uint32_t(k);
+    double t = 0;
+    for (auto v : r) t += arcCost(k, at, v), at = v;
+    return t + arcCost(k, at, R_.meet);
+  }
+  double trueCost(const std::vector<std::vector<std::uint32_t>>& routes) const {
+    std::vector<double> t(routes.size());
+    for (std::size_t k = 0; k < routes.size(); ++k) t[k] = R_.routeTime(k, routes[k]);
+    return R_.objective(t);
+  }
+  // The augmented objective given each route's augmented and true times.
+  double total(const std::vector<double>& aug, const std::vector<double>& tru) const {
+    double s = 0, mx = 0;
+    for (std::size_t k = 0; k < aug.size(); ++k) s += aug[k], mx = std::max(mx, tru[k]);
+    return s + R_.inst.makespan_weight * mx;
+  }
+
+  // One pass over every move, applying each improving one at once (first improvement, moves in a
+  // random order of the first route). Returns whether any move improved.
+  bool sweep(std::size_t& iterations) {
+    const std::size_t robots = routes_.size();
+    std::vector<double> aug(robots), tru(robots);
+    for (std::size_t k = 0; k < robots; ++k) aug[k] = augmented(k, routes_[k]), tru[k] = R_.routeTime(k, routes_[k]);
+    double current = total(aug, tru);
+    bool any = false;
+    std::vector<std::uint32_t> a2, b2;
+    // Try replacing routes k1 (and k2) by a2 (and b2): keep it when it lowers the augmented cost.
+    auto tryRoutes = [&](std::size_t k1, std::size_t k2) {
+      const double oa1 = aug[k1], ot1 = tru[k1], oa2 = aug[k2], ot2 = tru[k2];
+      aug[k1] = augmented(k1, a2);
+      tru[k1] = R_.routeTime(k1, a2);
+      if (k2 != k1) aug[k2] = augmented(k2, b2), tru[k2] = R_.routeTime(k2, b2);
+      const double next = total(aug, tru);
+      if (next < current - 1e-9 && tru[k1] != kUnreachable && tru[k2] != kUnreachable) {
+        routes_[k1] = a2;
+        if (k2 != k1) routes_[k2] = b2;
+        current = next;
+        any = true;
+        ++iterations;
+        return true;
+      }
+      aug[k1] = oa1, tru[k1] = ot1, aug[k2] = oa2, tru[k2] = ot2;
+      return false;
+    };
+    std::vector<std::size_t> order(robots);
+    std::iota(order.begin(), order.end(), 0);
+    std::shuffle(order.begin(), order.end(), rng_);
+    for (const std::size_t k1 : order) {
+      // Or-opt and relocate: a chain of 1..3 from k1 to any place (both orientations).
+      for (std::size_t len = 1; len <= 3; ++len)
+        for (std::size_t i = 0; i + len <= routes_[k1].size(); ++i)
+          for (std::size_t k2 = 0; k2 < robots; ++k2) {
+            std::vector<std::uint32_t> chain(routes_[k1].begin() + std::ptrdiff_t(i), routes_[k1].begin() + std::ptrdiff_t(i + len));
+            std::vector<std::uint32_t> rest = routes_[k1];
+            rest.erase(rest.begin() + std::ptrdiff_t(i), rest.begin() + std::ptrdiff_t(i + len));
+            const auto& target = k2 == k1 ? rest : routes_[k2];
+            bool moved = false;
+            for (std::size_t j = 0; j <= target.size() && !moved; ++j)
+              for (int rev = 0; rev < (len > 1 ? 2 : 1) && !moved; ++rev) {
+                if (k2 == k1 && j == i && !rev) continue;  // the same route
+                std::vector<std::uint32_t> c = chain;
+                if (rev) std::reverse(c.begin(), c.end());
+                std::vector<std::uint32_t> placed = target;
+                placed.insert(placed.begin() + std::ptrdiff_t(j), c.begin(), c.end());
+                if (k2 == k1) {
+                  a2 = placed;
+                  moved = tryRoutes(k1, k1);
+                } else {
+                  a2 = rest;
+                  b2 = placed;
+                  moved = tryRoutes(k1, k2);
+                }
+              }
+            if (moved) break;
+          }
+      // Exchange: swap a node of k1 with one of k2 (k2 >= k1; within k1 as well).
+      for (std::size_t i = 0; i < routes_[k1].size(); ++i)
+        for (std::size_t k2 = 0; k2 < robots; ++k2)
+          for (std::size_t j = 0; j < routes_[k2].size(); ++j) {
+            if (k2 == k1 && j <= i) continue;
+            if (i >= routes_[k1].size() || j >= routes_[k2].size()) break;
+            if (k2 == k1) {
+              a2 = routes_[k1];
+              std::swap(a2[i], a2[j]);
+              tryRoutes(k1, k1);
+            } else {
+              a2 = routes_[k1];
+              b2 = routes_[k2];
+              std::swap(a2[i], b2[j]);
+              tryRoutes(k1, k2);
+            }
+          }
+      // 2-opt: reverse a chain of k1.
+      for (std::size_t i = 0; i + 1 < routes_[k1].size(); ++i)
+        for (std::size_t j = i + 1; j < routes_[k1].size(); ++j) {
+          a2 = routes_[k1];
+          std::reverse(a2.begin() + std::ptrdiff_t(i), a2.begin() + std::ptrdiff_t(j + 1));
+          tryRoutes(k1, k1);
+        }
+      // Cross-exchange: swap the tails of k1 and k2 after positions i and j.
+      for (std::size_t k2 = k1 + 1; k2 < robots; ++k2)
+        for (std::size_t i = 0; i <= routes_[k1].size(); ++i)
+          for (std::size_t j = 0; j <= routes_[k2].size(); ++j) {
+            if (i > routes_[k1].size() || j > routes_[k2].size()) break;
+            if (i == routes_[k1].size() && j == routes_[k2].size()) continue;
+            a2.assign(routes_[k1].begin(), routes_[k1].begin() + std::ptrdiff_t(i));
+            a2.insert(a2.end(), routes_[k2].begin() + std::ptrdiff_t(j), routes_[k2].end());
+            b2.assign(routes_[k2].begin(), routes_[k2].begin() + std::ptrdiff_t(j));
+            b2.insert(b2.end(), routes_[k1].begin() + std::ptrdiff_t(i), routes_[k1].end());
+            tryRoutes(k1, k2);
+          }
+    }
+    return any;
+  }
+
+  void penalise() {
+    double top = -1;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> arcs;
+    for (std::size_t k = 0; k < routes_.size(); ++k) {
+      std::uint32_t at = std::uint32_t(k);
+      auto consider = [&](std::uint32_t a, std::uint32_t b) {
+        const double u = R_.len(a, b) / (1.0 + penalty_[std::size_t(a) * T_ + b]);
+        if (u > top + 1e-12) top = u, arcs.assign(1, {a, b});
+        else if (std::abs(u - top) <= 1e-12) arcs.push_back({a, b});
+      };
+      for (auto v : routes_[k]) consider(at, v), at = v;
+      consider(at, R_.meet);
+    }
+    for (const auto& [a, b] : arcs) penalty_[std::size_t(a) * T_ + b] += 1;
+  }
+
+  const Routing& R_;
+  SolveOptions o_;
+  std::mt19937_64 rng_;
+  std::size_t T_ = 0;
+  std::vector<double> penalty_;
+  double lambda_ = 0;
+  std::vector<std::vector<std::uint32_t>> routes_, best_routes_;
+  double best_cost_ = 0;
+};
+
+}  // namespace
+
+void evaluate(const MeetingInstance& inst, MeetingPlan& plan) {
+  const Routing R{inst, std::uint32_t(inst.robots + plan.meeting), {}};
+  plan.route_time.assign(inst.robots, 0);
+  plan.total = plan.makespan = 0;
+  for (std::size_t k = 0; k < inst.robots; ++k) {
+    std::vector<std::uint32_t> terms;
+    for (auto v : plan.routes[k]) terms.push_back(std::uint32_t(inst.robots + v));
+    plan.route_time[k] = R.routeTime(k, terms);
+    plan.total += plan.route_time[k];
+    plan.makespan = std::max(plan.makespan, plan.route_time[k]);
+  }
+  plan.cost = plan.total + inst.makespan_weight * plan.makespan;
+}
+
+std::uint32_t chooseMeeting(const MeetingInstance& inst, MeetingStrategy strategy) {
+  double best = strategy == MeetingStrategy::nearest ? kUnreachable : -1;
+  std::uint32_t pick = std::uint32_t(inst.nodes);
+  for (std::uint32_t v = 0; v < inst.nodes; ++v) {
+    double d = 0;
+    for (std::size_t k = 0; k < inst.robots; ++k) d += inst.time(k, k, inst.robots + v);
+    if (d == kUnreachable) continue;
+    if (strategy == MeetingStrategy::nearest ? d < best : d > best) best = d, pick = v;
+  }
+  if (pick == inst.nodes) throw Error(ExitCode::data, "no super viewpoint is reachable by every robot: no rendezvous");
+  return pick;
+}
+
+MeetingPlan planRoutes(const MeetingInstance& inst, std::uint32_t meeting, const SolveOptions& o) {
+  if (inst.robots == 0) throw Error(ExitCode::data, "a meeting needs at least one robot");
+  Routing R{inst, std::uint32_t(inst.robots + meeting), {}};
+  MeetingPlan plan;
+  plan.meeting = meeting;
+  for (std::size_t k = 0; k < inst.robots; ++k)
+    if (R.time(k, std::uint32_t(k), R.meet) == kUnreachable)
+      throw Error(ExitCode::data, "robot " + std::to_string(k) + " cannot reach the rendezvous (node " + std::to_string(meeting) + ")");
+  for (std::uint32_t v = 0; v < inst.nodes; ++v) {
+    if (v == meeting) continue;
+    const std::uint32_t t = std::uint32_t(inst.robots + v);
+    // Routable when some robot can get there from its start and on to the meeting.
+    bool ok = false;
+    for (std::size_t k = 0; k < inst.robots && !ok; ++k) ok = R.time(k, std::uint32_t(k), t) != kUnreachable && R.time(k, t, R.meet) != kUnreachable;
+    if (ok) R.todo.push_back(t);
+    else plan.unreachable.push_back(v);
+  }
+  std::vector<std::vector<std::uint32_t>> routes;
+  const bool exact = R.todo.size() <= o.exact_limit && (inst.makespan_weight == 0 || R.todo.size() <= std::min<std::size_t>(o.exact_limit, 10));
+  if (exact) {
+    routes = exactRoutes(R);
+    plan.exact = true;
+  } else {
+    GuidedLocalSearch gls(R, o);
+    routes = gls.run(cheapestArc(R), plan.iterations);
+  }
+  plan.routes.assign(inst.robots, {});
+  for (std::size_t k = 0; k < inst.robots; ++k)
+    for (auto t : routes[k]) plan.routes[k].push_back(std::uint32_t(t - inst.robots));
+  evaluate(inst, plan);
+  return plan;
+}
+
+MeetingPlan planMeeting(const MeetingInstance& inst, MeetingStrategy strategy, const SolveOptions& o) {
+  if (strategy != MeetingStrategy::shortest) return planRoutes(inst, chooseMeeting(inst, strategy), o);
+  // Shortest: every node every robot can reach, routed; the cheapest (ties: the lowest index).
+  std::vector<std::uint32_t> candidates;
+  for (std::uint32_t v = 0; v < inst.nodes; ++v) {
+    bool ok = true;
+    for (std::size_t k = 0; k < inst.robots && ok; ++k) ok = inst.time(k, k, inst.robots + v) != kUnreachable;
+    if (ok) candidates.push_back(v);
+  }
+  if (candidates.empty()) throw Error(ExitCode::data, "no super viewpoint is reachable by every robot: no rendezvous");
+  SolveOptions each = o;
+  each.time_budget_ms = o.time_budget_ms / double(candidates.size());
+  MeetingPlan best;
+  bool have = false;
+  for (auto v : candidates) {
+    MeetingPlan p = planRoutes(inst, v, each);
+    // Nodes left out count against a candidate: prefer the rendezvous that routes the most.
+    if (!have || p.unreachable.size() < best.unreachable.size() ||
+        (p.unreachable.size() == best.unreachable.size() && p.cost < best.cost - 1e-9)) {
+      const std::size_t iters = have ? best.iterations : 0;
+      best = std::move(p);
+      best.iterations += iters;
+      have = true;
+    } else {
+      best.iterations += p.iterations;
+    }
+  }
+  return best;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Decentralized: orienteering with a hard deadline.
+
+void evaluate(const LonelyInstance& inst, LonelyRoute& route) {
+  std::size_t at = 0;
+  route.time = 0;
+  route.value = 0;
+  for (auto v : route.visit) {
+    route.time += inst.at(at, v + 2);
+    route.value += inst.value[v];
+    at = v + 2;
+  }
+  route.time += inst.at(at, 1);
+}
+
+namespace {
+
+double routeTime(const LonelyInstance& inst, const std::vector<std::uint32_t>& visit) {
+  std::size_t at = 0;
+  double t = 0;
+  for (auto v : visit) t += inst.at(at, v + 2), at = v + 2;
+  return t + inst.at(at, 1);
+}
+
+// Exact for few worthwhile nodes: the quickest path through every subset (Held-Karp), then the most
+// valuable subset that makes the deadline (ties: the quickest).
+std::vector<std::uint32_t> exactLonely(const LonelyInstance& inst, const std::vector<std::uint32_t>& cand) {
+  const std::size_t n = cand.size(), full = std::size_t(1) << n;
+  std::vector<double> h(full * n, kUnreachable);
+  std::vector<std::uint8_t> from(full * n, 0xff);
+  for (std::size_t j = 0; j < n; ++j) h[(std::size_t(1) << j) * n + j] = inst.at(0, cand[j] + 2);
+  for (std::size_t mask = 1; mask < full; ++mask)
+    for (std::size_t j = 0; j < n; ++j) {
+      if (!(mask >> j & 1)) continue;
+      const double here = h[mask * n + j];
+      if (here > inst.budget) continue;  // (times only grow)
+      for (std::size_t i = 0; i < n; ++i) {
+        if (mask >> i & 1) continue;
+        const std::size_t next = mask | std::size_t(1) << i;
+        const double t = here + inst.at(cand[j] + 2, cand[i] + 2);
+        if (t < h[next * n + i]) h[next * n + i] = t, from[next * n + i] = std::uint8_t(j);
+      }
+    }
+  double best_value = 0, best_time = inst.at(0, 1);
+  std::size_t best_mask = 0, best_last = 0;
+  for (std::size_t mask = 1; mask < full; ++mask) {
+    double value = 0;
+    for (std::size_t j = 0; j < n; ++j)
+      if (mask >> j & 1) value += inst.value[cand[j]];
+    for (std::size_t j = 0; j < n; ++j) {
+      if (!(mask >> j & 1) || h[mask * n + j] == kUnreachable) continue;
+      const double t = h[mask * n + j] + inst.at(cand[j] + 2, 1);
+      if (t > inst.budget) continue;
+      if (value > best_value + 1e-12 || (value >= best_value - 1e-12 && t < best_time))
+        best_value = value, best_time = t, best_mask = mask, best_last = j;
+    }
+  }
+  std::vector<std::uint32_t> out;
+  for (std::size_t mask = best_mask, j = best_last; mask;) {
+    out.push_back(cand[j]);
+    const std::size_t prev = from[mask * n + j];
+    mask &= ~(std::size_t(1) << j);
+    j = prev;
+  }
+  std::reverse(out.begin(), out.end());
+  return out;
+}
+
+// Local search that only accepts feasible changes that do not lower the value: cheapest insertion
+// of the best value per added second, 2-opt and or-opt to shorten, swaps that raise the value.
+void improveLonely(const LonelyInstance& inst, const std::vector<std::uint32_t>& cand, std::vector<std::uint32_t>& visit,
+                   const SolveOptions& o, std::size_t& iterations) {
+  const auto t0 = Clock::now();
+  auto shorten = [&] {
+    bool better = true;
+    while (better && msSince(t0) < o.time_budget_ms) {
+      better = false;
+      const double now = routeTime(inst, visit);
+      for (std::size_t i = 0; i + 1 < visit.size() && !better; ++i)
+        for (std::size_t j = i + 1; j < visit.size() && !better; ++j) {
+          auto v = visit;
+          std::reverse(v.begin() + std::ptrdiff_t(i), v.begin() + std::ptrdiff_t(j + 1));
+          if (routeTime(inst, v) < now - 1e-9) visit = v, better = true, ++iterations;
+        }
+      for (std::size_t i = 0; i < visit.size() && !better; ++i)
+        for (std::size_t j = 0; j <= visit.size() - 1 && !better; ++j) {
+          if (j == i) continue;
+          auto v = visit;
+          const auto x = v[i];
+          v.erase(v.begin() + std::ptrdiff_t(i));
+          v.insert(v.begin() + std::ptrdiff_t(j), x);
+          if (routeTime(inst, v) < now - 1e-9) visit = v, better = true, ++iterations;
+        }
+    }
+  };
+  for (bool changed = true; changed && msSince(t0) < o.time_budget_ms;) {
+    changed = false;
+    shorten();
+    std::vector<bool> in(inst.nodes, false);
+    for (auto v : visit) in[v] = true;
+    const double now = routeTime(inst, visit);
+    // Insertion: the unvisited node with the most value per added second that still fits.
+    double best_ratio = 0;
+    std::size_t best_node = 0, best_pos = 0;
+    bool found = false;
+    for (auto c : cand) {
+      if (in[c]) continue;
+      for (std::size_t p = 0; p <= visit.size(); ++p) {
+        const std::size_t a = p == 0 ? 0 : visit[p - 1] + 2, b = p == visit.size() ? 1 : visit[p] + 2;
+        const double added = inst.at(a, c + 2) + inst.at(c + 2, b) - inst.at(a, b);
+        if (now + added > inst.budget) continue;
+        const double ratio = inst.value[c] / std::max(added, 1e-9);
+        if (!found || ratio > best_ratio) best_ratio = ratio, best_node = c, best_pos = p, found = true;
+      }
+    }
+    if (found) {
+      visit.insert(visit.begin() + std::ptrdiff_t(best_pos), std::uint32_t(best_node));
+      changed = true;
+      ++iterations;
+      continue;
+    }
+    // Swap: a visited node out, a more valuable one in, at its cheapest place, if it fits.
+    for (std::size_t i = 0; i < visit.size() && !changed; ++i)
+      for (auto c : cand) {
+        if (in[c] || inst.value[c] <= inst.value[visit[i]] + 1e-12) continue;
+        auto v = visit;
+        v.erase(v.begin() + std::ptrdiff_t(i));
+        double best_t = kUnreachable;
+        std::size_t pos = 0;
+        for (std::size_t p = 0; p <= v.size(); ++p) {
+          auto w = v;
+          w.insert(w.begin() + std::ptrdiff_t(p), c);
+          const double t = routeTime(inst, w);
+          if (t < best_t) best_t = t, pos = p;
+        }
+        if (best_t <= inst.budget) {
+          v.insert(v.begin() + std::ptrdiff_t(pos), c);
+          visit = v;
+          changed = true;
+          ++iterations;
+          break;
+        }
+      }
+  }
+}
+
+}  // namespace
+
+LonelyRoute planLonely(const LonelyInstance& inst, const std::vector<std::uint32_t>& warm, const SolveOptions& o) {
+  LonelyRoute out;
+  if (inst.at(0, 1) == kUnreachable) throw Error(ExitCode::data, "the robot has no path to the meeting position");
+  if (inst.at(0, 1) > inst.budget) {
+    // The documented fallback: straight to the meeting, late.
+    out.late = true;
+    evaluate(inst, out);
+    return out;
+  }
+  // The warm start, repaired: known nodes, once each, reachable legs, then within the deadline.
+  std::vector<bool> seen(inst.nodes, false);
+  for (auto v : warm) {
+    if (v >= inst.nodes || seen[v]) continue;
+    seen[v] = true;
+    out.visit.push_back(v);
+  }
+  auto legsFinite = [&] { return routeTime(inst, out.visit) != kUnreachable; };
+  while (!legsFinite()) {
+    // Drop the first node with a leg that has no path.
+    std::size_t at = 0;
+    for (std::size_t i = 0; i < out.visit.size(); ++i) {
+      if (inst.at(at, out.visit[i] + 2) == kUnreachable || inst.at(out.visit[i] + 2, i + 1 < out.visit.size() ? out.visit[i + 1] + 2 : 1) == kUnreachable) {
+        out.visit.erase(out.visit.begin() + std::ptrdiff_t(i));
+        break;
+      }
+      at = out.visit[i] + 2;
+    }
+  }
+  while (routeTime(inst, out.visit) > inst.budget) {
+    double best = -1;
+    std::size_t drop = 0;
+    for (std::size_t i = 0; i < out.visit.size(); ++i) {
+      auto v = out.visit;
+      v.erase(v.begin() + std::ptrdiff_t(i));
+      const double saved = routeTime(inst, out.visit) - routeTime(inst, v);
+      const double score = saved / std::max(inst.value[out.visit[i]], 1e-9);
+      if (score > best) best = score, drop = i;
+    }
+    out.visit.erase(out.visit.begin() + std::ptrdiff_t(drop));
+  }
+  // Candidates: worthwhile nodes the robot can reach and leave toward the meeting.
+  std::vector<std::uint32_t> cand;
+  for (std::uint32_t v = 0; v < inst.nodes; ++v)
+    if (inst.value[v] > 0 && inst.at(0, v + 2) + inst.at(v + 2, 1) <= inst.budget) cand.push_back(v);
+  LonelyRoute warm_route = out;
+  evaluate(inst, warm_route);
+  if (cand.size() <= o.exact_limit) {
+    out.visit = exactLonely(inst, cand);
+    out.exact = true;
+  } else {
+    improveLonely(inst, cand, out.visit, o, out.iterations);
+  }
+  evaluate(inst, out);
+  // (The exact answer is never worth less; the search never lowers the value. Kept as a guard.)
+  if (out.value < warm_route.value - 1e-9) out = warm_route;
+  return out;
+}
+
+}  // namespace mmm::plan

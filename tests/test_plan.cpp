@@ -1,0 +1,356 @@
+// The planners (issue 7) against independent references: the paper's integer program written out
+// for CBC (Debian coinor-cbc) on many seeded small instances, brute force for lonely routes, and the
+// properties every lonely route must keep (deadline, reachability, never worse than its warm start).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <random>
+#include <sstream>
+
+#include "plan/routing.hpp"
+#include "support.hpp"
+
+namespace mmm {
+namespace {
+
+using plan::kUnreachable;
+
+// Shortest paths over a random geometric graph (Floyd-Warshall): metric, like the pose graph's.
+std::vector<double> metricLengths(std::mt19937_64& rng, std::size_t n, double side, bool holes) {
+  std::uniform_real_distribution<double> u(0, side);
+  std::vector<std::array<double, 2>> p(n);
+  for (auto& x : p) x = {u(rng), u(rng)};
+  std::vector<double> d(n * n, kUnreachable);
+  for (std::size_t i = 0; i < n; ++i) {
+    d[i * n + i] = 0;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (i == j) continue;
+      const double e = std::hypot(p[i][0] - p[j][0], p[i][1] - p[j][1]);
+      // Obstacles: some direct links are missing, others detour.
+      if (holes && rng() % 3 == 0) continue;
+      d[i * n + j] = e * (1.0 + 0.3 * double(rng() % 4) / 4);
+      d[j * n + i] = std::min(d[j * n + i], d[i * n + j]);
+      d[i * n + j] = d[j * n + i];
+    }
+  }
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = 0; j < n; ++j) d[i * n + j] = std::min(d[i * n + j], d[i * n + k] + d[k * n + j]);
+  return d;
+}
+
+plan::MeetingInstance randomMeeting(std::mt19937_64& rng, std::size_t robots, std::size_t nodes, double weight) {
+  plan::MeetingInstance inst;
+  inst.robots = robots;
+  inst.nodes = nodes;
+  inst.length = metricLengths(rng, robots + nodes, 50, true);
+  for (std::size_t k = 0; k < robots; ++k) inst.speed.push_back(0.5 + double(rng() % 4) * 0.5);
+  inst.makespan_weight = weight;
+  return inst;
+}
+
+// The paper's program (Eq. 5 with the meeting chosen by t_i), with MTZ subtour elimination, as an
+// LP file; `meeting` >= 0 fixes the rendezvous. Returns CBC's optimal objective.
+double cbcOptimum(const plan::MeetingInstance& inst, int meeting, const test::TempDir& dir, int id) {
+  const std::size_t R = inst.robots, S = inst.nodes;
+  using Terms = std::vector<std::pair<double, std::string>>;
+  auto x = [](std::size_t k, std::size_t i, std::size_t j) { return "x_" + std::to_string(k) + "_" + std::to_string(i) + "_" + std::to_string(j); };
+  auto t = [&](std::size_t h) { return "t_" + std::to_string(h - R); };
+  // Robot k's arcs: from its start or a node, to a node, where a path exists.
+  auto arc = [&](std::size_t k, std::size_t i, std::size_t j) {
+    return i != j && j >= R && (i == k || i >= R) && inst.time(k, i, j) != kUnreachable;
+  };
+  std::ostringstream lp;
+  lp.precision(17);
+  auto write = [&](const Terms& terms) {
+    for (const auto& [c, v] : terms) lp << (c < 0 ? " - " : " + ") << std::abs(c) << " " << v;
+  };
+  int row = 0;
+  auto constraint = [&](const Terms& terms, const char* sense, double rhs) {
+    lp << " c" << row++ << ":";
+    write(terms);
+    lp << " " << sense << " " << rhs << "\n";
+  };
+  Terms obj;
+  for (std::size_t k = 0; k < R; ++k)
+    for (std::size_t i = 0; i < R + S; ++i)
+      for (std::size_t j = R; j < R + S; ++j)
+        if (arc(k, i, j)) obj.push_back({inst.time(k, i, j), x(k, i, j)});
+  if (inst.makespan_weight > 0) obj.push_back({inst.makespan_weight, "z"});
+  lp << "Minimize\n obj:";
+  write(obj);
+  lp << "\nSubject To\n";
+  for (std::size_t k = 0; k < R; ++k) {
+    Terms start;
+    for (std::size_t j = R; j < R + S; ++j)
+      if (arc(k, k, j)) start.push_back({1, x(k, k, j)});
+    constraint(start, "=", 1);  // each robot leaves its start once (Eq. 2)
+    for (std::size_t h = R; h < R + S; ++h) {
+      Terms in, flow, reach;
+      for (std::size_t i = 0; i < R + S; ++i)
+        if (arc(k, i, h)) in.push_back({1, x(k, i, h)}), flow.push_back({-1, x(k, i, h)});
+      for (std::size_t j = R; j < R + S; ++j)
+        if (arc(k, h, j)) flow.push_back({1, x(k, h, j)});
+      // out - in + t = 0: a node reached is left, unless it is the rendezvous (Eq. 3, 4).
+      flow.push_back({1, t(h)});
+      constraint(flow, "=", 0);
+      in.push_back({0, t(h)});
+      constraint(in, "<=", 1);
+      reach = in;
+      reach.back() = {-1, t(h)};
+      constraint(reach, ">=", 0);  // every robot reaches the rendezvous (Eq. 6)
+    }
+  }
+  for (std::size_t h = R; h < R + S; ++h) {
+    // Reached once, or by every robot when it is the rendezvous (Eq. 5, 6).
+    Terms all;
+    for (std::size_t k = 0; k < R; ++k)
+      for (std::size_t i = 0; i < R + S; ++i)
+        if (arc(k, i, h)) all.push_back({1, x(k, i, h)});
+    all.push_back({-double(R - 1), t(h)});
+    constraint(all, "=", 1);
+  }
+  Terms one;
+  for (std::size_t h = R; h < R + S; ++h) one.push_back({1, t(h)});
+  constraint(one, "=", 1);  // one rendezvous (Eq. 7)
+  if (meeting >= 0) constraint({{1, t(R + std::size_t(meeting))}}, "=", 1);
+  // MTZ: u_j >= u_i + 1 - (S + 1)(1 - x_ij) between nodes.
+  for (std::size_t k = 0; k < R; ++k)
+    for (std::size_t i = R; i < R + S; ++i)
+      for (std::size_t j = R; j < R + S; ++j)
+        if (arc(k, i, j))
+          constraint({{1, "u_" + std::to_string(k) + "_" + std::to_string(j)}, {-1, "u_" + std::to_string(k) + "_" + std::to_string(i)},
+                      {-double(S + 1), x(k, i, j)}},
+                     ">=", -double(S));
+  if (inst.makespan_weight > 0)
+    for (std::size_t k = 0; k < R; ++k) {
+      Terms span = {{1, "z"}};
+      for (std::size_t i = 0; i < R + S; ++i)
+        for (std::size_t j = R; j < R + S; ++j)
+          if (arc(k, i, j)) span.push_back({-inst.time(k, i, j), x(k, i, j)});
+      constraint(span, ">=", 0);
+    }
+  lp << "Bounds\n";
+  for (std::size_t k = 0; k < R; ++k)
+    for (std::size_t h = R; h < R + S; ++h) lp << " 0 <= u_" << k << "_" << h << " <= " << S << "\n";
+  lp << "Binaries\n";
+  for (std::size_t h = R; h < R + S; ++h) lp << " " << t(h) << "\n";
+  for (std::size_t k = 0; k < R; ++k)
+    for (std::size_t i = 0; i < R + S; ++i)
+      for (std::size_t j = R; j < R + S; ++j)
+        if (arc(k, i, j)) lp << " " << x(k, i, j) << "\n";
+  lp << "End\n";
+  const std::string model = dir / ("m" + std::to_string(id) + ".lp"), sol = dir / ("m" + std::to_string(id) + ".sol");
+  std::ofstream(model) << lp.str();
+  const auto r = test::run("cbc " + model + " solve solu " + sol);
+  EXPECT_EQ(r.code, 0) << r.out;
+  std::istringstream first(test::slurp(sol));
+  std::string status;
+  std::getline(first, status);
+  EXPECT_EQ(status.rfind("Optimal", 0), 0u) << status << "\n" << lp.str();
+  const auto at = status.find("objective value");
+  return at == std::string::npos ? -1 : std::stod(status.substr(at + 15));
+}
+
+bool haveCbc() { return test::run("command -v cbc").code == 0; }
+
+// Every node routed once (the meeting by all), each route ends at the meeting: a valid plan.
+void expectValid(const plan::MeetingInstance& inst, const plan::MeetingPlan& p) {
+  std::vector<int> seen(inst.nodes, 0);
+  for (const auto& r : p.routes)
+    for (auto v : r) ++seen[v];
+  for (auto v : p.unreachable) ++seen[v];
+  for (std::uint32_t v = 0; v < inst.nodes; ++v) EXPECT_EQ(seen[v], v == p.meeting ? 0 : 1) << "node " << v;
+  plan::MeetingPlan again = p;
+  plan::evaluate(inst, again);
+  EXPECT_NEAR(again.cost, p.cost, 1e-9);
+  EXPECT_LT(p.cost, kUnreachable);
+}
+
+TEST(MeetingPlanner, EqualsCbcOptimumOnSmallInstances) {
+  if (!haveCbc()) GTEST_SKIP() << "cbc (Debian coinor-cbc) is not installed";
+  test::TempDir dir;
+  std::mt19937_64 rng(42);
+  int id = 0;
+  const int instances = test::scaled(24, 8);
+  for (int n = 0; n < instances; ++n) {
+    const std::size_t robots = 1 + rng() % 3, nodes = 1 + rng() % 10;
+    const double weight = n % 4 == 3 ? 0.5 : 0.0;
+    const auto inst = randomMeeting(rng, robots, nodes, weight);
+    SCOPED_TRACE("instance " + std::to_string(n) + ": " + std::to_string(robots) + " robots, " + std::to_string(nodes) + " nodes, weight " +
+                 std::to_string(weight));
+    const auto shortest = plan::planMeeting(inst, plan::MeetingStrategy::shortest);
+    expectValid(inst, shortest);
+    EXPECT_TRUE(shortest.exact);
+    const double joint = cbcOptimum(inst, -1, dir, id++);
+    EXPECT_NEAR(shortest.cost, joint, 1e-6 * std::max(1.0, joint));
+    for (auto s : {plan::MeetingStrategy::furthest, plan::MeetingStrategy::nearest}) {
+      const auto p = plan::planMeeting(inst, s);
+      expectValid(inst, p);
+      EXPECT_GE(p.cost, shortest.cost - 1e-9);  // Shortest is the optimum over rendezvous
+      EXPECT_NEAR(p.cost, cbcOptimum(inst, int(p.meeting), dir, id++), 1e-6 * std::max(1.0, p.cost));
+    }
+  }
+}
+
+// The local search alone (no exact solver) on the same small instances: within a few percent of the
+// optimum, and valid.
+TEST(MeetingPlanner, GuidedLocalSearchNearTheOptimum) {
+  std::mt19937_64 rng(7);
+  double worst = 0;
+  for (int n = 0; n < 40; ++n) {
+    const auto inst = randomMeeting(rng, 1 + rng() % 3, 4 + rng() % 7, 0.0);
+    const auto m = plan::chooseMeeting(inst, plan::MeetingStrategy::furthest);
+    const auto exact = plan::planRoutes(inst, m);
+    plan::SolveOptions o;
+    o.exact_limit = 0;
+    o.time_budget_ms = 20;
+    const auto gls = plan::planRoutes(inst, m, o);
+    EXPECT_FALSE(gls.exact);
+    expectValid(inst, gls);
+    EXPECT_GE(gls.cost, exact.cost - 1e-9);
+    worst = std::max(worst, gls.cost / exact.cost - 1);
+  }
+  EXPECT_LT(worst, 0.05);
+  RecordProperty("gls_worst_gap_pct", std::to_string(100 * worst));
+}
+
+TEST(MeetingPlanner, LargeInstancesAreValidAndBeatTheConstruction) {
+  std::mt19937_64 rng(9);
+  for (int n = 0; n < 3; ++n) {
+    auto inst = randomMeeting(rng, 10, 120, n == 2 ? 100.0 : 0.0);
+    plan::SolveOptions o;
+    o.time_budget_ms = 50;
+    const auto p = plan::planMeeting(inst, plan::MeetingStrategy::furthest, o);
+    expectValid(inst, p);
+    EXPECT_FALSE(p.exact);
+    EXPECT_GT(p.iterations, 0u);
+  }
+}
+
+TEST(MeetingPlanner, BadInput) {
+  plan::MeetingInstance inst;
+  inst.robots = 2;
+  inst.nodes = 2;
+  inst.speed = {1, 1};
+  inst.length.assign(16, kUnreachable);
+  for (int i = 0; i < 4; ++i) inst.length[i * 4 + i] = 0;
+  EXPECT_THROW(plan::chooseMeeting(inst, plan::MeetingStrategy::furthest), Error);
+  EXPECT_THROW(plan::planMeeting(inst, plan::MeetingStrategy::shortest), Error);
+  // A node nobody can reach is left out, reported.
+  inst.length[0 * 4 + 2] = inst.length[2 * 4 + 0] = 3;
+  inst.length[1 * 4 + 2] = inst.length[2 * 4 + 1] = 4;
+  const auto p = plan::planMeeting(inst, plan::MeetingStrategy::nearest);
+  EXPECT_EQ(p.meeting, 0u);
+  EXPECT_EQ(p.unreachable, std::vector<std::uint32_t>{1});
+  EXPECT_DOUBLE_EQ(p.total, 7);
+}
+
+plan::LonelyInstance randomLonely(std::mt19937_64& rng, std::size_t nodes) {
+  plan::LonelyInstance inst;
+  inst.nodes = nodes;
+  inst.time = metricLengths(rng, nodes + 2, 40, true);
+  // Some nodes cut off entirely (unreachable).
+  for (std::size_t v = 0; v < nodes; ++v)
+    if (rng() % 8 == 0)
+      for (std::size_t t = 0; t < nodes + 2; ++t)
+        if (t != v + 2) inst.time[(v + 2) * (nodes + 2) + t] = inst.time[t * (nodes + 2) + v + 2] = kUnreachable;
+  // The robot and the meeting stay connected.
+  if (inst.at(0, 1) == kUnreachable) inst.time[1] = inst.time[nodes + 2] = 30;
+  for (std::size_t v = 0; v < nodes; ++v) inst.value.push_back(rng() % 5 == 0 ? -1.0 : double(rng() % 100) / 10);
+  inst.budget = inst.at(0, 1) * (0.8 + double(rng() % 40) / 10);
+  return inst;
+}
+
+// Brute force: every ordered subset.
+double bruteForceLonely(const plan::LonelyInstance& inst) {
+  double best = 0;
+  std::vector<std::uint32_t> route;
+  std::vector<bool> used(inst.nodes, false);
+  std::function<void(std::size_t, double, double)> go = [&](std::size_t at, double t, double value) {
+    if (t + inst.at(at, 1) <= inst.budget) best = std::max(best, value);
+    for (std::uint32_t v = 0; v < inst.nodes; ++v) {
+      if (used[v] || inst.at(at, v + 2) == kUnreachable || t + inst.at(at, v + 2) > inst.budget) continue;
+      used[v] = true;
+      go(v + 2, t + inst.at(at, v + 2), value + inst.value[v]);
+      used[v] = false;
+    }
+  };
+  go(0, 0, 0);
+  return best;
+}
+
+TEST(LonelyPlanner, ThousandRandomInstancesKeepTheDeadlineAndTheWarmStart) {
+  std::mt19937_64 rng(11);
+  std::size_t late = 0, exact_checked = 0, warm_kept = 0;
+  for (int n = 0; n < 1000; ++n) {
+    const std::size_t nodes = rng() % 26;
+    const auto inst = randomLonely(rng, nodes);
+    // A warm start: distinct nodes in a random order; kept as it is when it makes the deadline
+    // (then the result must be worth at least as much), else garbled on purpose (repeats, nodes out
+    // of range, unreachable ones) to exercise the repair.
+    std::vector<std::uint32_t> warm;
+    for (std::uint32_t v = 0; v < nodes; ++v)
+      if (rng() % 3 == 0) warm.push_back(v);
+    std::shuffle(warm.begin(), warm.end(), rng);
+    plan::LonelyRoute given{warm};
+    plan::evaluate(inst, given);
+    const bool feasible = given.time <= inst.budget;
+    if (!feasible) {
+      warm.push_back(std::uint32_t(nodes + 3));
+      if (!warm.empty()) warm.push_back(warm.front());
+    }
+    plan::SolveOptions o;
+    o.time_budget_ms = 2;
+    if (n % 2) o.exact_limit = 0;  // half of them by the local search alone
+    const auto r = plan::planLonely(inst, warm, o);
+    SCOPED_TRACE("instance " + std::to_string(n));
+    // Never an unreachable leg, never a node twice.
+    ASSERT_LT(r.time, kUnreachable);
+    std::vector<bool> seen(nodes, false);
+    for (auto v : r.visit) {
+      ASSERT_LT(v, nodes);
+      ASSERT_FALSE(seen[v]);
+      seen[v] = true;
+    }
+    if (inst.at(0, 1) > inst.budget) {
+      EXPECT_TRUE(r.late);
+      EXPECT_TRUE(r.visit.empty());
+      ++late;
+      continue;
+    }
+    EXPECT_FALSE(r.late);
+    EXPECT_LE(r.time, inst.budget + 1e-9);
+    if (feasible) {
+      ++warm_kept;
+      EXPECT_GE(r.value, given.value - 1e-9);
+    }
+    if (nodes <= 7) {
+      ++exact_checked;
+      const double best = bruteForceLonely(inst);
+      if (r.exact) {
+        EXPECT_NEAR(r.value, best, 1e-9);
+      } else {
+        EXPECT_LE(r.value, best + 1e-9);
+      }
+    }
+  }
+  EXPECT_GT(late, 0u);
+  EXPECT_GT(exact_checked, 50u);
+  EXPECT_GT(warm_kept, 100u);
+}
+
+TEST(LonelyPlanner, NoPathToTheMeetingIsAnError) {
+  plan::LonelyInstance inst;
+  inst.nodes = 0;
+  inst.time = {0, kUnreachable, kUnreachable, 0};
+  inst.budget = 10;
+  EXPECT_THROW(plan::planLonely(inst), Error);
+}
+
+}  // namespace
+}  // namespace mmm
