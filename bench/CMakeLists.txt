@@ -17,3 +17,7 @@ add_executable(bench_bandwidth bench_bandwidth.cpp)
 target_link_libraries(bench_bandwidth PRIVATE mmm_merge mmm_world octomap octomath ZLIB::ZLIB)
 target_include_directories(bench_bandwidth SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_definitions(bench_bandwidth PRIVATE MMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The meeting planner on the paper's three cases (a driver: costs and times in Markdown).
+add_executable(bench_plan bench_plan.cpp)
+target_link_libraries(bench_plan PRIVATE mmm_plan mmm_world)

@@ -2,7 +2,8 @@
 # A round on a generated world with the binaries alone: make a seeded world, sample star-convex
 # free-space polytopes along a short path, describe them, add them to the robot's Environment
 # Library (its live frontiers), cluster the frontiers and find their viewpoints (the Super Frontier
-# Information), meet a second robot (packets both ways, mmm-merge), and export the lot as meshes to
+# Information), meet a second robot (packets both ways, mmm-merge), plan the next meeting and a
+# robot's way there (mmm-plan), and export the lot as meshes to
 # open in MeshLab, CloudCompare or Blender (frontier facets orange or a colour per cluster, surfaces
 # grey, obstacle vertices red, viewpoints as arrows).
 # Usage: pipelines/world-round.sh OUT_DIR [SEED]
@@ -58,6 +59,14 @@ cmp "$out/library.mmm" "$out/host.mmm" && cmp "$out/library.mmm" "$out/library2-
 echo "meeting: packets of $(wc -c < "$out/to2.mmm") and $(wc -c < "$out/to1.mmm") bytes; both robots now hold" \
   "$(mmm-info --versions "$out/library.mmm") ($(wc -c < "$out/library.mmm") bytes as a library)" >&2
 mmm-export "$out/host.mmm" -o "$out/host.ply"
+
+# The host plans the next meeting (rendezvous, its time, a route each); each robot then plans its own
+# way there by that time.
+echo '{"robots": [{"id": 1, "position": [25, 26.5, 1]}, {"id": 2, "position": [23.5, 23.5, 1]}]}' > "$out/robots.json"
+mmm-plan meeting "$out/host.mmm" --robots "$out/robots.json" --now 10 -o "$out/mission.mmm"
+mmm-info "$out/mission.mmm" | grep rendezvous
+mmm-plan lonely "$out/library.mmm" --robot 1 --mission "$out/mission.mmm" --now 12 -o "$out/route1.mmm"
+mmm-info "$out/route1.mmm" | grep "route of"
 
 echo "wrote $out/polytopes.ply (and .obj) and $out/library.ply (and .obj: frontiers in a colour per cluster," \
   "viewpoints as arrows) beside $out/world.ply: open them together in MeshLab or CloudCompare" >&2

@@ -9,9 +9,10 @@ import re, subprocess, sys
 bin = sys.argv[1]
 text = open("README.md").read()
 def repl(m):
-    tool = m.group(1)
-    out = subprocess.run([f"{bin}/{tool}", "--help"], capture_output=True, text=True, check=True).stdout
-    return f"<!-- help:{tool} -->\n```\n{out}```\n<!-- /help -->"
-text = re.sub(r"<!-- help:([\w-]+) -->.*?<!-- /help -->", repl, text, flags=re.S)
+    # "help:TOOL" or "help:TOOL SUBCOMMAND"
+    words = m.group(1).split()
+    out = subprocess.run([f"{bin}/{words[0]}", *words[1:], "--help"], capture_output=True, text=True, check=True).stdout
+    return f"<!-- help:{m.group(1)} -->\n```\n{out}```\n<!-- /help -->"
+text = re.sub(r"<!-- help:([\w -]+?) -->.*?<!-- /help -->", repl, text, flags=re.S)
 open("README.md", "w").write(text)
 PY

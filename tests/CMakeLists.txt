@@ -40,3 +40,5 @@ mmm_test(test_merge_tools "tool;pipeline" mmm_core nlohmann_json::nlohmann_json)
 add_dependencies(test_merge_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-export)
 # Planners against CBC's exact optimum (coinor-cbc) and brute force.
 mmm_test(test_plan unit mmm_plan)
+mmm_test(test_plan_tools tool mmm_map nlohmann_json::nlohmann_json)
+add_dependencies(test_plan_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-export mmm-plan)

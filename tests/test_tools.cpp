@@ -57,6 +57,12 @@ TEST(Tools, ReadmeShowsEachToolsHelpVerbatim) {
     EXPECT_NE(readme.find(block), std::string::npos)
         << "README.md's --help block for " << t << " is stale: run scripts/update-readme-help.sh";
   }
+  for (const std::string sub : {"meeting", "lonely", "matrix"}) {
+    const auto r = run(toolPath("mmm-plan") + " " + sub + " --help");
+    EXPECT_EQ(r.code, 0);
+    const std::string block = "<!-- help:mmm-plan " + sub + " -->\n```\n" + r.out + "```\n<!-- /help -->";
+    EXPECT_NE(readme.find(block), std::string::npos) << "README.md's --help block for mmm-plan " << sub << " is stale";
+  }
 }
 
 TEST(Tools, BadUsageIsExit64WithTheToolsName) {

@@ -181,18 +181,20 @@ class GuidedLocalSearch {
     penalty_.assign(T_ * T_, 0.0);
   }
 
-  std::vector<std::vector<std::uint32_t>> run(std::vector<std::vector<std::uint32_t>> routes, std::size_t& iterations) {
+  // `descent_only`: stop at the first local optimum (no penalties).
+  std::vector<std::vector<std::uint32_t>> run(std::vector<std::vector<std::uint32_t>> routes, std::size_t& iterations, bool descent_only = false) {
     const auto t0 = Clock::now();
     routes_ = std::move(routes);
     best_routes_ = routes_;
     best_cost_ = trueCost(routes_);
     lambda_ = 0;
     bool first_optimum = true;
-    while (msSince(t0) < o_.time_budget_ms) {
+    while (descent_only || msSince(t0) < o_.time_budget_ms) {
       const bool improved = sweep(iterations);
       const double c = trueCost(routes_);
       if (c < best_cost_ - 1e-12) best_cost_ = c, best_routes_ = routes_;
       if (improved) continue;
+      if (descent_only) break;
       // A local optimum of the augmented cost: penalise.
       if (first_optimum) {
         std::size_t arcs = 0;
@@ -268,10 +270,39 @@ class GuidedLocalSearch {
             std::vector<std::uint32_t> rest = routes_[k1];
             rest.erase(rest.begin() + std::ptrdiff_t(i), rest.begin() + std::ptrdiff_t(i + len));
             const auto& target = k2 == k1 ? rest : routes_[k2];
+            // Between routes, each placement is priced in O(1) first (the chain's own arcs once per
+            // orientation); only a placement that looks better is built and checked exactly.
+            double rem_aug = 0, rem_tru = 0, in_aug[2] = {0, 0}, in_tru[2] = {0, 0};
+            if (k2 != k1) {
+              const auto& s1 = routes_[k1];
+              const std::uint32_t prev = i == 0 ? std::uint32_t(k1) : s1[i - 1], next = i + len == s1.size() ? R_.meet : s1[i + len];
+              double ia = 0, it = 0;
+              for (std::size_t m = i; m + 1 < i + len; ++m) ia += arcCost(k1, s1[m], s1[m + 1]), it += R_.time(k1, s1[m], s1[m + 1]);
+              rem_aug = aug[k1] - arcCost(k1, prev, chain.front()) - arcCost(k1, chain.back(), next) - ia + arcCost(k1, prev, next);
+              rem_tru = tru[k1] - R_.time(k1, prev, chain.front()) - R_.time(k1, chain.back(), next) - it + R_.time(k1, prev, next);
+              for (std::size_t m = 0; m + 1 < len; ++m) {
+                in_aug[0] += arcCost(k2, chain[m], chain[m + 1]), in_tru[0] += R_.time(k2, chain[m], chain[m + 1]);
+                in_aug[1] += arcCost(k2, chain[m + 1], chain[m]), in_tru[1] += R_.time(k2, chain[m + 1], chain[m]);
+              }
+            }
+            auto promising = [&](std::size_t j, int rev) {
+              const std::uint32_t u = j == 0 ? std::uint32_t(k2) : target[j - 1], v = j == target.size() ? R_.meet : target[j];
+              const std::uint32_t f = rev ? chain.back() : chain.front(), l = rev ? chain.front() : chain.back();
+              const double ins_aug = aug[k2] - arcCost(k2, u, v) + arcCost(k2, u, f) + in_aug[rev] + arcCost(k2, l, v);
+              const double ins_tru = tru[k2] - R_.time(k2, u, v) + R_.time(k2, u, f) + in_tru[rev] + R_.time(k2, l, v);
+              double sum = 0, mx = 0;
+              for (std::size_t k = 0; k < robots; ++k) {
+                const double a = k == k1 ? rem_aug : k == k2 ? ins_aug : aug[k], t = k == k1 ? rem_tru : k == k2 ? ins_tru : tru[k];
+                sum += a;
+                mx = std::max(mx, t);
+              }
+              return sum + R_.inst.makespan_weight * mx < current - 1e-9;
+            };
             bool moved = false;
             for (std::size_t j = 0; j <= target.size() && !moved; ++j)
               for (int rev = 0; rev < (len > 1 ? 2 : 1) && !moved; ++rev) {
                 if (k2 == k1 && j == i && !rev) continue;  // the same route
+                if (k2 != k1 && !promising(j, rev)) continue;
                 std::vector<std::uint32_t> c = chain;
                 if (rev) std::reverse(c.begin(), c.end());
                 std::vector<std::uint32_t> placed = target;
@@ -382,7 +413,18 @@ std::uint32_t chooseMeeting(const MeetingInstance& inst, MeetingStrategy strateg
   return pick;
 }
 
-MeetingPlan planRoutes(const MeetingInstance& inst, std::uint32_t meeting, const SolveOptions& o) {
+namespace {
+
+// planRoutes, with `descent_only` for the Shortest strategy's first pass over every candidate.
+MeetingPlan routesTo(const MeetingInstance& inst, std::uint32_t meeting, const SolveOptions& o, bool descent_only);
+
+}  // namespace
+
+MeetingPlan planRoutes(const MeetingInstance& inst, std::uint32_t meeting, const SolveOptions& o) { return routesTo(inst, meeting, o, false); }
+
+namespace {
+
+MeetingPlan routesTo(const MeetingInstance& inst, std::uint32_t meeting, const SolveOptions& o, bool descent_only) {
   if (inst.robots == 0) throw Error(ExitCode::data, "a meeting needs at least one robot");
   Routing R{inst, std::uint32_t(inst.robots + meeting), {}};
   MeetingPlan plan;
@@ -406,7 +448,7 @@ MeetingPlan planRoutes(const MeetingInstance& inst, std::uint32_t meeting, const
     plan.exact = true;
   } else {
     GuidedLocalSearch gls(R, o);
-    routes = gls.run(cheapestArc(R), plan.iterations);
+    routes = gls.run(cheapestArc(R), plan.iterations, descent_only);
   }
   plan.routes.assign(inst.robots, {});
   for (std::size_t k = 0; k < inst.robots; ++k)
@@ -414,6 +456,8 @@ MeetingPlan planRoutes(const MeetingInstance& inst, std::uint32_t meeting, const
   evaluate(inst, plan);
   return plan;
 }
+
+}  // namespace
 
 MeetingPlan planMeeting(const MeetingInstance& inst, MeetingStrategy strategy, const SolveOptions& o) {
   if (strategy != MeetingStrategy::shortest) return planRoutes(inst, chooseMeeting(inst, strategy), o);
@@ -425,23 +469,28 @@ MeetingPlan planMeeting(const MeetingInstance& inst, MeetingStrategy strategy, c
     if (ok) candidates.push_back(v);
   }
   if (candidates.empty()) throw Error(ExitCode::data, "no super viewpoint is reachable by every robot: no rendezvous");
-  SolveOptions each = o;
-  each.time_budget_ms = o.time_budget_ms / double(candidates.size());
+  // Every candidate routed (exactly when small; else construction and one descent of the local
+  // search), the best kept (ties: the lowest index); when the routes were not exact, the best
+  // candidate is then searched with the whole budget.
   MeetingPlan best;
   bool have = false;
+  std::size_t iterations = 0;
   for (auto v : candidates) {
-    MeetingPlan p = planRoutes(inst, v, each);
+    MeetingPlan p = routesTo(inst, v, o, true);
+    iterations += p.iterations;
     // Nodes left out count against a candidate: prefer the rendezvous that routes the most.
     if (!have || p.unreachable.size() < best.unreachable.size() ||
         (p.unreachable.size() == best.unreachable.size() && p.cost < best.cost - 1e-9)) {
-      const std::size_t iters = have ? best.iterations : 0;
       best = std::move(p);
-      best.iterations += iters;
       have = true;
-    } else {
-      best.iterations += p.iterations;
     }
   }
+  if (!best.exact) {
+    MeetingPlan searched = planRoutes(inst, best.meeting, o);
+    iterations += searched.iterations;
+    if (searched.cost <= best.cost) best = std::move(searched);
+  }
+  best.iterations = iterations;
   return best;
 }
 

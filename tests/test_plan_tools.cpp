@@ -1,0 +1,228 @@
+// mmm-plan as a host and a robot run it, on the libraries of the README's round (two robots that
+// met): missions by every strategy visit every super viewpoint once and end at the rendezvous, along
+// polylines that are free in the ground-truth map; lonely routes keep the deadline and their warm
+// start; the matrix mode answers as JSON; bad input exits with its code and writes nothing.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <set>
+
+#include "map/map_io.hpp"
+#include "map/voxel_grid.hpp"
+#include "support.hpp"
+
+namespace mmm {
+namespace {
+
+using test::run;
+using test::toolPath;
+using json = nlohmann::json;
+
+struct Fixture {
+  test::TempDir dir;
+  std::string round, host, robots;
+  map::VoxelGrid world;
+};
+
+const Fixture& fixture() {
+  static Fixture f = [] {
+    Fixture x;
+    x.round = x.dir / "round";
+    const auto r = run("MMM_BIN=" + std::string(MMM_TOOLS_DIR) + " bash " + MMM_SOURCE_DIR + "/pipelines/world-round.sh " + x.round);
+    EXPECT_EQ(r.code, 0) << r.err;
+    x.host = x.round + "/host.mmm";
+    x.world = map::loadMap(x.round + "/world.bt");
+    x.robots = x.dir / "robots.json";
+    // Where the two robots of the round ended, robot 2 faster and back from the start's meeting.
+    std::ofstream(x.robots) << R"({"robots": [{"id": 1, "position": [25, 26.5, 1]},
+      {"id": 2, "position": [23.5, 23.5, 1], "speed": 1.5, "last_mission": {"position": [25, 25, 1], "time": 0}}]})";
+    return x;
+  }();
+  return f;
+}
+
+json info(const std::string& file) {
+  const auto r = run(toolPath("mmm-info") + " --json --full " + file);
+  EXPECT_EQ(r.code, 0) << r.err;
+  return json::parse(r.out);
+}
+json summary(const std::string& path) { return json::parse(test::slurp(path)); }
+
+// Every point of the polyline, every 5 cm, free in the ground truth.
+void expectFree(const map::VoxelGrid& g, const json& line) {
+  ASSERT_GE(line.size(), 2u);
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    const Vec3 a(line[i][0].get<double>(), line[i][1].get<double>(), line[i][2].get<double>());
+    const Vec3 b(line[i + 1][0].get<double>(), line[i + 1][1].get<double>(), line[i + 1][2].get<double>());
+    const int steps = std::max(1, int(std::ceil((b - a).norm() / 0.05)));
+    for (int s = 0; s <= steps; ++s) {
+      const Vec3 p = a + (b - a) * (double(s) / steps);
+      ASSERT_EQ(g.state(p), map::Occupancy::free) << "polyline point " << p.transpose() << " is not free";
+    }
+  }
+}
+
+TEST(MmmPlan, MissionsVisitEverySuperViewpointOnceAlongFreePolylines) {
+  const auto& f = fixture();
+  test::TempDir d;
+  std::set<std::uint32_t> svps;
+  const json host = info(f.host);
+  for (const auto& s : host["super_viewpoints"]) svps.insert(s["id"].get<std::uint32_t>());
+  ASSERT_GT(svps.size(), 3u);
+  std::map<std::string, double> cost;
+  for (const std::string strategy : {"furthest", "nearest", "shortest"}) {
+    SCOPED_TRACE(strategy);
+    const std::string mission = d / (strategy + ".mmm");
+    const auto r = run(toolPath("mmm-plan") + " meeting " + f.host + " --robots " + f.robots + " --strategy " + strategy +
+                       " --now 10 --extra-time 5 -o " + mission + " --json " + (d / "s.json"));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(r.out.empty());
+    const json m = info(mission);
+    EXPECT_EQ(m["meeting"]["strategy"], strategy);
+    const std::uint32_t meet = m["meeting"]["super_viewpoint"];
+    EXPECT_TRUE(svps.count(meet));
+    std::multiset<std::uint32_t> visited;
+    ASSERT_EQ(m["routes"].size(), 2u);
+    double longest = 0;
+    for (const auto& route : m["routes"]) {
+      for (const auto& v : route["visits"]) visited.insert(v.get<std::uint32_t>());
+      expectFree(f.world, route["polyline"]);
+      const auto& last = route["polyline"].back();
+      EXPECT_NEAR((Vec3(last[0], last[1], last[2]) -
+                   Vec3(m["meeting"]["position"][0], m["meeting"]["position"][1], m["meeting"]["position"][2])).norm(), 0, 1e-9);
+      longest = std::max(longest, route["time"].get<double>());
+    }
+    std::multiset<std::uint32_t> expected(svps.begin(), svps.end());
+    expected.erase(meet);
+    EXPECT_EQ(visited, expected);
+    EXPECT_GE(m["meeting"]["time"].get<double>(), 10 + 5 + longest - 1e-9);  // T_c
+    cost[strategy] = m["meeting"]["cost"];
+    const json s = summary(d / "s.json");
+    EXPECT_GT(s["counts"]["pose_graph_edges"].get<int>(), 0);
+  }
+  EXPECT_LE(cost["shortest"], cost["furthest"] + 1e-9);
+  EXPECT_LE(cost["shortest"], cost["nearest"] + 1e-9);
+}
+
+TEST(MmmPlan, LonelyRoutesKeepTheDeadlineAndTheirWarmStart) {
+  const auto& f = fixture();
+  test::TempDir d;
+  const std::string mission = d / "m.mmm", route = d / "r.mmm", again = d / "r2.mmm";
+  ASSERT_EQ(run(toolPath("mmm-plan") + " meeting " + f.host + " --robots " + f.robots + " --makespan-weight 1 -o " + mission).code, 0);
+  const double deadline = info(mission)["meeting"]["time"];
+  for (const std::string robot : {"1", "2"}) {
+    const std::string lib = f.round + (robot == "1" ? "/library.mmm" : "/library2-as-1.mmm");
+    auto r = run(toolPath("mmm-plan") + " lonely " + lib + " --robot " + robot + " --mission " + mission + " --now 12 -o " + route);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const json a = info(route)["route"];
+    EXPECT_FALSE(a["late"].get<bool>());
+    EXPECT_LE(12 + a["time"].get<double>(), deadline + 1e-9);
+    // The same moment with the route as warm start: worth at least as much (it is still feasible).
+    r = run(toolPath("mmm-plan") + " lonely " + lib + " --robot " + robot + " --mission " + mission + " --now 12 --previous " + route +
+            " --time-budget-ms 5 -o " + again);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const json b = info(again)["route"];
+    EXPECT_LE(12 + b["time"].get<double>(), deadline + 1e-9);
+    EXPECT_GE(b["value"].get<double>(), a["value"].get<double>() - 1e-9);
+  }
+  // Too late to make it: straight to the meeting, flagged and warned, exit 0.
+  const auto r = run(toolPath("mmm-plan") + " lonely " + f.round + "/library.mmm --robot 1 --mission " + mission + " --now " +
+                     std::to_string(deadline) + " -o " + route);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("cannot reach the meeting by its time"), std::string::npos) << r.err;
+  const json late = info(route)["route"];
+  EXPECT_TRUE(late["late"].get<bool>());
+  EXPECT_EQ(late["visits"].size(), 0u);
+}
+
+TEST(MmmPlan, MatrixModeAnswersAsJson) {
+  test::TempDir d;
+  const std::string meeting = d / "meeting.json", lonely = d / "lonely.json";
+  // Two robots at 0 and 10 on a line, nodes at 2, 4, 8 (ids 10, 11, 12).
+  auto line = [](const std::vector<double>& xs) {
+    json rows = json::array();
+    for (double a : xs) {
+      json row = json::array();
+      for (double b : xs) row.push_back(std::abs(a - b));
+      rows.push_back(row);
+    }
+    return rows;
+  };
+  std::ofstream(meeting) << json{{"robots", {{{"id", 0}, {"speed", 1}}, {{"id", 1}, {"speed", 1}}}},
+                                 {"nodes", {{{"id", 10}}, {{"id", 11}}, {{"id", 12}}}},
+                                 {"lengths", line({0, 10, 2, 4, 8})}}.dump();
+  auto r = run(toolPath("mmm-plan") + " matrix " + meeting + " --strategy shortest");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json a = json::parse(r.out);
+  EXPECT_TRUE(a["exact"].get<bool>());
+  // Meeting at 4 or 8 costs 4 + 6 = 10 (each robot walks to it, picking up what lies between).
+  EXPECT_NEAR(a["cost"].get<double>(), 10, 1e-9);
+  std::multiset<int> seen;
+  for (const auto& route : a["routes"])
+    for (const auto& v : route["visits"]) seen.insert(v.get<int>());
+  seen.insert(a["meeting"].get<int>());
+  EXPECT_EQ(seen, (std::multiset<int>{10, 11, 12}));
+  // A lonely instance: robot at 0, meeting at 10, nodes at 2 (prize 1), 20 (prize 5), 5 (prize 2, penalty 2).
+  std::ofstream(lonely) << json{{"problem", "lonely"},
+                                {"nodes", {{{"id", 1}, {"prize", 1}}, {{"id", 2}, {"prize", 5}}, {{"id", 3}, {"prize", 2}, {"penalty", 2}}}},
+                                {"lengths", line({0, 10, 2, 20, 5})},
+                                {"budget", 12},
+                                {"warm_start", {1}}}.dump();
+  r = run(toolPath("mmm-plan") + " matrix " + lonely + " -o " + (d / "answer.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json b = json::parse(test::slurp(d / "answer.json"));
+  EXPECT_EQ(b["visits"], json::array({1}));  // node 2 is 30 s away and back: past the budget
+  EXPECT_NEAR(b["time"].get<double>(), 10, 1e-9);
+  // Bad instances: exit 65 naming the file.
+  for (const std::string& bad : {std::string("{\"nodes\": [], \"lengths\": [[0]]}"), std::string("{\"robots\": [{\"id\": 0}], \"nodes\": [], \"lengths\": [[0, 1]]}"),
+                                 std::string("{\"robots\": [{\"id\": 0}], \"nodes\": [], \"lengths\": [[0]], \"typo\": 1}"), std::string("not json"),
+                                 std::string("{\"problem\": \"lonely\", \"nodes\": [], \"lengths\": [[0, 1], [1, 0]]}")}) {
+    std::ofstream(d / "bad.json") << bad;
+    r = run(toolPath("mmm-plan") + " matrix " + (d / "bad.json"));
+    EXPECT_EQ(r.code, 65) << bad << ": " << r.err;
+    EXPECT_NE(r.err.find("bad.json"), std::string::npos) << r.err;
+  }
+}
+
+TEST(MmmPlan, BadInputExitsWithItsCodeAndWritesNothing) {
+  const auto& f = fixture();
+  test::TempDir d;
+  const std::string out = d / "o.mmm";
+  auto code = [&](const std::string& args) { return run(toolPath("mmm-plan") + " " + args).code; };
+  EXPECT_EQ(code("meeting " + f.host + " -o " + out), 64);  // --robots missing
+  EXPECT_EQ(code("meeting " + f.host + " --robots " + f.robots + " --strategy best -o " + out), 64);
+  EXPECT_EQ(code("meeting " + f.host + " --robots " + f.robots + " --makespan-weight -1 -o " + out), 64);
+  EXPECT_EQ(code(""), 64);
+  EXPECT_EQ(code("meeting missing.mmm --robots " + f.robots + " -o " + out), 66);
+  for (const std::string& bad : {std::string("{\"robots\": []}"), std::string("{\"robots\": [{\"id\": 1}]}"),
+                                 std::string("{\"robots\": [{\"id\": 1, \"position\": [1, 2]}]}"),
+                                 std::string("{\"robots\": [{\"id\": 1, \"position\": [25, 26.5, 1], \"speed\": 0}]}"),
+                                 std::string("{\"robots\": [{\"id\": 1, \"position\": [25, 26.5, 1]}, {\"id\": 1, \"position\": [25, 26.5, 1]}]}"),
+                                 std::string("{\"robots\": [{\"id\": 1, \"position\": [99, 99, 1]}]}"), std::string("[{]")}) {
+    std::ofstream(d / "robots.json") << bad;
+    const auto r = run(toolPath("mmm-plan") + " meeting " + f.host + " --robots " + (d / "robots.json") + " -o " + out);
+    EXPECT_EQ(r.code, 65) << bad << ": " << r.err;
+  }
+  // A library without super viewpoints.
+  const std::string bare = d / "bare.mmm";
+  ASSERT_EQ(run(toolPath("mmm-frontier") + " --library " + bare + " --region 0,0,0,50,50,3 " + f.round + "/polytopes.mmm -o " + bare).code, 0);
+  auto r = run(toolPath("mmm-plan") + " meeting " + bare + " --robots " + f.robots + " -o " + out);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("no super viewpoints"), std::string::npos) << r.err;
+  // A corrupted mission.
+  const std::string mission = d / "m.mmm";
+  ASSERT_EQ(run(toolPath("mmm-plan") + " meeting " + f.host + " --robots " + f.robots + " -o " + mission).code, 0);
+  Bytes b = test::slurpBytes(mission);
+  b[b.size() / 2] ^= 1;
+  test::spit(d / "bad-mission.mmm", b);
+  r = run(toolPath("mmm-plan") + " lonely " + f.host + " --robot 1 --mission " + (d / "bad-mission.mmm") + " -o " + out);
+  EXPECT_EQ(r.code, 65) << r.err;
+  r = run(toolPath("mmm-plan") + " lonely " + f.host + " --robot 7 --mission " + mission + " -o " + out);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("no route for robot 7"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+}  // namespace
+}  // namespace mmm
