@@ -42,3 +42,5 @@ add_dependencies(test_merge_tools mmm-info mmm-world mmm-star mmm-frontier mmm-c
 mmm_test(test_plan unit mmm_plan)
 mmm_test(test_plan_tools tool mmm_map nlohmann_json::nlohmann_json)
 add_dependencies(test_plan_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-export mmm-plan)
+# CBC on a paper-sized case, 10 minutes at most: run by hand (ctest -L slow), not by default.
+mmm_test(test_plan_slow slow mmm_plan)

@@ -11,11 +11,14 @@
 #include <random>
 #include <sstream>
 
+#include "cbc_reference.hpp"
 #include "plan/routing.hpp"
 #include "support.hpp"
 
 namespace mmm {
 namespace {
+
+using test::cbcOptimum;
 
 using plan::kUnreachable;
 
@@ -51,109 +54,6 @@ plan::MeetingInstance randomMeeting(std::mt19937_64& rng, std::size_t robots, st
   for (std::size_t k = 0; k < robots; ++k) inst.speed.push_back(0.5 + double(rng() % 4) * 0.5);
   inst.makespan_weight = weight;
   return inst;
-}
-
-// The paper's program (Eq. 5 with the meeting chosen by t_i), with MTZ subtour elimination, as an
-// LP file; `meeting` >= 0 fixes the rendezvous. Returns CBC's optimal objective.
-double cbcOptimum(const plan::MeetingInstance& inst, int meeting, const test::TempDir& dir, int id) {
-  const std::size_t R = inst.robots, S = inst.nodes;
-  using Terms = std::vector<std::pair<double, std::string>>;
-  auto x = [](std::size_t k, std::size_t i, std::size_t j) { return "x_" + std::to_string(k) + "_" + std::to_string(i) + "_" + std::to_string(j); };
-  auto t = [&](std::size_t h) { return "t_" + std::to_string(h - R); };
-  // Robot k's arcs: from its start or a node, to a node, where a path exists.
-  auto arc = [&](std::size_t k, std::size_t i, std::size_t j) {
-    return i != j && j >= R && (i == k || i >= R) && inst.time(k, i, j) != kUnreachable;
-  };
-  std::ostringstream lp;
-  lp.precision(17);
-  auto write = [&](const Terms& terms) {
-    for (const auto& [c, v] : terms) lp << (c < 0 ? " - " : " + ") << std::abs(c) << " " << v;
-  };
-  int row = 0;
-  auto constraint = [&](const Terms& terms, const char* sense, double rhs) {
-    lp << " c" << row++ << ":";
-    write(terms);
-    lp << " " << sense << " " << rhs << "\n";
-  };
-  Terms obj;
-  for (std::size_t k = 0; k < R; ++k)
-    for (std::size_t i = 0; i < R + S; ++i)
-      for (std::size_t j = R; j < R + S; ++j)
-        if (arc(k, i, j)) obj.push_back({inst.time(k, i, j), x(k, i, j)});
-  if (inst.makespan_weight > 0) obj.push_back({inst.makespan_weight, "z"});
-  lp << "Minimize\n obj:";
-  write(obj);
-  lp << "\nSubject To\n";
-  for (std::size_t k = 0; k < R; ++k) {
-    Terms start;
-    for (std::size_t j = R; j < R + S; ++j)
-      if (arc(k, k, j)) start.push_back({1, x(k, k, j)});
-    constraint(start, "=", 1);  // each robot leaves its start once (Eq. 2)
-    for (std::size_t h = R; h < R + S; ++h) {
-      Terms in, flow, reach;
-      for (std::size_t i = 0; i < R + S; ++i)
-        if (arc(k, i, h)) in.push_back({1, x(k, i, h)}), flow.push_back({-1, x(k, i, h)});
-      for (std::size_t j = R; j < R + S; ++j)
-        if (arc(k, h, j)) flow.push_back({1, x(k, h, j)});
-      // out - in + t = 0: a node reached is left, unless it is the rendezvous (Eq. 3, 4).
-      flow.push_back({1, t(h)});
-      constraint(flow, "=", 0);
-      in.push_back({0, t(h)});
-      constraint(in, "<=", 1);
-      reach = in;
-      reach.back() = {-1, t(h)};
-      constraint(reach, ">=", 0);  // every robot reaches the rendezvous (Eq. 6)
-    }
-  }
-  for (std::size_t h = R; h < R + S; ++h) {
-    // Reached once, or by every robot when it is the rendezvous (Eq. 5, 6).
-    Terms all;
-    for (std::size_t k = 0; k < R; ++k)
-      for (std::size_t i = 0; i < R + S; ++i)
-        if (arc(k, i, h)) all.push_back({1, x(k, i, h)});
-    all.push_back({-double(R - 1), t(h)});
-    constraint(all, "=", 1);
-  }
-  Terms one;
-  for (std::size_t h = R; h < R + S; ++h) one.push_back({1, t(h)});
-  constraint(one, "=", 1);  // one rendezvous (Eq. 7)
-  if (meeting >= 0) constraint({{1, t(R + std::size_t(meeting))}}, "=", 1);
-  // MTZ: u_j >= u_i + 1 - (S + 1)(1 - x_ij) between nodes.
-  for (std::size_t k = 0; k < R; ++k)
-    for (std::size_t i = R; i < R + S; ++i)
-      for (std::size_t j = R; j < R + S; ++j)
-        if (arc(k, i, j))
-          constraint({{1, "u_" + std::to_string(k) + "_" + std::to_string(j)}, {-1, "u_" + std::to_string(k) + "_" + std::to_string(i)},
-                      {-double(S + 1), x(k, i, j)}},
-                     ">=", -double(S));
-  if (inst.makespan_weight > 0)
-    for (std::size_t k = 0; k < R; ++k) {
-      Terms span = {{1, "z"}};
-      for (std::size_t i = 0; i < R + S; ++i)
-        for (std::size_t j = R; j < R + S; ++j)
-          if (arc(k, i, j)) span.push_back({-inst.time(k, i, j), x(k, i, j)});
-      constraint(span, ">=", 0);
-    }
-  lp << "Bounds\n";
-  for (std::size_t k = 0; k < R; ++k)
-    for (std::size_t h = R; h < R + S; ++h) lp << " 0 <= u_" << k << "_" << h << " <= " << S << "\n";
-  lp << "Binaries\n";
-  for (std::size_t h = R; h < R + S; ++h) lp << " " << t(h) << "\n";
-  for (std::size_t k = 0; k < R; ++k)
-    for (std::size_t i = 0; i < R + S; ++i)
-      for (std::size_t j = R; j < R + S; ++j)
-        if (arc(k, i, j)) lp << " " << x(k, i, j) << "\n";
-  lp << "End\n";
-  const std::string model = dir / ("m" + std::to_string(id) + ".lp"), sol = dir / ("m" + std::to_string(id) + ".sol");
-  std::ofstream(model) << lp.str();
-  const auto r = test::run("cbc " + model + " solve solu " + sol);
-  EXPECT_EQ(r.code, 0) << r.out;
-  std::istringstream first(test::slurp(sol));
-  std::string status;
-  std::getline(first, status);
-  EXPECT_EQ(status.rfind("Optimal", 0), 0u) << status << "\n" << lp.str();
-  const auto at = status.find("objective value");
-  return at == std::string::npos ? -1 : std::stod(status.substr(at + 15));
 }
 
 bool haveCbc() { return test::run("command -v cbc").code == 0; }

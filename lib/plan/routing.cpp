@@ -47,14 +47,12 @@ std::vector<std::vector<std::uint32_t>> exactRoutes(const Routing& R) {
   std::vector<std::vector<double>> best(robots, std::vector<double>(full, kUnreachable));
   std::vector<std::vector<std::uint8_t>> last(robots, std::vector<std::uint8_t>(full, 0xff));
   std::vector<double> h(full * n);
-  std::vector<std::uint8_t> from(full * n);
-  std::vector<std::vector<std::vector<std::uint8_t>>> order_parent(robots);  // kept for reconstruction
+  // from[k][mask * n + j]: the node before j on robot k's cheapest path covering mask (0xff: its start).
+  std::vector<std::vector<std::uint8_t>> from_of(robots, std::vector<std::uint8_t>(full * n, 0xff));
   for (std::size_t k = 0; k < robots; ++k) {
+    auto& from = from_of[k];
     std::fill(h.begin(), h.end(), kUnreachable);
-    for (std::size_t j = 0; j < n; ++j) {
-      h[(std::size_t(1) << j) * n + j] = R.time(k, std::uint32_t(k), R.todo[j]);
-      from[(std::size_t(1) << j) * n + j] = 0xff;
-    }
+    for (std::size_t j = 0; j < n; ++j) h[(std::size_t(1) << j) * n + j] = R.time(k, std::uint32_t(k), R.todo[j]);
     for (std::size_t mask = 1; mask < full; ++mask)
       for (std::size_t j = 0; j < n; ++j) {
         if (!(mask >> j & 1)) continue;
@@ -74,12 +72,11 @@ std::vector<std::vector<std::uint32_t>> exactRoutes(const Routing& R) {
         const double t = h[mask * n + j] + R.time(k, R.todo[j], R.meet);
         if (t < best[k][mask]) best[k][mask] = t, last[k][mask] = std::uint8_t(j);
       }
-    order_parent[k].assign(1, std::vector<std::uint8_t>(from));
   }
   auto pathOf = [&](std::size_t k, std::size_t mask) {
     std::vector<std::uint32_t> out;
     std::size_t j = last[k][mask];
-    const auto& fr = order_parent[k][0];
+    const auto& fr = from_of[k];
     while (mask) {
       out.push_back(R.todo[j]);
       const std::size_t prev = fr[mask * n + j];
@@ -290,13 +287,7 @@ class GuidedLocalSearch {
               const std::uint32_t f = rev ? chain.back() : chain.front(), l = rev ? chain.front() : chain.back();
               const double ins_aug = aug[k2] - arcCost(k2, u, v) + arcCost(k2, u, f) + in_aug[rev] + arcCost(k2, l, v);
               const double ins_tru = tru[k2] - R_.time(k2, u, v) + R_.time(k2, u, f) + in_tru[rev] + R_.time(k2, l, v);
-              double sum = 0, mx = 0;
-              for (std::size_t k = 0; k < robots; ++k) {
-                const double a = k == k1 ? rem_aug : k == k2 ? ins_aug : aug[k], t = k == k1 ? rem_tru : k == k2 ? ins_tru : tru[k];
-                sum += a;
-                mx = std::max(mx, t);
-              }
-              return sum + R_.inst.makespan_weight * mx < current - 1e-9;
+              return objectiveWith(aug, tru, k1, rem_aug, rem_tru, k2, ins_aug, ins_tru) < current - 1e-9;
             };
             bool moved = false;
             for (std::size_t j = 0; j <= target.size() && !moved; ++j)
@@ -329,6 +320,17 @@ class GuidedLocalSearch {
               std::swap(a2[i], a2[j]);
               tryRoutes(k1, k1);
             } else {
+              // Priced in O(1) first: each node's two arcs replaced by the other's.
+              const auto& s1 = routes_[k1];
+              const auto& s2 = routes_[k2];
+              const std::uint32_t x = s1[i], y = s2[j];
+              const std::uint32_t p1 = i == 0 ? std::uint32_t(k1) : s1[i - 1], n1 = i + 1 == s1.size() ? R_.meet : s1[i + 1];
+              const std::uint32_t p2 = j == 0 ? std::uint32_t(k2) : s2[j - 1], n2 = j + 1 == s2.size() ? R_.meet : s2[j + 1];
+              const double a1 = aug[k1] - arcCost(k1, p1, x) - arcCost(k1, x, n1) + arcCost(k1, p1, y) + arcCost(k1, y, n1);
+              const double t1 = tru[k1] - R_.time(k1, p1, x) - R_.time(k1, x, n1) + R_.time(k1, p1, y) + R_.time(k1, y, n1);
+              const double a2v = aug[k2] - arcCost(k2, p2, y) - arcCost(k2, y, n2) + arcCost(k2, p2, x) + arcCost(k2, x, n2);
+              const double t2 = tru[k2] - R_.time(k2, p2, y) - R_.time(k2, y, n2) + R_.time(k2, p2, x) + R_.time(k2, x, n2);
+              if (!(objectiveWith(aug, tru, k1, a1, t1, k2, a2v, t2) < current - 1e-9)) continue;
               a2 = routes_[k1];
               b2 = routes_[k2];
               std::swap(a2[i], b2[j]);
@@ -342,20 +344,53 @@ class GuidedLocalSearch {
           std::reverse(a2.begin() + std::ptrdiff_t(i), a2.begin() + std::ptrdiff_t(j + 1));
           tryRoutes(k1, k1);
         }
-      // Cross-exchange: swap the tails of k1 and k2 after positions i and j.
-      for (std::size_t k2 = k1 + 1; k2 < robots; ++k2)
+      // Cross-exchange: swap the tails of k1 and k2 after positions i and j. Priced in O(1) first
+      // from prefix sums of each route's arc lengths and penalties (path start, nodes, meeting).
+      for (std::size_t k2 = k1 + 1; k2 < robots; ++k2) {
+        std::vector<std::uint32_t> P1, P2;
+        std::vector<double> L1, L2, Q1, Q2;  // prefix length and penalty along each path
+        auto prefix = [&](std::size_t k, std::vector<std::uint32_t>& P, std::vector<double>& L, std::vector<double>& Q) {
+          P.assign(1, std::uint32_t(k));
+          P.insert(P.end(), routes_[k].begin(), routes_[k].end());
+          P.push_back(R_.meet);
+          L.assign(P.size(), 0);
+          Q.assign(P.size(), 0);
+          for (std::size_t m = 1; m < P.size(); ++m)
+            L[m] = L[m - 1] + R_.len(P[m - 1], P[m]), Q[m] = Q[m - 1] + penalty_[std::size_t(P[m - 1]) * T_ + P[m]];
+        };
+        prefix(k1, P1, L1, Q1);
+        prefix(k2, P2, L2, Q2);
         for (std::size_t i = 0; i <= routes_[k1].size(); ++i)
           for (std::size_t j = 0; j <= routes_[k2].size(); ++j) {
             if (i > routes_[k1].size() || j > routes_[k2].size()) break;
             if (i == routes_[k1].size() && j == routes_[k2].size()) continue;
+            // New k1: P1[0..i] then P2[j+1..]; new k2: P2[0..j] then P1[i+1..].
+            const double l1 = L1[i] + R_.len(P1[i], P2[j + 1]) + (L2.back() - L2[j + 1]);
+            const double q1 = Q1[i] + penalty_[std::size_t(P1[i]) * T_ + P2[j + 1]] + (Q2.back() - Q2[j + 1]);
+            const double l2 = L2[j] + R_.len(P2[j], P1[i + 1]) + (L1.back() - L1[i + 1]);
+            const double q2 = Q2[j] + penalty_[std::size_t(P2[j]) * T_ + P1[i + 1]] + (Q1.back() - Q1[i + 1]);
+            const double t1 = l1 / R_.inst.speed[k1], t2 = l2 / R_.inst.speed[k2];
+            if (!(objectiveWith(aug, tru, k1, t1 + lambda_ * q1, t1, k2, t2 + lambda_ * q2, t2) < current - 1e-9)) continue;
             a2.assign(routes_[k1].begin(), routes_[k1].begin() + std::ptrdiff_t(i));
             a2.insert(a2.end(), routes_[k2].begin() + std::ptrdiff_t(j), routes_[k2].end());
             b2.assign(routes_[k2].begin(), routes_[k2].begin() + std::ptrdiff_t(j));
             b2.insert(b2.end(), routes_[k1].begin() + std::ptrdiff_t(i), routes_[k1].end());
-            tryRoutes(k1, k2);
+            if (tryRoutes(k1, k2)) prefix(k1, P1, L1, Q1), prefix(k2, P2, L2, Q2);
           }
+      }
     }
     return any;
+  }
+
+  // The augmented objective with robots k1 and k2's (augmented, true) times replaced.
+  double objectiveWith(const std::vector<double>& aug, const std::vector<double>& tru, std::size_t k1, double a1, double t1,
+                       std::size_t k2, double a2, double t2) const {
+    double sum = 0, mx = 0;
+    for (std::size_t k = 0; k < aug.size(); ++k) {
+      sum += k == k1 ? a1 : k == k2 ? a2 : aug[k];
+      mx = std::max(mx, k == k1 ? t1 : k == k2 ? t2 : tru[k]);
+    }
+    return sum + R_.inst.makespan_weight * mx;
   }
 
   void penalise() {
