@@ -7,7 +7,7 @@
 // budget; for Furthest (the paper's choice) the gap to a 10 s run of our own search (CBC does not
 // finish these sizes in 10 minutes; the small instances below are the exact case). Then small
 // instances (up to 3 robots, 10 super viewpoints), solved exactly: the time.
-// Usage: bench_plan [--instances N] [--reference-ms MS]
+// Usage: bench_plan [--instances N] [--reference-ms MS] [--budget-ms MS (the planner's, 50)] [--case 0|1|2 (one case, no small instances)]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -122,14 +122,16 @@ double maxOf(const std::vector<double>& v) { return v.empty() ? 0 : *std::max_el
 }  // namespace
 
 int main(int argc, char** argv) {
-  int instances = 20;
-  double reference_ms = 10000;
+  int instances = 20, only_case = -1;
+  double reference_ms = 10000, budget_ms = 50;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--instances" && i + 1 < argc) instances = std::atoi(argv[++i]);
     else if (a == "--reference-ms" && i + 1 < argc) reference_ms = std::atof(argv[++i]);
+    else if (a == "--budget-ms" && i + 1 < argc) budget_ms = std::atof(argv[++i]);
+    else if (a == "--case" && i + 1 < argc) only_case = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: bench_plan [--instances N] [--reference-ms MS]\n");
+      std::fprintf(stderr, "usage: bench_plan [--instances N] [--reference-ms MS] [--budget-ms MS] [--case 0|1|2]\n");
       return 64;
     }
   }
@@ -142,8 +144,13 @@ int main(int argc, char** argv) {
   for (std::uint64_t seed = 1; seed <= 5; ++seed) floors.push_back(makeFloor(seed));
   std::printf("| case | strategy | J median (s) | J mean (s) | solve median (ms) | solve max (ms) | Furthest's gap to the %.0f s run: median, max |\n",
               reference_ms / 1000);
+  std::fprintf(stderr, "bench_plan: the planner's budget %.0f ms\n", budget_ms);
   std::printf("|---|---|---|---|---|---|---|\n");
-  for (const auto& c : cases) {
+  plan::SolveOptions solve;
+  solve.time_budget_ms = budget_ms;
+  for (std::size_t ci = 0; ci < cases.size(); ++ci) {
+    if (only_case >= 0 && std::size_t(only_case) != ci) continue;
+    const auto& c = cases[ci];
     std::vector<plan::MeetingInstance> set;
     std::mt19937_64 rng(c.robots);
     for (int n = 0; n < instances; ++n) set.push_back(makeInstance(floors[std::size_t(n) % floors.size()], rng, c.robots, c.lo + rng() % (c.hi - c.lo + 1)));
@@ -152,7 +159,7 @@ int main(int argc, char** argv) {
       std::vector<double> cost, ms;
       for (const auto& inst : set) {
         const auto t0 = Clock::now();
-        const auto p = plan::planMeeting(inst, plan::MeetingStrategy(s), {});
+        const auto p = plan::planMeeting(inst, plan::MeetingStrategy(s), solve);
         ms.push_back(msSince(t0));
         cost.push_back(p.cost);
         if (s == 0) {
@@ -171,6 +178,7 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
   }
+  if (only_case >= 0) return 0;
   // Small instances, solved exactly (the CBC-checked case of tests/test_plan.cpp).
   std::vector<double> small_ms[3];
   std::mt19937_64 rng(5);

@@ -101,8 +101,10 @@ TEST(MmmPlan, MissionsVisitEverySuperViewpointOnceAlongFreePolylines) {
     const json s = summary(d / "s.json");
     EXPECT_GT(s["counts"]["pose_graph_edges"].get<int>(), 0);
   }
-  EXPECT_LE(cost["shortest"], cost["furthest"] + 1e-9);
-  EXPECT_LE(cost["shortest"], cost["nearest"] + 1e-9);
+  // Shortest is the best rendezvous; with more super viewpoints than the exact solver takes (here 17)
+  // each search is a heuristic under a time budget, so within 1%.
+  EXPECT_LE(cost["shortest"], cost["furthest"] * 1.01);
+  EXPECT_LE(cost["shortest"], cost["nearest"] * 1.01);
 }
 
 TEST(MmmPlan, LonelyRoutesKeepTheDeadlineAndTheirWarmStart) {
