@@ -4,6 +4,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
-cmake --preset release >/dev/null
+cmake --preset release -DMMM_BUILD_BENCH=ON >/dev/null  # (test.sh turns them off in the same build folder)
 cmake --build --preset release -j"$(nproc)"
 make -f Makefile.examples round

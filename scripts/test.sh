@@ -11,7 +11,8 @@ bash scripts/install-deps.sh
 jobs=$(nproc)
 
 start=$SECONDS
-cmake --preset release >/dev/null
+# Benchmarks are not built here (they are not tests; scripts/quickstart.sh builds them).
+cmake --preset release -DMMM_BUILD_BENCH=OFF >/dev/null
 cmake --build --preset release -j"$jobs"
 echo "test.sh: release build $((SECONDS - start)) s" >&2
 ctest --preset release -LE slow

@@ -36,11 +36,24 @@ mmm_test(test_sfi_tools tool mmm_core nlohmann_json::nlohmann_json assimp::assim
 add_dependencies(test_sfi_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export)
 # Meetings: merge properties over random libraries, packets against the full merge.
 mmm_test(test_merge unit mmm_merge mmm_world)
-mmm_test(test_merge_tools "tool;pipeline" mmm_core nlohmann_json::nlohmann_json)
+mmm_test(test_merge_tools tool mmm_core nlohmann_json::nlohmann_json)
 add_dependencies(test_merge_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-export)
 # Planners against CBC's exact optimum (coinor-cbc) and brute force.
 mmm_test(test_plan unit mmm_plan)
-mmm_test(test_plan_tools tool mmm_map nlohmann_json::nlohmann_json)
+# The README round (pipelines/world-round.sh) once per test run, as a ctest fixture: it is the pipeline
+# test itself (the script checks the meeting with cmp), and the mmm-plan tool tests read its outputs
+# (every gtest case is its own process: a fixture inside the test program would run the round each time).
+# The script stops at the first failing step (set -e) and compares both robots' libraries with cmp.
+set(MMM_ROUND_DIR "${CMAKE_CURRENT_BINARY_DIR}/fixtures/round")
+add_test(NAME Pipelines.WorldRoundWithAMeeting
+         COMMAND ${CMAKE_COMMAND} -E env MMM_BIN=$<TARGET_FILE_DIR:mmm-info> bash ${PROJECT_SOURCE_DIR}/pipelines/world-round.sh ${MMM_ROUND_DIR})
+set_tests_properties(Pipelines.WorldRoundWithAMeeting PROPERTIES LABELS pipeline FIXTURES_SETUP round)
+add_executable(test_plan_tools test_plan_tools.cpp)
+target_link_libraries(test_plan_tools PRIVATE GTest::gtest_main mmm_map nlohmann_json::nlohmann_json)
+target_include_directories(test_plan_tools PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_plan_tools PRIVATE MMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MMM_TOOLS_DIR="$<TARGET_FILE_DIR:mmm-info>"
+                                                   MMM_ROUND_DIR="${MMM_ROUND_DIR}")
+gtest_discover_tests(test_plan_tools PROPERTIES LABELS tool FIXTURES_REQUIRED round DISCOVERY_TIMEOUT 120)
 add_dependencies(test_plan_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-export mmm-plan)
 # CBC on a paper-sized case, 10 minutes at most: run by hand (ctest -L slow), not by default.
 mmm_test(test_plan_slow slow mmm_plan)

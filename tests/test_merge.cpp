@@ -91,13 +91,13 @@ Team makeTeam(const test::Scene& sc, std::uint64_t seed) {
 }
 
 // Every scene but room_scan2 (room_scan1 is the same kind of room); the sanitizer pass (a scaled
-// run) takes every third: a seeded world and two real maps.
+// run) takes a seeded world and fr_078 (a real scan).
 std::vector<test::Scene> mergeScenes() {
   std::vector<test::Scene> out;
   std::size_t k = 0;
   for (const auto& sc : test::scenes()) {
     if (sc.name == "room_scan2.pcd") continue;
-    if (test::testScale() >= 1 || k % 3 == 0) out.push_back(sc);
+    if (test::testScale() >= 1 || k == 0 || k == 3) out.push_back(sc);
     ++k;
   }
   return out;

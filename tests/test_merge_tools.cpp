@@ -172,15 +172,5 @@ TEST(MmmMerge, UsageErrors) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
-// The README's round through the binaries alone: one robot's round, a second robot, the meeting by
-// packets both ways; the script itself checks (cmp) that both robots end with the host's merge.
-TEST(Pipelines, WorldRoundWithAMeeting) {
-  test::TempDir d;
-  const auto r = run("MMM_BIN=" + std::string(MMM_TOOLS_DIR) + " bash " + MMM_SOURCE_DIR + "/pipelines/world-round.sh " + (d / "round"));
-  ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("meeting: packets of"), std::string::npos) << r.err;
-  EXPECT_TRUE(std::filesystem::exists(d / "round/host.ply"));
-}
-
 }  // namespace
 }  // namespace mmm

@@ -25,12 +25,17 @@ struct Fixture {
   map::VoxelGrid world;
 };
 
+// The round's outputs: the ctest fixture Pipelines.WorldRoundWithAMeeting made them (tests/CMakeLists.txt);
+// run alone (not through ctest), the program makes them itself.
 const Fixture& fixture() {
   static Fixture f = [] {
     Fixture x;
-    x.round = x.dir / "round";
-    const auto r = run("MMM_BIN=" + std::string(MMM_TOOLS_DIR) + " bash " + MMM_SOURCE_DIR + "/pipelines/world-round.sh " + x.round);
-    EXPECT_EQ(r.code, 0) << r.err;
+    x.round = MMM_ROUND_DIR;
+    if (!std::filesystem::exists(x.round + "/host.mmm") || !std::filesystem::exists(x.round + "/route1.mmm")) {
+      x.round = x.dir / "round";
+      const auto r = run("MMM_BIN=" + std::string(MMM_TOOLS_DIR) + " bash " + MMM_SOURCE_DIR + "/pipelines/world-round.sh " + x.round);
+      EXPECT_EQ(r.code, 0) << r.err;
+    }
     x.host = x.round + "/host.mmm";
     x.world = map::loadMap(x.round + "/world.bt");
     x.robots = x.dir / "robots.json";

@@ -43,6 +43,23 @@ std::vector<Vec3> polylineOf(const std::vector<std::vector<PosePath>>& paths, co
   return out;
 }
 
+// A robot must stand in the library's known free space: the pose graph has nothing else to start from.
+void requireInside(const PoseGraph& graph, const Vec3& p, std::uint32_t robot, const std::string& name) {
+  if (graph.containing(p).empty())
+    throw DataError(name, "robot " + std::to_string(robot) + " at " + where(p) + " lies in no polytope of the library: outside its known free space");
+}
+
+// Shortest paths between `points` through the pose graph, with what the report counts.
+std::vector<double> poseLengths(const PoseGraph& graph, const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>& paths,
+                                PlanReport& rep, std::size_t super_viewpoints, Clock::time_point t0) {
+  auto len = graph.lengths(points, &paths);
+  rep.matrix_ms = msSince(t0);
+  rep.pose_nodes = graph.polytopes();
+  rep.pose_edges = graph.edges();
+  rep.super_viewpoints = super_viewpoints;
+  return len;
+}
+
 }  // namespace
 
 std::vector<RobotState> parseRobots(const std::string& text, const std::string& file) {
@@ -190,15 +207,8 @@ MissionFile planMission(const frontier::EnvironmentLibrary& lib, const formats::
   for (std::size_t k = 0; k < robots.size(); ++k)
     if (robots[k].last_mission_position) last_index[k] = points.size(), points.push_back(*robots[k].last_mission_position);
   std::vector<std::vector<PosePath>> paths;
-  const auto len = graph.lengths(points, &paths);
-  rep.matrix_ms = msSince(t0);
-  rep.pose_nodes = graph.polytopes();
-  rep.pose_edges = graph.edges();
-  rep.super_viewpoints = svps.size();
-  for (const auto& r : robots)
-    if (graph.containing(r.position).empty())
-      throw DataError(name, "robot " + std::to_string(r.id) + " at " + where(r.position) +
-                                " lies in no polytope of the library: outside its known free space");
+  const auto len = poseLengths(graph, points, paths, rep, svps.size(), t0);
+  for (const auto& r : robots) requireInside(graph, r.position, r.id, name);
 
   MeetingInstance inst;
   inst.robots = robots.size();
@@ -287,18 +297,12 @@ RouteFile planLonelyRoute(const frontier::EnvironmentLibrary& lib, const formats
   }
   auto t0 = Clock::now();
   const PoseGraph graph(lib);
-  if (graph.containing(position).empty())
-    throw DataError(name, "robot " + std::to_string(request.robot) + " at " + where(position) +
-                              " lies in no polytope of the library: outside its known free space");
+  requireInside(graph, position, request.robot, name);
   const auto& svps = sfi.super_viewpoints;
   std::vector<Vec3> points = {position, mission.meeting_position};
   for (const auto& s : svps) points.push_back(s.position);
   std::vector<std::vector<PosePath>> paths;
-  const auto len = graph.lengths(points, &paths);
-  rep.matrix_ms = msSince(t0);
-  rep.pose_nodes = graph.polytopes();
-  rep.pose_edges = graph.edges();
-  rep.super_viewpoints = svps.size();
+  const auto len = poseLengths(graph, points, paths, rep, svps.size(), t0);
   if (len[1] == kUnreachable)
     throw DataError(name, "no path through the library's free space from robot " + std::to_string(request.robot) + " at " + where(position) +
                               " to the meeting position " + where(mission.meeting_position));
