@@ -14,18 +14,6 @@
 #include "frontier/environment_library.hpp"
 #include "sfi/super_frontier_information.hpp"
 
-namespace {
-
-std::string describeRegion(const std::optional<mmm::Box3>& r) {
-  if (!r) return "unbounded";
-  std::string s;
-  for (int a = 0; a < 3; ++a) s += (a ? "," : "") + std::to_string(r->min[a]);
-  for (int a = 0; a < 3; ++a) s += "," + std::to_string(r->max[a]);
-  return s;
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   mmm::Tool tool("mmm-frontier", "Add polytopes to an Environment Library and keep its live frontier facets "
                                  "(paper III-B).");
@@ -71,7 +59,7 @@ int main(int argc, char** argv) {
             throw mmm::UsageError("--robot " + std::to_string(*robot) + ": " + library + " belongs to robot " +
                                   std::to_string(lib.owner()));
           if (region && (!lib.region() || lib.region()->min != region->min || lib.region()->max != region->max))
-            throw mmm::UsageError("--region: " + library + " has the region " + describeRegion(lib.region()) +
+            throw mmm::UsageError("--region: " + library + " has the region " + mmm::formats::regionText(lib.region()) +
                                   " (a library's region is set when it is created)");
         } else {
           lib = mmm::frontier::EnvironmentLibrary(robot.value_or(0), region);

@@ -5,6 +5,7 @@
 
 #include "core/crc32.hpp"
 #include "core/error.hpp"
+#include "core/file_io.hpp"
 
 namespace mmm::formats {
 namespace {
@@ -124,6 +125,19 @@ void ContainerWriter::add(const ChunkType& type, ByteSpan payload) {
 Bytes ContainerWriter::finish() {
   add(kEnd, {});
   return std::move(out_);
+}
+
+Container loadSingleContainer(const std::string& path, Bytes& bytes, const std::string& what) {
+  const std::string name = path == "-" ? "<stdin>" : path;
+  bytes = readInput(path);
+  Container c = parseContainer(bytes, name);
+  if (c.offset + c.size != bytes.size()) {
+    std::string message = "a ";  // (built up: GCC 12 sees a false -Wrestrict in "a " + what)
+    message += what;
+    message += " file holds one container; more bytes follow it";
+    throw DataError(name, c.size, message);
+  }
+  return c;
 }
 
 }  // namespace mmm::formats

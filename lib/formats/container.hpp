@@ -53,6 +53,10 @@ Container parseContainer(ByteSpan data, const std::string& file, std::size_t pos
 // One or more containers back to back (a stream, as `mmm-star --poses -o -` writes).
 std::vector<Container> parseStream(ByteSpan data, const std::string& file);
 
+// Reads the file `path` ("-": stdin) into `bytes`, which must hold exactly one container (named
+// `what` in the error when more bytes follow it); returns it parsed (its spans point into `bytes`).
+Container loadSingleContainer(const std::string& path, Bytes& bytes, const std::string& what);
+
 // Builds a container. Chunks are written in the order given.
 class ContainerWriter {
  public:

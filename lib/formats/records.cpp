@@ -630,12 +630,17 @@ LibraryFile readLibraryFile(const Container& c, const std::string& file) {
 }
 
 LibraryFile loadLibraryFile(const std::string& path) {
-  const std::string name = path == "-" ? "<stdin>" : path;
-  const Bytes bytes = readInput(path);
-  const Container c = parseContainer(bytes, name);
-  if (c.offset + c.size != bytes.size())
-    throw DataError(name, c.size, "a library file holds one container; more bytes follow it");
-  return readLibraryFile(c, name);
+  Bytes bytes;
+  const Container c = loadSingleContainer(path, bytes, "library");
+  return readLibraryFile(c, path == "-" ? "<stdin>" : path);
+}
+
+std::string regionText(const std::optional<Box3>& r) {
+  if (!r) return "unbounded";
+  std::string s;
+  for (int a = 0; a < 3; ++a) s += (a ? "," : "") + std::to_string(r->min[a]);
+  for (int a = 0; a < 3; ++a) s += "," + std::to_string(r->max[a]);
+  return s;
 }
 
 Bytes writePolytopeFile(const PolytopeRecord& p) {

@@ -3,6 +3,7 @@
 // types to and from these; this layer checks bytes, counts and ranges, nothing geometric beyond
 // what the spec defines (the ray directions of a sampling pattern).
 #include <array>
+#include <optional>
 #include <cstdint>
 #include <string>
 #include <tuple>
@@ -213,6 +214,8 @@ PolytopeFile readPolytopeFile(const Container& c, const std::string& file);
 LibraryFile readLibraryFile(const Container& c, const std::string& file);
 // Reads the file `path` ("-": stdin), which must hold exactly one library container.
 LibraryFile loadLibraryFile(const std::string& path);
+// An exploration region as the tools print it: "x0,y0,z0,x1,y1,z1", or "unbounded".
+std::string regionText(const std::optional<Box3>& region);
 Bytes writePolytopeFile(const PolytopeRecord& p);
 Bytes writeLibraryFile(const LibraryFile& lib);
 

@@ -15,13 +15,7 @@ using formats::LibraryHeader;
 using formats::PolytopeRecord;
 using formats::VersionVector;
 
-std::string describe(const LibraryHeader& h) {
-  if (!h.bounded) return "unbounded";
-  std::string s;
-  for (int a = 0; a < 3; ++a) s += (a ? "," : "") + std::to_string(h.region.min[a]);
-  for (int a = 0; a < 3; ++a) s += "," + std::to_string(h.region.max[a]);
-  return s;
-}
+std::string describe(const LibraryHeader& h) { return formats::regionText(h.bounded ? std::optional<Box3>(h.region) : std::nullopt); }
 bool sameRegion(const LibraryHeader& a, const LibraryHeader& b) {
   return a.bounded == b.bounded && (!a.bounded || (a.region.min == b.region.min && a.region.max == b.region.max));
 }

@@ -69,14 +69,6 @@ std::vector<Vec3> getPolyline(ByteReader& r) {
 void expectEnd(const ByteReader& r, const char* what) {
   if (r.remaining() != 0) r.fail(r.offset(), std::to_string(r.remaining()) + " unexpected bytes after the " + what);
 }
-formats::Container loadOne(const std::string& path, Bytes& bytes) {
-  const std::string name = path == "-" ? "<stdin>" : path;
-  bytes = readInput(path);
-  formats::Container c = formats::parseContainer(bytes, name);
-  if (c.offset + c.size != bytes.size()) throw DataError(name, c.size, "the file holds one container; more bytes follow it");
-  return c;
-}
-
 }  // namespace
 
 Bytes writeMissionFile(const MissionFile& m) {
@@ -166,7 +158,7 @@ MissionFile readMissionFile(const formats::Container& c, const std::string& file
 
 MissionFile loadMissionFile(const std::string& path) {
   Bytes bytes;
-  const auto c = loadOne(path, bytes);
+  const auto c = formats::loadSingleContainer(path, bytes, "mission");
   return readMissionFile(c, path == "-" ? "<stdin>" : path);
 }
 
@@ -223,7 +215,7 @@ RouteFile readRouteFile(const formats::Container& c, const std::string& file) {
 
 RouteFile loadRouteFile(const std::string& path) {
   Bytes bytes;
-  const auto c = loadOne(path, bytes);
+  const auto c = formats::loadSingleContainer(path, bytes, "route");
   return readRouteFile(c, path == "-" ? "<stdin>" : path);
 }
 
