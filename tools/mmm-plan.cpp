@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   std::string library, robots_file, strategy = "furthest", output, mission_file, previous_file, instance_file, position_text;
   double budget_ms = -1, makespan_weight = 0, extra_time = 0, now = 0, penalty = 1.0;
   std::uint32_t robot = 0;
+  std::size_t passes = 0;
   auto* meeting = cli.add_subcommand("meeting", "The host's mission from a merged library: rendezvous, its time T_c, a route per robot");
   meeting->add_option("library", library, "The merged library, with super viewpoints (- for stdin)")->required();
   meeting->add_option("--robots", robots_file, "robots.json: ids, positions, speeds, last missions (formats/PLANNING.md)")->required();
@@ -64,8 +65,11 @@ int main(int argc, char** argv) {
   }
   meeting->add_option("--extra-time", extra_time, "T_e: time added to the rendezvous time for exploring on the way, s")->capture_default_str();
   for (auto* sub : {meeting, lonely}) sub->add_option("--now", now, "The current time T_cur, s")->capture_default_str();
-  for (auto* sub : {meeting, lonely, matrix})
+  for (auto* sub : {meeting, lonely, matrix}) {
     sub->add_option("--time-budget-ms", budget_ms, "Time for the local search (meeting 50, lonely 20; small instances are solved exactly)");
+    sub->add_option("--passes", passes, "Stop the local search after N passes over its moves instead of by time: the same answer on any machine (mmm-sim's planning)")
+        ->check(CLI::Range(std::size_t(1), std::size_t(1000000)));
+  }
   return tool.run(
       argc, argv,
       [&] {
@@ -81,6 +85,7 @@ int main(int argc, char** argv) {
         mmm::plan::SolveOptions solve;
         if (budget_ms >= 0) solve.time_budget_ms = budget_ms;
         else solve.time_budget_ms = lonely->parsed() ? 20 : 50;
+        solve.pass_limit = passes;
         auto t0 = std::chrono::steady_clock::now();
         if (matrix->parsed()) {
           const std::string name = mmm::isStdio(instance_file) ? "<stdin>" : instance_file;

@@ -14,6 +14,24 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
+// A local search's allowance: passes when SolveOptions::pass_limit is set (deterministic), else time.
+class SearchBudget {
+ public:
+  explicit SearchBudget(const SolveOptions& o) : o_(o), t0_(Clock::now()) {}
+  // Whether another pass may start (counts it).
+  bool another() {
+    if (o_.pass_limit != 0) return passes_++ < o_.pass_limit;
+    return msSince(t0_) < o_.time_budget_ms;
+  }
+  // Whether time (or passes) remain, without counting a pass.
+  bool left() const { return o_.pass_limit != 0 ? passes_ < o_.pass_limit : msSince(t0_) < o_.time_budget_ms; }
+
+ private:
+  const SolveOptions& o_;
+  Clock::time_point t0_;
+  std::size_t passes_ = 0;
+};
+
 // ---------------------------------------------------------------------------------------------
 // Centralized: routes to a fixed meeting.
 
@@ -180,13 +198,13 @@ class GuidedLocalSearch {
 
   // `descent_only`: stop at the first local optimum (no penalties).
   std::vector<std::vector<std::uint32_t>> run(std::vector<std::vector<std::uint32_t>> routes, std::size_t& iterations, bool descent_only = false) {
-    const auto t0 = Clock::now();
+    SearchBudget budget(o_);
     routes_ = std::move(routes);
     best_routes_ = routes_;
     best_cost_ = trueCost(routes_);
     lambda_ = 0;
     bool first_optimum = true;
-    while (descent_only || msSince(t0) < o_.time_budget_ms) {
+    while (descent_only || budget.another()) {
       const bool improved = sweep(iterations);
       const double c = trueCost(routes_);
       if (c < best_cost_ - 1e-12) best_cost_ = c, best_routes_ = routes_;
@@ -601,10 +619,10 @@ std::vector<std::uint32_t> exactLonely(const LonelyInstance& inst, const std::ve
 // of the best value per added second, 2-opt and or-opt to shorten, swaps that raise the value.
 void improveLonely(const LonelyInstance& inst, const std::vector<std::uint32_t>& cand, std::vector<std::uint32_t>& visit,
                    const SolveOptions& o, std::size_t& iterations) {
-  const auto t0 = Clock::now();
+  SearchBudget budget(o);
   auto shorten = [&] {
     bool better = true;
-    while (better && msSince(t0) < o.time_budget_ms) {
+    while (better && budget.another()) {
       better = false;
       const double now = routeTime(inst, visit);
       for (std::size_t i = 0; i + 1 < visit.size() && !better; ++i)
@@ -624,7 +642,7 @@ void improveLonely(const LonelyInstance& inst, const std::vector<std::uint32_t>&
         }
     }
   };
-  for (bool changed = true; changed && msSince(t0) < o.time_budget_ms;) {
+  for (bool changed = true; changed && budget.left();) {
     changed = false;
     shorten();
     std::vector<bool> in(inst.nodes, false);

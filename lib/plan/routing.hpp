@@ -41,6 +41,9 @@ enum class MeetingStrategy { furthest, nearest, shortest };
 
 struct SolveOptions {
   double time_budget_ms = 50;   // for the local search (the exact solver ignores it)
+  // When nonzero, each local search stops after this many passes over its moves instead of by the
+  // clock (time_budget_ms is then ignored): the same input gives the same answer on any machine.
+  std::size_t pass_limit = 0;
   std::size_t exact_limit = 12; // nodes to route (beside the meeting) up to which the solution is exact
   std::uint64_t seed = 1;       // for the local search's move order
 };
