@@ -191,13 +191,26 @@ MatrixProblem parseMatrixInstance(const std::string& text, const std::string& fi
   return p;
 }
 
+std::vector<formats::SuperViewpointRecord> worthVisiting(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi,
+                                                         double radius) {
+  std::vector<formats::SuperViewpointRecord> out;
+  for (const auto& s : sfi.super_viewpoints) {
+    bool looked = false;
+    for (std::size_t i = 0; i < lib.size() && !looked; ++i) looked = (lib.record(i).origin - s.position).norm() <= radius;
+    if (!looked) out.push_back(s);
+  }
+  return out;
+}
+
 MissionFile planMission(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi, const std::vector<RobotState>& robots,
                         const MeetingRequest& request, const std::string& name, PlanReport* report) {
   PlanReport rep;
   if (robots.empty()) throw UsageError("a meeting needs at least one robot");
-  const auto& svps = sfi.super_viewpoints;
+  const auto svps = worthVisiting(lib, sfi, request.looked_radius);
   if (svps.empty())
-    throw DataError(name, "the library has no super viewpoints (run mmm-cluster and mmm-viewpoint; none left means exploration is done)");
+    throw DataError(name, sfi.super_viewpoints.empty()
+                              ? "the library has no super viewpoints (run mmm-cluster and mmm-viewpoint; none left means exploration is done)"
+                              : "every super viewpoint of the library lies where a scan was made already: nothing left to look at");
   auto t0 = Clock::now();
   const PoseGraph graph(lib);
   std::vector<Vec3> points;
@@ -298,7 +311,7 @@ RouteFile planLonelyRoute(const frontier::EnvironmentLibrary& lib, const formats
   auto t0 = Clock::now();
   const PoseGraph graph(lib);
   requireInside(graph, position, request.robot, name);
-  const auto& svps = sfi.super_viewpoints;
+  const auto svps = worthVisiting(lib, sfi, request.looked_radius);
   std::vector<Vec3> points = {position, mission.meeting_position};
   for (const auto& s : svps) points.push_back(s.position);
   std::vector<std::vector<PosePath>> paths;

@@ -34,6 +34,7 @@ struct MeetingRequest {
   double makespan_weight = 0;
   double extra_time = 0;  // T_e
   double now = 0;         // T_cur
+  double looked_radius = 0.5;  // metres: see lookedFrom
 };
 
 struct PlanReport {
@@ -42,9 +43,16 @@ struct PlanReport {
   double matrix_ms = 0, solve_ms = 0;
 };
 
+// The super viewpoints worth planning: those farther than `radius` from every polytope origin of the
+// library. A scan was made from each origin, and a scan from (nearly) the same place sees the same,
+// so a frontier still live beside an origin cannot be cleared from there: going back would only
+// repeat that scan (a robot would oscillate between such viewpoints forever).
+std::vector<formats::SuperViewpointRecord> worthVisiting(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi,
+                                                         double radius);
+
 // The host's mission: the rendezvous by the strategy, a route per robot, T_c as in the paper
 // (T_e + max(T_b + T_cur, max_k T_l^k + T_m(P_l^k, P_c)), T_b the longest route). Throws DataError
-// (naming `name`) when the library has no super viewpoints, a robot lies outside its polytopes, or
+// (naming `name`) when the library has no super viewpoints worth visiting, a robot lies outside its polytopes, or
 // no super viewpoint is reachable by every robot.
 MissionFile planMission(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi, const std::vector<RobotState>& robots,
                         const MeetingRequest& request, const std::string& name, PlanReport* report = nullptr);
@@ -55,6 +63,7 @@ struct LonelyRequest {
   double now = 0;
   double penalty = 1.0;          // a super viewpoint on another robot's route is worth (1 - penalty) x its area
   double match_radius = 1.0;     // metres: a super viewpoint this close to one of the mission's is that one
+  double looked_radius = 0.5;    // metres: see lookedFrom
   std::string mission_name = "<mission>";  // for messages
   SolveOptions solve;
 };
