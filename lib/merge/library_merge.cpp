@@ -55,6 +55,77 @@ struct SfiParameters {
   }
 };
 
+// Every polytope offered, once (the same (robot, sequence) must be the same polytope everywhere),
+// and the version vector of what is held.
+struct Offers {
+  explicit Offers(MergeReport& r) : rep(r) {}
+  MergeReport& rep;
+  std::map<std::uint64_t, std::pair<const PolytopeRecord*, const std::string*>> offered;
+  VersionVector versions;
+
+  bool offer(const PolytopeRecord& p, const std::string& name) {
+    const auto [it, fresh] = offered.emplace(key(p), std::make_pair(&p, &name));
+    if (fresh) return true;
+    if (!samePolytope(*it->second.first, p))
+      throw DataError(name, "polytope (robot " + std::to_string(p.robot) + ", sequence " + std::to_string(p.sequence) +
+                                ") differs from the one with the same robot and sequence in " + *it->second.second);
+    ++rep.duplicates;
+    return false;
+  }
+
+  // Packets in an order their bases allow: each one raises what is held, so the set applied does
+  // not depend on the order given. A packet no order reaches is refused (naming `first`, the library).
+  void applyPackets(const std::vector<NamedPacket>& packets, const std::string& first) {
+    std::vector<const NamedPacket*> pending;
+    for (const auto& p : packets) pending.push_back(&p);
+    for (bool progress = true; progress && !pending.empty();) {
+      progress = false;
+      for (auto it = pending.begin(); it != pending.end();) {
+        const auto& p = (*it)->packet;
+        if (!applies(versions, p)) {
+          ++it;
+          continue;
+        }
+        bool fresh = !formats::dominates(versions, p.head);
+        for (const auto& q : p.polytopes) fresh = offer(q, (*it)->name) || fresh;
+        versions = formats::maxVersions(versions, p.head);
+        if (fresh) {
+          ++rep.packets_applied;
+        } else {
+          ++rep.packets_ignored;
+          rep.ignored.push_back((*it)->name);
+        }
+        it = pending.erase(it);
+        progress = true;
+      }
+    }
+    if (pending.empty()) return;
+    const auto& p = pending.front()->packet;
+    for (const auto& e : p.base) {
+      const auto need = std::min(e.next_sequence, formats::nextSequence(p.head, e.robot));
+      if (formats::nextSequence(versions, e.robot) < need)
+        throw DataError(pending.front()->name,
+                        "the packet was made for a library holding robot " + std::to_string(e.robot) + "'s polytopes up to sequence " +
+                            std::to_string(need) + "; " + first + " and the other inputs hold them only up to " +
+                            std::to_string(formats::nextSequence(versions, e.robot)) + " (apply the packets before it first)");
+    }
+  }
+};
+
+// The SFI from scratch (a function of the content alone): clusters as mmm-cluster --full, viewpoints
+// in the library's own free space.
+formats::SfiRecords freshSfi(const frontier::EnvironmentLibrary& lib, const std::vector<formats::FrontierRecord>& frontiers,
+                             const SfiParameters& params) {
+  formats::SfiRecords out;
+  if (!params.clusters) return out;
+  sfi::updateClusters(out, frontiers, *params.clusters);
+  if (params.viewpoints) {
+    const double z_min = lib.region() ? lib.region()->min.z() : -1e7, z_max = lib.region() ? lib.region()->max.z() : 1e7;
+    sfi::updateViewpoints(out, sfi::LibraryFreeSpace(lib), *params.viewpoints, z_min, z_max);
+  }
+  return out;
+}
+
 }  // namespace
 
 formats::LibraryFile mergeLibraries(const std::vector<NamedLibrary>& libraries, const std::vector<NamedPacket>& packets,
@@ -74,58 +145,14 @@ formats::LibraryFile mergeLibraries(const std::vector<NamedLibrary>& libraries, 
   for (const auto& p : packets)
     if (!sameRegion(p.packet.sender, first.file.header)) throw mismatch(p.name, p.packet.sender);
 
-  // Every polytope offered, once; the same (robot, sequence) must be the same polytope everywhere.
-  std::map<std::uint64_t, std::pair<const PolytopeRecord*, const std::string*>> offered;
-  VersionVector versions;
-  const auto offer = [&](const PolytopeRecord& p, const std::string& name) {
-    const auto [it, fresh] = offered.emplace(key(p), std::make_pair(&p, &name));
-    if (fresh) return true;
-    if (!samePolytope(*it->second.first, p))
-      throw DataError(name, "polytope (robot " + std::to_string(p.robot) + ", sequence " + std::to_string(p.sequence) +
-                                ") differs from the one with the same robot and sequence in " + *it->second.second);
-    ++rep.duplicates;
-    return false;
-  };
+  Offers offers(rep);
   for (const auto& l : libraries) {
-    for (const auto& p : l.file.polytopes) offer(p, l.name);
-    versions = formats::maxVersions(versions, l.file.versions);
+    for (const auto& p : l.file.polytopes) offers.offer(p, l.name);
+    offers.versions = formats::maxVersions(offers.versions, l.file.versions);
   }
-  // Packets in an order their bases allow: each one raises what is held, so the set applied does
-  // not depend on the order given.
-  std::vector<const NamedPacket*> pending;
-  for (const auto& p : packets) pending.push_back(&p);
-  for (bool progress = true; progress && !pending.empty();) {
-    progress = false;
-    for (auto it = pending.begin(); it != pending.end();) {
-      const auto& p = (*it)->packet;
-      if (!applies(versions, p)) {
-        ++it;
-        continue;
-      }
-      bool fresh = !formats::dominates(versions, p.head);
-      for (const auto& q : p.polytopes) fresh = offer(q, (*it)->name) || fresh;
-      versions = formats::maxVersions(versions, p.head);
-      if (fresh) {
-        ++rep.packets_applied;
-      } else {
-        ++rep.packets_ignored;
-        rep.ignored.push_back((*it)->name);
-      }
-      it = pending.erase(it);
-      progress = true;
-    }
-  }
-  if (!pending.empty()) {
-    const auto& p = pending.front()->packet;
-    for (const auto& e : p.base) {
-      const auto need = std::min(e.next_sequence, formats::nextSequence(p.head, e.robot));
-      if (formats::nextSequence(versions, e.robot) < need)
-        throw DataError(pending.front()->name,
-                        "the packet was made for a library holding robot " + std::to_string(e.robot) + "'s polytopes up to sequence " +
-                            std::to_string(need) + "; " + first.name + " and the other inputs hold them only up to " +
-                            std::to_string(formats::nextSequence(versions, e.robot)) + " (apply the packets before it first)");
-    }
-  }
+  offers.applyPackets(packets, first.name);
+  const auto& offered = offers.offered;
+  const auto& versions = offers.versions;
 
   // (A library without frontiers, as mmm-star --layout library writes, gets them computed.)
   rep.changed = offered.size() != first.file.polytopes.size() || versions != first.file.versions || !first.file.has_frontiers;
@@ -145,14 +172,7 @@ formats::LibraryFile mergeLibraries(const std::vector<NamedLibrary>& libraries, 
       if (!lib.holds(p.first->robot, p.first->sequence)) lib.add(*p.first, *p.second);
     lib.raiseVersions(versions);
     out = lib.toFile();
-    // The SFI from scratch: a function of the content alone.
-    if (params.clusters) {
-      sfi::updateClusters(out.sfi, out.frontiers, *params.clusters);
-      if (params.viewpoints) {
-        const double z_min = lib.region() ? lib.region()->min.z() : -1e7, z_max = lib.region() ? lib.region()->max.z() : 1e7;
-        sfi::updateViewpoints(out.sfi, sfi::LibraryFreeSpace(lib), *params.viewpoints, z_min, z_max);
-      }
-    }
+    out.sfi = freshSfi(lib, out.frontiers, params);
   }
   out.header.owner = o.owner.value_or(first.file.header.owner);
   rep.polytopes = out.polytopes.size();
@@ -160,6 +180,38 @@ formats::LibraryFile mergeLibraries(const std::vector<NamedLibrary>& libraries, 
   rep.frontiers = out.frontiers.size();
   if (report) *report = std::move(rep);
   return out;
+}
+
+MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords& sfi, const std::vector<NamedPacket>& packets,
+                         const std::string& name) {
+  MergeReport rep;
+  const LibraryHeader header = formats::LibraryHeader{lib.owner(), bool(lib.region()), lib.region().value_or(Box3{})};
+  for (const auto& p : packets)
+    if (!sameRegion(p.packet.sender, header))
+      throw DataError(p.name, "its exploration region (" + describe(p.packet.sender) + ") differs from " + name + "'s (" + describe(header) +
+                                  "): only libraries of one exploration merge");
+  formats::LibraryFile shell;  // the library's SFI parameters, as mergeLibraries reads them from its file
+  shell.sfi = sfi;
+  SfiParameters params;
+  params.take(NamedLibrary{std::move(shell), name});
+  Offers offers(rep);
+  for (std::size_t i = 0; i < lib.size(); ++i) offers.offer(lib.record(i), name);
+  offers.versions = lib.versions();
+  offers.applyPackets(packets, name);
+  rep.changed = offers.offered.size() != lib.size() || offers.versions != lib.versions();
+  if (rep.changed) {
+    const std::size_t before = lib.size();
+    std::vector<std::pair<PolytopeRecord, std::string>> fresh;  // copied: add() may move the records lib holds
+    for (const auto& [k, p] : offers.offered)
+      if (!lib.holds(p.first->robot, p.first->sequence)) fresh.emplace_back(*p.first, *p.second);
+    for (const auto& [p, n] : fresh) lib.add(p, n);
+    lib.raiseVersions(offers.versions);
+    sfi = freshSfi(lib, lib.frontiers(), params);
+    rep.added = lib.size() - before;
+  }
+  rep.polytopes = lib.size();
+  rep.frontiers = lib.frontierCount();
+  return rep;
 }
 
 formats::PacketFile makePacket(const formats::LibraryFile& from, const formats::VersionVector& peer, std::uint32_t recipient) {

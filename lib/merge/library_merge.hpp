@@ -20,6 +20,8 @@
 #include "formats/packet.hpp"
 #include "formats/records.hpp"
 
+namespace mmm::frontier { class EnvironmentLibrary; }
+
 namespace mmm::merge {
 
 struct NamedLibrary {
@@ -52,6 +54,12 @@ struct MergeReport {
 // regions or SFI parameters disagree: DataError naming the input, and nothing is returned.
 formats::LibraryFile mergeLibraries(const std::vector<NamedLibrary>& libraries, const std::vector<NamedPacket>& packets,
                                     const MergeOptions& o = {}, MergeReport* report = nullptr);
+
+// The same as mergeLibraries({the library lib and sfi make}, packets), applied in place to a library
+// already in memory (the simulator's robots): the polytopes it has built are kept, so the cost follows
+// what the packets bring. `lib` and `sfi` are left as they were when it throws.
+MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords& sfi, const std::vector<NamedPacket>& packets,
+                         const std::string& name);
 
 // What the library `from` sends a peer that holds `peer` (its version vector): every polytope at or
 // above the peer's entry for its robot. `recipient`: the peer's robot id, when known.
