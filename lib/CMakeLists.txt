@@ -58,3 +58,8 @@ target_link_libraries(mmm_export PUBLIC mmm_frontier PRIVATE assimp::assimp)
 add_library(mmm_info STATIC info/describe.cpp)
 add_library(mmm::info ALIAS mmm_info)
 target_link_libraries(mmm_info PUBLIC mmm_formats mmm_map mmm_freespace mmm_plan)
+
+# The multi-robot simulator (paper IV-A, V-A): robots with their own libraries, the mission protocol.
+add_library(mmm_sim STATIC sim/coverage.cpp sim/simulator.cpp)
+add_library(mmm::sim ALIAS mmm_sim)
+target_link_libraries(mmm_sim PUBLIC mmm_merge mmm_plan)

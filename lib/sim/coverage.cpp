@@ -1,0 +1,91 @@
+#include "sim/coverage.hpp"
+
+#include <bit>
+#include <cmath>
+#include <deque>
+
+#include "core/error.hpp"
+
+namespace mmm::sim {
+
+namespace {
+
+// Free voxels 6-connected to `start` (a byte per voxel).
+std::vector<std::uint8_t> reachableMask(const map::VoxelGrid& g, const Vec3& start) {
+  std::vector<std::uint8_t> seen(g.voxelCount(), 0);
+  const map::Index3 s = g.indexOf(start);
+  if (g.at(s) != map::Occupancy::free) return seen;
+  std::deque<map::Index3> todo{s};
+  seen[g.linear(s)] = 1;
+  static const int step[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  while (!todo.empty()) {
+    const map::Index3 v = todo.front();
+    todo.pop_front();
+    for (const auto& d : step) {
+      const map::Index3 n(v.x() + d[0], v.y() + d[1], v.z() + d[2]);
+      if (!g.inGrid(n) || g.at(n) != map::Occupancy::free) continue;
+      auto& m = seen[g.linear(n)];
+      if (!m) m = 1, todo.push_back(n);
+    }
+  }
+  return seen;
+}
+
+}  // namespace
+
+CoverageGrid::CoverageGrid(const map::VoxelGrid& truth, const Vec3& start, const CoverageOptions& o) : cell_(o.cell) {
+  if (!(o.cell > 0) || !(o.clearance >= 0) || !(o.z_max > o.z_min)) throw UsageError("coverage: bad cell, clearance or band");
+  const Box3 b = truth.bounds();
+  origin_ = Vec3(b.min.x(), b.min.y(), std::max(b.min.z(), o.z_min));
+  const double top = std::min(b.max.z(), o.z_max);
+  dims_ = Eigen::Vector3i(int(std::floor((b.max.x() - origin_.x()) / cell_)), int(std::floor((b.max.y() - origin_.y()) / cell_)),
+                          int(std::floor((top - origin_.z()) / cell_)));
+  dims_ = dims_.cwiseMax(0);
+  const std::size_t n = std::size_t(dims_.x()) * std::size_t(dims_.y()) * std::size_t(dims_.z());
+  counted_.assign(n, 0);
+  seen_.assign(n, 0);
+  const auto reach = reachableMask(truth, start);
+  const int r = int(std::ceil(o.clearance / truth.resolution() - 1e-9));
+  for (int k = 0; k < dims_.z(); ++k)
+    for (int j = 0; j < dims_.y(); ++j)
+      for (int i = 0; i < dims_.x(); ++i) {
+        const Vec3 c = origin_ + (Vec3(i, j, k).array() + 0.5).matrix() * cell_;
+        const map::Index3 v = truth.indexOf(c);
+        if (!truth.inGrid(v) || !reach[truth.linear(v)]) continue;
+        bool clear = true;
+        for (int dz = -r; dz <= r && clear; ++dz)
+          for (int dy = -r; dy <= r && clear; ++dy)
+            for (int dx = -r; dx <= r && clear; ++dx) {
+              const map::Index3 u(v.x() + dx, v.y() + dy, v.z() + dz);
+              // Within the clearance ball (voxel centres), everything must be free.
+              if ((truth.centre(u) - c).norm() > o.clearance + 1e-9) continue;
+              clear = truth.at(u) == map::Occupancy::free;
+            }
+        if (!clear) continue;
+        counted_[std::size_t(i) + std::size_t(dims_.x()) * (std::size_t(j) + std::size_t(dims_.y()) * std::size_t(k))] = 1;
+        ++reachable_;
+      }
+}
+
+void CoverageGrid::markSeen(const Box3& box, std::uint32_t robot, const std::function<bool(const Vec3&)>& contains) {
+  if (box.empty() || dims_.minCoeff() <= 0) return;
+  const std::uint64_t bit = std::uint64_t(1) << (robot % 64);
+  Eigen::Vector3i lo, hi;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::max(0, int(std::floor((box.min[a] - origin_[a]) / cell_ - 0.5)));
+    hi[a] = std::min(dims_[a] - 1, int(std::ceil((box.max[a] - origin_[a]) / cell_ - 0.5)));
+  }
+  for (int k = lo.z(); k <= hi.z(); ++k)
+    for (int j = lo.y(); j <= hi.y(); ++j)
+      for (int i = lo.x(); i <= hi.x(); ++i) {
+        const std::size_t c = std::size_t(i) + std::size_t(dims_.x()) * (std::size_t(j) + std::size_t(dims_.y()) * std::size_t(k));
+        if (!counted_[c] || (seen_[c] & bit)) continue;
+        if (!contains(origin_ + (Vec3(i, j, k).array() + 0.5).matrix() * cell_)) continue;
+        const int before = std::popcount(seen_[c]);
+        seen_[c] |= bit;
+        if (before == 0) ++known_;
+        else if (before == 1) ++repeated_;
+      }
+}
+
+}  // namespace mmm::sim

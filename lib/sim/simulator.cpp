@@ -1,0 +1,768 @@
+#include "sim/simulator.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include "core/crc32.hpp"
+#include "core/error.hpp"
+#include "core/file_io.hpp"
+#include "formats/container.hpp"
+#include "formats/packet.hpp"
+#include "formats/records.hpp"
+#include "freespace/cast_polytope.hpp"
+#include "freespace/star_convex_polytope.hpp"
+#include "frontier/environment_library.hpp"
+#include "merge/library_merge.hpp"
+#include "plan/mission.hpp"
+#include "plan/plan_library.hpp"
+#include "sfi/super_frontier_information.hpp"
+#include "sim/coverage.hpp"
+
+namespace mmm::sim {
+
+namespace {
+
+using json = nlohmann::json;
+using formats::LibraryFile;
+
+// Doubles written so that they read back exactly (the record is replayed by pipelines/explore-round.sh).
+std::string exact(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+std::string exact(const Vec3& p) { return exact(p.x()) + "," + exact(p.y()) + "," + exact(p.z()); }
+json point(const Vec3& p) { return json::array({p.x(), p.y(), p.z()}); }
+
+// Adds the time until it goes out of scope to a SimTimings field.
+class Stopwatch {
+ public:
+  explicit Stopwatch(double& into) : into_(into), t0_(std::chrono::steady_clock::now()) {}
+  ~Stopwatch() { into_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count(); }
+  Stopwatch(const Stopwatch&) = delete;
+  Stopwatch& operator=(const Stopwatch&) = delete;
+
+ private:
+  double& into_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+// A robot's copy of a mission: participants only ever shrink (released or presumed lost), so copies
+// of the same mission are reconciled by intersection.
+struct Mission {
+  std::uint32_t id = 0;
+  plan::MissionFile file;
+  std::vector<std::uint32_t> participants;  // ascending
+  Vec3 position() const { return file.meeting_position; }
+  double time() const { return file.meeting_time; }
+};
+
+struct Robot {
+  std::uint32_t id = 0;
+  Vec3 position = Vec3::Zero();
+  bool alive = true;
+  frontier::EnvironmentLibrary lib;
+  formats::SfiRecords sfi;
+  std::deque<Mission> missions;         // in the order they are due
+  std::optional<plan::RouteFile> route;
+  std::size_t next = 1;                 // the next polyline vertex to head for
+  std::optional<double> arrived;        // when it reached the end of its route (the rendezvous)
+  double since_sense = 0;
+  std::set<std::uint32_t> known_lost;
+  std::vector<std::uint32_t> group;     // its communication group at the last step
+  std::optional<formats::VersionVector> failed_plan_at;  // versions when a mission could not be planned
+  std::vector<std::pair<double, Vec3>> trajectory;
+  double distance = 0, alone = 0, alive_time = 0;
+  std::size_t scans = 0;
+};
+
+class Simulation {
+ public:
+  Simulation(const map::VoxelGrid& world, std::string name, const SimOptions& o) : world_(world), name_(std::move(name)), o_(o), rng_(o.seed) {
+    validate();
+    star_ = o.star;
+    const double z = o.start.z();
+    const double z0 = star_.band ? star_.band->first : z - 1, z1 = star_.band ? star_.band->second : z + 1;
+    CoverageOptions co;
+    co.cell = o.coverage_cell;
+    co.clearance = o.clearance;
+    co.z_min = z0, co.z_max = z1;
+    coverage_.emplace(world, o.start, co);
+    Box3 region = world.bounds();
+    region_ = region;
+    z_min_ = region.min.z(), z_max_ = region.max.z();
+    for (std::size_t k = 0; k < o.robots; ++k) {
+      Robot r;
+      r.id = std::uint32_t(k + 1);
+      r.position = startOf(k);
+      r.lib = frontier::EnvironmentLibrary(r.id, region_);
+      r.trajectory.push_back({0.0, r.position});
+      robots_.push_back(std::move(r));
+    }
+    if (!o.record_dir.empty()) {
+      std::filesystem::create_directories(std::filesystem::path(o.record_dir) / "meetings");
+      events_.open(std::filesystem::path(o.record_dir) / "events.txt");
+      if (!events_) throw Error(ExitCode::cant_create, o.record_dir + ": cannot write events.txt");
+      events_ << "# mmm-sim record: world " << name_ << ", " << o.robots << " robots, seed " << o.seed << "\n"
+              << "# what happened, in order, for pipelines/explore-round.sh to replay with the binaries\n"
+              << "region " << exact(region_->min) << "," << exact(region_->max) << "\n"
+              << "options sensor_range " << exact(o.star.range) << " passes " << o.passes << " extra_time " << exact(o.extra_time)
+              << " strategy " << (o.strategy == plan::MeetingStrategy::nearest ? "nearest" : o.strategy == plan::MeetingStrategy::shortest ? "shortest" : "furthest")
+              << "\n";
+    }
+  }
+
+  json run(const std::function<void(const Progress&)>& progress) {
+    double t = 0;
+    std::string end = "time_limit";
+    for (auto& r : robots_) sense(r, t);
+    curve_.push_back({0.0, coverage_->coverage()});
+    communicate(t);
+    double next_sample = 10;
+    while (true) {
+      if (coverage_->coverage() >= o_.target) {
+        end = "coverage";
+        break;
+      }
+      if (o_.stop_after_meetings && meetings_.size() >= *o_.stop_after_meetings) {
+        end = "meetings";
+        break;
+      }
+      if (t >= o_.time_limit - 1e-9) break;
+      if (std::none_of(robots_.begin(), robots_.end(), [](const Robot& r) { return r.alive && (r.route || !r.missions.empty()); })) {
+        end = "stalled";
+        break;
+      }
+      const double t1 = t + o_.dt;
+      for (auto& r : robots_) {
+        if (!r.alive) continue;
+        for (const auto& f : o_.failures)
+          if (f.robot == r.id && f.time <= t1 + 1e-12) r.alive = false;
+        if (!r.alive) continue;
+        move(r, t);
+      }
+      t = t1;
+      communicate(t);
+      for (double c = coverage_->coverage(); t >= next_sample - 1e-9; next_sample += 10) curve_.push_back({next_sample, c});
+      for (auto c : {0.90, 0.95, 0.99})
+        if (!reached_.count(c) && coverage_->coverage() >= c) reached_[c] = t;
+      if (progress) progress(Progress{t, coverage_->coverage(), meetings_.size(), o_.time_limit});
+    }
+    if (progress) progress(Progress{t, coverage_->coverage(), meetings_.size(), o_.time_limit});
+    for (auto c : {0.90, 0.95, 0.99})
+      if (!reached_.count(c) && coverage_->coverage() >= c) reached_[c] = t;
+    return report(t, end);
+  }
+
+ private:
+  void validate() const {
+    auto bad = [](const std::string& m) { throw UsageError(m); };
+    if (o_.robots < 1 || o_.robots > 64) bad("--robots must be in [1, 64]");
+    if (o_.method != "mmm") bad("--method " + o_.method + ": only mmm is built so far (burgard, rooker and global come with the benchmark)");
+    for (auto [v, lo, hi, n] : {std::tuple{o_.comm_range, 0.0, 1e4, "--comm-range"}, {o_.speed, 1e-3, 100.0, "--speed"},
+                                {o_.time_limit, 0.0, 1e7, "--time-limit"}, {o_.packet_loss, 0.0, 0.9, "--packet-loss"},
+                                {o_.dt, 1e-3, 10.0, "--dt"}, {o_.sense_every, 0.1, 100.0, "--sense-every"},
+                                {o_.extra_time, 0.0, 1e5, "--extra-time"}, {o_.meeting_timeout, 0.0, 1e5, "--meeting-timeout"},
+                                {o_.target, 0.01, 1.0, "--target"}})
+      if (!std::isfinite(v) || v < lo || v > hi) bad(std::string(n) + " must be in [" + exact(lo) + ", " + exact(hi) + "]");
+    if (!o_.start.allFinite()) bad("--start must be finite");
+    for (const auto& f : o_.failures)
+      if (f.robot < 1 || f.robot > o_.robots || !std::isfinite(f.time) || f.time < 0)
+        bad("--fail-robot: robot " + std::to_string(f.robot) + " at " + exact(f.time) + " s: no such robot or time");
+    freespace::validateOptions(o_.star);
+    if (world_.state(o_.start) != map::Occupancy::free)
+      throw DataError(name_, "the start " + exact(o_.start) + " is not free space in the world (" +
+                                 map::occupancyName(world_.state(o_.start)) + ")");
+  }
+
+  // Robots start together: side by side along x, 0.5 m apart, where that is free and in sight of the start.
+  Vec3 startOf(std::size_t k) const {
+    const double off = (double(k) - double(o_.robots - 1) / 2) * 0.5;
+    const Vec3 p = o_.start + Vec3(off, 0, 0);
+    return segmentFree(o_.start, p) ? p : o_.start;
+  }
+
+  bool segmentFree(const Vec3& a, const Vec3& b) const {
+    const Vec3 d = b - a;
+    const double len = d.norm();
+    if (len < 1e-12) return world_.state(a) == map::Occupancy::free;
+    const auto hit = world_.castRay(a, d / len, len);
+    return hit.stop == map::Occupancy::free;
+  }
+
+  // ---- a robot's own stages ----------------------------------------------------------------------
+
+  // mmm-star, mmm-frontier, mmm-cluster, mmm-viewpoint, exactly as the tools chain them.
+  void sense(Robot& r, double t) {
+    freespace::StarConvexPolytope poly;
+    const std::uint32_t seq = formats::nextSequence(r.lib.versions(), r.id);
+    {
+      Stopwatch w(timings_.scan);
+      freespace::castPolytope(world_, name_, r.position, 0.0, star_, {r.id, seq, t}, nullptr, &poly);
+    }
+    if (events_.is_open()) events_ << "scan " << r.id << " " << seq << " " << exact(t) << " " << exact(r.position) << "\n";
+    Box3 box;
+    for (const auto& v : poly.vertices) box.extend(v);
+    const auto before = r.sfi.has_clusters ? r.lib.frontiers() : std::vector<frontier::FrontierFacet>{};
+    std::optional<Stopwatch> w(timings_.library);
+    const auto added = r.lib.add(std::move(poly), "robot " + std::to_string(r.id));
+    w.reset();
+    ++r.scans;
+    r.since_sense = 0;
+    if (!added.duplicate) {
+      const std::size_t idx = r.lib.size() - 1;
+      Stopwatch c(timings_.coverage);
+      coverage_->markSeen(box, r.id - 1, [&](const Vec3& x) { return r.lib.polytopeContains(idx, x); });
+    }
+    refreshSfi(r, before);
+  }
+
+  void refreshSfi(Robot& r, const std::vector<frontier::FrontierFacet>& before) {
+    Stopwatch w(timings_.sfi);
+    const auto after = r.lib.frontiers();
+    sfi::reconcile(r.sfi, before, after);
+    sfi::updateClusters(r.sfi, after, sfi::ClusteringOptions{}, sfi::Eigensolver::automatic);
+    const sfi::LibraryFreeSpace known(r.lib);
+    sfi::updateViewpoints(r.sfi, known, sfi::ViewpointOptions{}, z_min_, z_max_);
+  }
+
+  // mmm-plan lonely toward the first mission held.
+  void replan(Robot& r, double t) {
+    r.route.reset();
+    r.next = 1;
+    r.arrived.reset();
+    if (r.missions.empty()) return;
+    const Mission& m = r.missions.front();
+    plan::MissionFile mf = m.file;
+    // Routes of robots presumed lost do not keep their super viewpoints from anyone.
+    std::erase_if(mf.routes, [&](const plan::MissionRoute& mr) { return mr.robot != r.id && r.known_lost.count(mr.robot); });
+    plan::LonelyRequest req;
+    req.robot = r.id;
+    req.position = r.position;
+    req.now = t;
+    req.solve.pass_limit = o_.passes;
+    req.mission_name = "mission " + std::to_string(m.id);
+    if (events_.is_open()) events_ << "plan " << r.id << " " << exact(t) << " " << exact(r.position) << " " << m.id << "\n";
+    try {
+      Stopwatch w(timings_.lonely);
+      r.route = plan::planLonelyRoute(r.lib, r.sfi, mf, req, previous_.count(r.id) ? &previous_[r.id] : nullptr,
+                                      "robot " + std::to_string(r.id) + "'s library");
+    } catch (const DataError& e) {
+      plan_errors_.push_back({{"time", t}, {"robot", r.id}, {"error", e.what()}});
+      return;
+    }
+    previous_[r.id] = *r.route;
+    if (r.next >= r.route->polyline.size()) r.arrived = t;  // already at the rendezvous
+  }
+
+  void senseAndReplan(Robot& r, double t) {
+    sense(r, t);
+    replan(r, t);
+  }
+
+  // Moves along the route for one step, checking every segment against the ground truth; scans
+  // every `sense_every` metres and at each visited super viewpoint.
+  void move(Robot& r, double t) {
+    r.alive_time += o_.dt;
+    double left = o_.speed * o_.dt;
+    while (left > 1e-12 && r.route && r.next < r.route->polyline.size()) {
+      const auto& pl = r.route->polyline;
+      const Vec3 target = pl[r.next];
+      const Vec3 d = target - r.position;
+      const double len = d.norm();
+      const double now = t + (o_.speed * o_.dt - left) / o_.speed;
+      if (len < 1e-9) {
+        arriveAt(r, now);
+        continue;
+      }
+      const double step = std::min({left, len, std::max(o_.sense_every - r.since_sense, 1e-6)});
+      const Vec3 to = step >= len ? target : Vec3(r.position + d / len * step);
+      if (!segmentFree(r.position, to)) {
+        // The polytopes' sampling clipped a corner: stop here, look again and replan from here.
+        ++blocked_;
+        senseAndReplan(r, now);
+        break;
+      }
+      r.position = to;
+      left -= step;
+      r.since_sense += step;
+      r.distance += step;
+      const double at = t + (o_.speed * o_.dt - left) / o_.speed;
+      if (step >= len) {
+        r.trajectory.push_back({at, r.position});
+        arriveAt(r, at);
+      } else if (r.since_sense >= o_.sense_every - 1e-9) {
+        r.trajectory.push_back({at, r.position});
+        senseAndReplan(r, at);
+      }
+    }
+    if (r.trajectory.back().second != r.position) r.trajectory.push_back({t + (o_.speed * o_.dt - left) / o_.speed, r.position});
+  }
+
+  // Reached polyline vertex r.next at time `at`.
+  void arriveAt(Robot& r, double at) {
+    const auto& route = *r.route;
+    const Vec3 p = route.polyline[r.next];
+    ++r.next;
+    if (r.next >= route.polyline.size()) {
+      r.arrived = at;
+      if (r.since_sense > 1e-9) sense(r, at);  // look around at the rendezvous; the route is done
+      return;
+    }
+    // A super viewpoint reached: look from it (unless this is where the last scan was made).
+    if (r.since_sense > 1e-6)
+      for (const auto& v : route.visits)
+        if ((v.position - p).norm() < 1e-6) {
+          senseAndReplan(r, at);
+          return;
+        }
+  }
+
+  // ---- communication ---------------------------------------------------------------------------
+
+  std::vector<std::vector<std::uint32_t>> groups() const {
+    const std::size_t n = robots_.size();
+    std::vector<std::size_t> parent(n);
+    for (std::size_t i = 0; i < n; ++i) parent[i] = i;
+    std::function<std::size_t(std::size_t)> find = [&](std::size_t i) { return parent[i] == i ? i : parent[i] = find(parent[i]); };
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = i + 1; j < n; ++j) {
+        if (!robots_[i].alive || !robots_[j].alive) continue;
+        if ((robots_[i].position - robots_[j].position).norm() > o_.comm_range) continue;
+        if (!segmentFree(robots_[i].position, robots_[j].position)) continue;
+        parent[find(j)] = find(i);
+      }
+    std::map<std::size_t, std::vector<std::uint32_t>> by_root;
+    for (std::size_t i = 0; i < n; ++i)
+      if (robots_[i].alive) by_root[find(i)].push_back(robots_[i].id);
+    std::vector<std::vector<std::uint32_t>> out;
+    for (auto& [root, g] : by_root) out.push_back(std::move(g));
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+  Robot& robot(std::uint32_t id) { return robots_[id - 1]; }
+
+  void communicate(double t) {
+    for (const auto& g : groups()) {
+      bool changed = false;
+      for (auto id : g) changed |= robot(id).group != g;
+      handleGroup(g, changed, t);
+      for (auto id : g) {
+        Robot& r = robot(id);
+        r.group = g;
+        if (g.size() == 1 && t > 0) r.alone += o_.dt;
+      }
+    }
+  }
+
+  // Expected participants of mission `id` as the group knows it: the intersection of the copies its
+  // members hold, less the robots the group presumes lost.
+  std::vector<std::uint32_t> expected(const std::vector<std::uint32_t>& g, std::uint32_t mission) {
+    std::optional<std::vector<std::uint32_t>> parts;
+    std::set<std::uint32_t> lost;
+    for (auto id : g) {
+      const Robot& r = robot(id);
+      lost.insert(r.known_lost.begin(), r.known_lost.end());
+      for (const auto& m : r.missions)
+        if (m.id == mission) {
+          if (!parts) parts = m.participants;
+          else {
+            std::vector<std::uint32_t> both;
+            std::set_intersection(parts->begin(), parts->end(), m.participants.begin(), m.participants.end(), std::back_inserter(both));
+            parts = both;
+          }
+        }
+    }
+    std::vector<std::uint32_t> out;
+    for (auto p : parts.value_or(std::vector<std::uint32_t>{}))
+      if (!lost.count(p) || std::count(g.begin(), g.end(), p)) out.push_back(p);
+    return out;
+  }
+
+  static bool within(const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& g) {
+    return std::all_of(a.begin(), a.end(), [&](std::uint32_t x) { return std::count(g.begin(), g.end(), x) != 0; });
+  }
+
+  // Whether the robots `p` were apart at the last step (not all in one group): they came together now.
+  bool cameTogether(const std::vector<std::uint32_t>& p) {
+    return std::any_of(p.begin(), p.end(), [&](std::uint32_t id) { return !within(p, robot(id).group); });
+  }
+
+  void handleGroup(const std::vector<std::uint32_t>& g, bool changed, double t) {
+    // What is due: missions whose every expected participant is here and holds it first.
+    bool exchanged = false;
+    const std::size_t meetings_before = meetings_.size();
+    auto exchangeOnce = [&](const char* why) {
+      if (exchanged || g.size() < 2) return;
+      exchange(g, t, why);
+      exchanged = true;
+    };
+    // Robots without any mission (the start; a robot left alone with nothing planned) hold a first meeting.
+    std::vector<std::uint32_t> free_robots;
+    for (auto id : g) {
+      const Robot& r = robot(id);
+      if (r.missions.empty() && (!r.failed_plan_at || *r.failed_plan_at != r.lib.versions())) free_robots.push_back(id);
+    }
+    if (!free_robots.empty() && (changed || free_robots.size() == g.size())) {
+      exchangeOnce("meeting");
+      meet(g, free_robots, std::nullopt, t, "first");
+    }
+    std::set<std::uint32_t> done;
+    for (auto id : g) {
+      if (robot(id).missions.empty()) continue;
+      const std::uint32_t mid = robot(id).missions.front().id;
+      // A mission planned in this step is not due in it.
+      if (robot(id).missions.front().file.now >= t - 1e-12 || !done.insert(mid).second) continue;
+      const auto exp = expected(g, mid);
+      std::vector<std::uint32_t> present;
+      for (auto p : exp)
+        if (std::count(g.begin(), g.end(), p) && !robot(p).missions.empty() && robot(p).missions.front().id == mid) present.push_back(p);
+      if (present.empty()) continue;
+      const Mission m = robot(present.front()).missions.front();
+      const bool all = present.size() == exp.size();
+      const bool at_rendezvous = std::all_of(present.begin(), present.end(), [&](std::uint32_t p) { return robot(p).arrived.has_value(); });
+      if (all && (at_rendezvous || (exp.size() >= 2 && cameTogether(present)))) {
+        exchangeOnce("meeting");
+        meet(g, present, m, t, at_rendezvous ? "mission" : "early");
+      } else if (!all && present.size() >= 2 && cameTogether(present)) {
+        exchangeOnce("accidental");
+        accidental(g, present, m, t);
+      } else if (!all && at_rendezvous && t >= m.time() + o_.meeting_timeout - 1e-9) {
+        // The absent are presumed lost: the meeting goes on with the robots here.
+        for (auto p : exp)
+          if (!std::count(present.begin(), present.end(), p))
+            for (auto q : g) robot(q).known_lost.insert(p);
+        exchangeOnce("meeting");
+        meet(g, present, m, t, "timeout");
+      }
+    }
+    if (changed && g.size() >= 2) exchangeOnce("contact");
+    // Everyone whose library or missions changed plans its way again, once.
+    if (exchanged || meetings_.size() != meetings_before)
+      for (auto id : g) replan(robot(id), t);
+  }
+
+  // ---- meetings --------------------------------------------------------------------------------
+
+  void countBytes(const Bytes& b, json& by_type) {
+    std::uint64_t payload = 0;
+    for (const auto& c : formats::parseStream(b, "<packet>"))
+      for (const auto& ch : c.chunks) {
+        const std::string k = formats::typeName(ch.type);
+        by_type[k] = by_type.value(k, std::uint64_t(0)) + ch.payload.size();
+        payload += ch.payload.size();
+      }
+    by_type["framing"] = by_type.value("framing", std::uint64_t(0)) + (b.size() - payload);
+  }
+
+  // One transmission: lost with probability packet_loss and sent again (at most 64 tries). Every try counts.
+  // `raw`: the record type of bytes that are not a container (the hello's version vector).
+  bool transmit(const Bytes& b, json& by_type, std::uint64_t& bytes, const char* raw = nullptr) {
+    for (int attempt = 0; attempt < 64; ++attempt) {
+      if (raw) by_type[raw] = by_type.value(raw, std::uint64_t(0)) + b.size();
+      else countBytes(b, by_type);
+      bytes += b.size();
+      if (o_.packet_loss <= 0 || std::uniform_real_distribution<double>(0, 1)(rng_) >= o_.packet_loss) return true;
+      ++lost_packets_;
+    }
+    return false;
+  }
+
+  LibraryFile fileOf(const Robot& r) const {
+    LibraryFile f = r.lib.toFile();
+    f.sfi = r.sfi;
+    return f;
+  }
+
+  // Everyone in `g` looks where it is, sends the host (the lowest id) what it lacks; the host merges
+  // and sends each what it lacks. Mission copies and presumed losses are shared too.
+  void exchange(const std::vector<std::uint32_t>& g, double t, const char* why) {
+    for (auto id : g)
+      if (robot(id).since_sense > 1e-9) sense(robot(id), t);  // where it is now, unless it scanned here
+    Robot& host = robot(g.front());
+    json by_type = json::object();
+    std::uint64_t bytes = 0;
+    std::vector<merge::NamedPacket> in;
+    const formats::VersionVector host_v = host.lib.versions();
+    for (std::size_t i = 1; i < g.size(); ++i) {
+      Robot& m = robot(g[i]);
+      // A hello: each side's version vector.
+      transmit(formats::encodeVersionVector(host_v), by_type, bytes, "hello");
+      transmit(formats::encodeVersionVector(m.lib.versions()), by_type, bytes, "hello");
+      const Bytes pb = formats::writePacketFile(merge::makePacket(fileOf(m), host_v, host.id));
+      if (!transmit(pb, by_type, bytes)) continue;
+      in.push_back({formats::readPacketFile(formats::parseContainer(pb, "<packet>"), "<packet>"), "packet from robot " + std::to_string(m.id)});
+    }
+    std::optional<Stopwatch> w(timings_.exchange);
+    // mmm-merge HOST PACKETS... -o HOST, in place (the polytopes each robot has built are kept).
+    merge::applyPackets(host.lib, host.sfi, in, "robot " + std::to_string(host.id) + "'s library");
+    if (events_.is_open()) events_ << "exchange " << exact(t) << " " << join(g) << "\n";
+    const LibraryFile merged = fileOf(host);
+    for (std::size_t i = 1; i < g.size(); ++i) {
+      Robot& m = robot(g[i]);
+      const Bytes pb = formats::writePacketFile(merge::makePacket(merged, m.lib.versions(), m.id));
+      if (!transmit(pb, by_type, bytes)) continue;
+      auto back = formats::readPacketFile(formats::parseContainer(pb, "<packet>"), "<packet>");
+      merge::applyPackets(m.lib, m.sfi, {{std::move(back), "packet from the host"}}, "robot " + std::to_string(m.id) + "'s library");
+    }
+    w.reset();
+    // Mission copies: the intersection of participants; presumed losses: the union, less who is here.
+    std::set<std::uint32_t> lost;
+    for (auto id : g) lost.insert(robot(id).known_lost.begin(), robot(id).known_lost.end());
+    for (auto id : g) lost.erase(id);
+    for (auto id : g) {
+      robot(id).known_lost = lost;
+      for (auto& m : robot(id).missions) m.participants = expected(g, m.id);
+    }
+    exchanges_.push_back({{"time", t}, {"robots", g}, {"why", why}, {"bytes", bytes}, {"by_record", by_type}});
+    total_bytes_ += bytes;
+    addBytes(by_type);
+  }
+
+  void addBytes(const json& by_type) {
+    for (auto it = by_type.begin(); it != by_type.end(); ++it)
+      bytes_by_type_[it.key()] = bytes_by_type_.value(it.key(), std::uint64_t(0)) + it.value().get<std::uint64_t>();
+  }
+
+  static std::string join(const std::vector<std::uint32_t>& v) {
+    std::string s;
+    for (auto x : v) {
+      if (!s.empty()) s += ',';
+      s += std::to_string(x);
+    }
+    return s;
+  }
+
+  // The host plans the next mission of `parts`; `done`: the mission this meeting completes.
+  void meet(const std::vector<std::uint32_t>& g, const std::vector<std::uint32_t>& parts, const std::optional<Mission>& done, double t,
+            const char* kind) {
+    json entry = {{"id", meetings_.size() + 1}, {"time", t}, {"kind", kind}, {"participants", parts}, {"host", parts.front()}, {"group", g}};
+    if (done) {
+      entry["mission"] = done->id;
+      entry["mission_time"] = done->time();
+      entry["rendezvous"] = point(done->position());
+      json arrivals = json::object();
+      for (auto p : parts) {
+        const Robot& r = robot(p);
+        arrivals[std::to_string(p)] = r.arrived ? *r.arrived : t;
+      }
+      entry["arrivals"] = arrivals;
+      std::vector<std::uint32_t> lost;
+      for (auto p : done->participants)
+        if (!std::count(parts.begin(), parts.end(), p)) lost.push_back(p);
+      entry["presumed_lost"] = lost;
+      for (auto p : parts) {
+        auto& q = robot(p).missions;
+        if (!q.empty() && q.front().id == done->id) q.pop_front();
+      }
+    }
+    plan(parts, t, entry);
+    meetings_.push_back(std::move(entry));
+  }
+
+  // The host (the lowest id) plans a mission for `parts` and hands it out. A participant that holds
+  // missions already attends them first (T_c counts the last one, as the paper's (P_l, T_l)).
+  void plan(const std::vector<std::uint32_t>& parts, double t, json& entry) {
+    Robot& host = robot(parts.front());
+    // Where everyone was and what each held (its library's bytes with the owner left out): for checks.
+    json positions = json::object(), held = json::object();
+    for (auto p : parts) {
+      LibraryFile f = fileOf(robot(p));
+      f.header.owner = 0;
+      positions[std::to_string(p)] = point(robot(p).position);
+      held[std::to_string(p)] = crc32(formats::writeLibraryFile(f));
+    }
+    entry["positions"] = positions;
+    entry["library_crc"] = held;
+    std::vector<plan::RobotState> states;
+    json robots_json = json::array();
+    for (auto p : parts) {
+      const Robot& r = robot(p);
+      plan::RobotState s;
+      s.id = p;
+      s.position = r.position;
+      s.speed = o_.speed;
+      json rj = {{"id", p}, {"position", point(r.position)}, {"speed", o_.speed}};
+      if (!r.missions.empty()) {
+        s.last_mission_position = r.missions.back().position();
+        s.last_mission_time = r.missions.back().time();
+        rj["last_mission"] = {{"position", point(*s.last_mission_position)}, {"time", s.last_mission_time}};
+      }
+      states.push_back(s);
+      robots_json.push_back(rj);
+    }
+    plan::MeetingRequest req;
+    req.strategy = o_.strategy;
+    req.solve.pass_limit = o_.passes;
+    req.extra_time = o_.extra_time;
+    req.now = t;
+    const std::uint32_t mission_id = std::uint32_t(meetings_.size() + 1);
+    std::optional<plan::MissionFile> mf;
+    try {
+      Stopwatch w(timings_.mission);
+      mf = plan::planMission(host.lib, host.sfi, states, req, "robot " + std::to_string(host.id) + "'s library");
+    } catch (const DataError& e) {
+      entry["no_mission"] = e.what();
+      for (auto p : parts) robot(p).failed_plan_at = robot(p).lib.versions();
+    }
+    json by_type = json::object();
+    std::uint64_t bytes = 0;
+    if (mf) {
+      const Bytes mb = plan::writeMissionFile(*mf);
+      for (auto p : parts) {
+        if (p != host.id && !transmit(mb, by_type, bytes)) continue;
+        Mission m;
+        m.id = mission_id;
+        Bytes copy = mb;
+        m.file = plan::readMissionFile(formats::parseContainer(copy, "<mission>"), "<mission>");
+        m.participants = parts;
+        robot(p).missions.push_back(std::move(m));
+        robot(p).failed_plan_at.reset();
+      }
+      entry["next"] = {{"mission", mission_id}, {"rendezvous", point(mf->meeting_position)}, {"time", mf->meeting_time}};
+      if (!o_.record_dir.empty()) {
+        const auto dir = std::filesystem::path(o_.record_dir) / "meetings";
+        char stem[32];
+        std::snprintf(stem, sizeof stem, "%03u", mission_id);
+        writeOutput((dir / (std::string(stem) + "-mission.mmm")).string(), mb);
+        const std::string rj = json{{"robots", robots_json}}.dump(1) + "\n";
+        writeOutput((dir / (std::string(stem) + "-robots.json")).string(), Bytes(rj.begin(), rj.end()));
+      }
+    }
+    if (!o_.record_dir.empty()) {
+      const auto dir = std::filesystem::path(o_.record_dir) / "meetings";
+      for (auto p : parts) {
+        char stem[48];
+        std::snprintf(stem, sizeof stem, "%03u-robot-%u.mmm", mission_id, p);
+        writeOutput((dir / stem).string(), formats::writeLibraryFile(fileOf(robot(p))));
+      }
+      events_ << "meeting " << mission_id << " " << exact(t) << " " << join(parts) << "\n";
+    }
+    entry["bytes"] = entry.value("bytes", std::uint64_t(0)) + bytes;
+    total_bytes_ += bytes;
+    addBytes(by_type);
+  }
+
+  // The accidental-meeting rule: the lowest id keeps mission m; the others leave it and meet the keeper after it.
+  void accidental(const std::vector<std::uint32_t>& g, const std::vector<std::uint32_t>& present, const Mission& m, double t) {
+    const std::uint32_t keeper = present.front();
+    std::vector<std::uint32_t> released(present.begin() + 1, present.end());
+    for (auto id : g)
+      for (auto& c : robot(id).missions)
+        if (c.id == m.id) std::erase_if(c.participants, [&](std::uint32_t p) { return std::count(released.begin(), released.end(), p) != 0; });
+    for (auto p : released) {
+      auto& q = robot(p).missions;
+      std::erase_if(q, [&](const Mission& x) { return x.id == m.id; });
+    }
+    json entry = {{"id", meetings_.size() + 1}, {"time", t}, {"kind", "accidental"}, {"participants", present}, {"host", keeper},
+                  {"group", g}, {"mission", m.id}, {"keeps", keeper}, {"released", released}};
+    plan(present, t, entry);
+    meetings_.push_back(std::move(entry));
+  }
+
+  // ---- the report ------------------------------------------------------------------------------
+
+  json report(double t, const std::string& end) const {
+    json out;
+    out["tool"] = "mmm-sim";
+    out["method"] = o_.method;
+    out["world"] = {{"name", name_}, {"bounds", {point(world_.bounds().min), point(world_.bounds().max)}},
+                    {"resolution", world_.resolution()}, {"reachable_cells", coverage_->reachableCells()},
+                    {"coverage_cell", o_.coverage_cell}, {"clearance", o_.clearance}};
+    out["options"] = {{"robots", o_.robots},           {"start", point(o_.start)},       {"sensor_range", o_.star.range},
+                      {"comm_range", o_.comm_range},   {"speed", o_.speed},              {"seed", o_.seed},
+                      {"time_limit", o_.time_limit},   {"packet_loss", o_.packet_loss},  {"dt", o_.dt},
+                      {"sense_every", o_.sense_every}, {"extra_time", o_.extra_time},    {"meeting_timeout", o_.meeting_timeout},
+                      {"target", o_.target},           {"passes", o_.passes}};
+    json fails = json::array();
+    for (const auto& f : o_.failures) fails.push_back({{"robot", f.robot}, {"time", f.time}});
+    out["options"]["failures"] = fails;
+    out["finished"] = end == "coverage";
+    out["end"] = end;
+    out["time"] = t;
+    out["coverage"] = coverage_->coverage();
+    json times = json::object();
+    for (auto [c, key] : {std::pair{0.90, "90"}, {0.95, "95"}, {0.99, "99"}})
+      times[key] = reached_.count(c) ? json(reached_.at(c)) : json(nullptr);
+    out["exploration_time"] = times;
+    json curve = json::array();
+    for (const auto& [ts, c] : curve_) curve.push_back({ts, c});
+    out["coverage_over_time"] = curve;
+    out["repeated_percent"] = 100 * coverage_->repeatedShare();
+    double alone = 0, alive = 0, length = 0;
+    json per = json::array();
+    for (const auto& r : robots_) {
+      alone += r.alone * (robots_.size() > 1 ? 1 : 0);
+      alive += r.alive_time;
+      length += r.distance;
+      json traj = json::array();
+      for (const auto& [ts, p] : r.trajectory) traj.push_back({ts, p.x(), p.y(), p.z()});
+      json lost = json::array();
+      for (auto l : r.known_lost) lost.push_back(l);
+      per.push_back({{"id", r.id},
+                     {"alive", r.alive},
+                     {"scans", r.scans},
+                     {"distance", r.distance},
+                     {"independent_time", r.alone},
+                     {"polytopes_held", r.lib.size()},
+                     {"frontiers", r.lib.frontierCount()},
+                     {"presumes_lost", lost},
+                     {"trajectory", traj}});
+    }
+    out["independent_percent"] = alive > 0 ? 100 * alone / alive : 0.0;
+    out["trajectory_length"] = {{"mean", robots_.empty() ? 0.0 : length / double(robots_.size())}, {"total", length}};
+    std::uint64_t meeting_bytes = 0;
+    for (const auto& m : meetings_) meeting_bytes += m.value("bytes", std::uint64_t(0));
+    for (const auto& e : exchanges_) meeting_bytes += e.value("bytes", std::uint64_t(0));
+    out["bytes"] = {{"total", total_bytes_},
+                    {"by_record", bytes_by_type_},
+                    {"per_meeting", meetings_.empty() ? 0.0 : double(meeting_bytes) / double(meetings_.size())},
+                    {"packets_lost", lost_packets_}};
+    out["meetings"] = meetings_;
+    out["exchanges"] = exchanges_;
+    out["blocked_moves"] = blocked_;
+    out["plan_errors"] = plan_errors_;
+    out["robots"] = per;
+    return out;
+  }
+
+  const map::VoxelGrid& world_;
+  std::string name_;
+  SimOptions o_;
+  freespace::StarOptions star_;
+  std::mt19937_64 rng_;
+  std::optional<CoverageGrid> coverage_;
+  std::optional<Box3> region_;
+  double z_min_ = 0, z_max_ = 0;
+  std::vector<Robot> robots_;
+  std::map<std::uint32_t, plan::RouteFile> previous_;
+  std::vector<std::pair<double, double>> curve_;
+  std::map<double, double> reached_;
+  json meetings_ = json::array(), exchanges_ = json::array(), bytes_by_type_ = json::object(), plan_errors_ = json::array();
+  std::uint64_t total_bytes_ = 0, lost_packets_ = 0, blocked_ = 0;
+  std::ofstream events_;
+
+ public:
+  SimTimings timings_;
+};
+
+}  // namespace
+
+json simulate(const map::VoxelGrid& world, const std::string& world_name, const SimOptions& options,
+              const std::function<void(const Progress&)>& progress, SimTimings* timings) {
+  Simulation sim(world, world_name, options);
+  json out = sim.run(progress);
+  if (timings) *timings = sim.timings_;
+  return out;
+}
+
+}  // namespace mmm::sim

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# What a robot runs on board after each new scan, with the binaries alone: sample the star-convex
+# polytope at its pose (mmm-star), add it to its Environment Library (mmm-frontier), bring the
+# clusters and viewpoints up to date (mmm-cluster, mmm-viewpoint) and, when it holds a mission,
+# replan its lonely route to the rendezvous (mmm-plan lonely, warm-started from its last route).
+#
+# Usage: pipelines/robot-step.sh --library LIB --map MAP --robot K --pose X,Y,Z
+#          [--sequence N] [--stamp T] [--region X0,Y0,Z0,X1,Y1,Z1] [--range R]
+#          [--mission MISSION --now T --route ROUTE [--plan-pose X,Y,Z]] [--passes N] [--no-scan]
+# --region: the exploration region of a library made by this first scan. --route names the route
+# file: read as the warm start when it exists, then replaced. --passes makes the plan deterministic
+# (mmm-sim plans that way); without it the planner runs for its time budget. --no-scan: plan only.
+# Tools are taken from $MMM_BIN (default: build/release/tools), else from PATH.
+set -euo pipefail
+bin=${MMM_BIN:-$(dirname "$0")/../build/release/tools}
+[ -x "$bin/mmm-star" ] && PATH="$bin:$PATH"
+lib= map= robot= pose= seq=0 stamp=0 region= range=10 mission= now= route= passes= scan=1 plan_pose=
+while [ $# -gt 0 ]; do
+  case $1 in
+    --library) lib=$2; shift 2 ;;
+    --map) map=$2; shift 2 ;;
+    --robot) robot=$2; shift 2 ;;
+    --pose) pose=$2; shift 2 ;;
+    --sequence) seq=$2; shift 2 ;;
+    --stamp) stamp=$2; shift 2 ;;
+    --region) region=$2; shift 2 ;;
+    --range) range=$2; shift 2 ;;
+    --mission) mission=$2; shift 2 ;;
+    --now) now=$2; shift 2 ;;
+    --route) route=$2; shift 2 ;;
+    --plan-pose) plan_pose=$2; shift 2 ;;
+    --passes) passes=$2; shift 2 ;;
+    --no-scan) scan=0; shift ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    *) echo "robot-step.sh: unknown argument $1 (see --help)" >&2; exit 64 ;;
+  esac
+done
+[ -n "$lib" ] && [ -n "$robot" ] || { echo "robot-step.sh: --library and --robot are required" >&2; exit 64; }
+if [ "$scan" = 1 ]; then
+  [ -n "$map" ] && [ -n "$pose" ] || { echo "robot-step.sh: --map and --pose are required to scan" >&2; exit 64; }
+  new=()
+  [ -e "$lib" ] || { new=(--robot "$robot"); [ -n "$region" ] && new+=(--region "$region"); }
+  mmm-star --map "$map" --pose "$pose" --robot "$robot" --sequence "$seq" --stamp "$stamp" --range "$range" -o - |
+    mmm-frontier --library "$lib" "${new[@]}" - -o "$lib"
+  mmm-cluster "$lib" -o "$lib"
+  mmm-viewpoint "$lib" -o "$lib"
+fi
+if [ -n "$mission" ]; then
+  [ -n "$now" ] && [ -n "$route" ] || { echo "robot-step.sh: --mission needs --now and --route" >&2; exit 64; }
+  args=(--robot "$robot" --mission "$mission" --now "$now" --position "${plan_pose:-$pose}")
+  [ -e "$route" ] && args+=(--previous "$route")
+  [ -n "$passes" ] && args+=(--passes "$passes")
+  mmm-plan lonely "$lib" "${args[@]}" -o "$route.new"
+  mv "$route.new" "$route"
+fi
