@@ -57,3 +57,7 @@ gtest_discover_tests(test_plan_tools PROPERTIES LABELS tool FIXTURES_REQUIRED ro
 add_dependencies(test_plan_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-export mmm-plan)
 # CBC on a paper-sized case, 10 minutes at most: run by hand (ctest -L slow), not by default.
 mmm_test(test_plan_slow slow mmm_plan)
+# The simulator against the ground truth: coverage, free trajectories, meetings by the protocol.
+mmm_test(test_sim unit mmm_sim mmm_world)
+mmm_test(test_sim_tools tool mmm_core nlohmann_json::nlohmann_json)
+add_dependencies(test_sim_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-plan mmm-sim)

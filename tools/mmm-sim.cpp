@@ -15,29 +15,6 @@
 #include "sim/simulator.hpp"
 #include "world/world.hpp"
 
-namespace {
-
-// The free voxel nearest the map's centre at 1 m above its floor with 0.5 m clear around it.
-mmm::Vec3 defaultStart(const mmm::map::VoxelGrid& g) {
-  const mmm::Box3 b = g.bounds();
-  const mmm::Vec3 c((b.min.x() + b.max.x()) / 2, (b.min.y() + b.max.y()) / 2, std::min(b.min.z() + 1.0, (b.min.z() + b.max.z()) / 2));
-  const double res = g.resolution();
-  const int r = int(std::ceil(0.5 / res));
-  for (int ring = 0; ring < g.dims().maxCoeff(); ++ring)
-    for (int dy = -ring; dy <= ring; ++dy)
-      for (int dx = -ring; dx <= ring; ++dx) {
-        if (std::max(std::abs(dx), std::abs(dy)) != ring) continue;
-        const mmm::Vec3 p = c + mmm::Vec3(dx, dy, 0) * res;
-        bool clear = true;
-        for (int k = -r; k <= r && clear; ++k)
-          for (int j = -r; j <= r && clear; ++j)
-            for (int i = -r; i <= r && clear; ++i) clear = g.state(p + mmm::Vec3(i, j, k) * res) == mmm::map::Occupancy::free;
-        if (clear) return p;
-      }
-  return c;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   mmm::Tool tool("mmm-sim", "Simulate robots exploring a world by the Meeting-Merging-Mission protocol (paper IV-A).", false);
@@ -116,7 +93,7 @@ int main(int argc, char** argv) {
           const auto v = mmm::parseNumbers(start, ',', 3, 3, "--start");
           o.start = mmm::Vec3(v[0], v[1], v[2]);
         } else {
-          o.start = world_start ? *world_start : defaultStart(grid);
+          o.start = world_start ? *world_start : mmm::sim::defaultStart(grid);
         }
         const double load_ms = mmm::msSince(t0);
         t0 = std::chrono::steady_clock::now();

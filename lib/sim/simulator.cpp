@@ -565,20 +565,20 @@ class Simulation {
         if (!q.empty() && q.front().id == done->id) q.pop_front();
       }
     }
-    plan(parts, t, entry);
+    plan(parts, g, t, entry);
     meetings_.push_back(std::move(entry));
   }
 
   // The host (the lowest id) plans a mission for `parts` and hands it out. A participant that holds
   // missions already attends them first (T_c counts the last one, as the paper's (P_l, T_l)).
-  void plan(const std::vector<std::uint32_t>& parts, double t, json& entry) {
+  void plan(const std::vector<std::uint32_t>& parts, const std::vector<std::uint32_t>& g, double t, json& entry) {
     Robot& host = robot(parts.front());
-    // Where everyone was and what each held (its library's bytes with the owner left out): for checks.
+    // Where the group was and what each participant held (its library's bytes, the owner left out): for checks.
     json positions = json::object(), held = json::object();
+    for (auto p : g) positions[std::to_string(p)] = point(robot(p).position);
     for (auto p : parts) {
       LibraryFile f = fileOf(robot(p));
       f.header.owner = 0;
-      positions[std::to_string(p)] = point(robot(p).position);
       held[std::to_string(p)] = crc32(formats::writeLibraryFile(f));
     }
     entry["positions"] = positions;
@@ -665,7 +665,7 @@ class Simulation {
     }
     json entry = {{"id", meetings_.size() + 1}, {"time", t}, {"kind", "accidental"}, {"participants", present}, {"host", keeper},
                   {"group", g}, {"mission", m.id}, {"keeps", keeper}, {"released", released}};
-    plan(present, t, entry);
+    plan(present, g, t, entry);
     meetings_.push_back(std::move(entry));
   }
 
@@ -756,6 +756,25 @@ class Simulation {
 };
 
 }  // namespace
+
+Vec3 defaultStart(const map::VoxelGrid& g) {
+  const Box3 b = g.bounds();
+  const Vec3 c((b.min.x() + b.max.x()) / 2, (b.min.y() + b.max.y()) / 2, std::min(b.min.z() + 1.0, (b.min.z() + b.max.z()) / 2));
+  const double res = g.resolution();
+  const int r = int(std::ceil(0.5 / res - 1e-9));
+  for (int ring = 0; ring < g.dims().maxCoeff(); ++ring)
+    for (int dy = -ring; dy <= ring; ++dy)
+      for (int dx = -ring; dx <= ring; ++dx) {
+        if (std::max(std::abs(dx), std::abs(dy)) != ring) continue;
+        const Vec3 p = c + Vec3(dx, dy, 0) * res;
+        bool clear = true;
+        for (int k = -r; k <= r && clear; ++k)
+          for (int j = -r; j <= r && clear; ++j)
+            for (int i = -r; i <= r && clear; ++i) clear = g.state(p + Vec3(i, j, k) * res) == map::Occupancy::free;
+        if (clear) return p;
+      }
+  return c;
+}
 
 json simulate(const map::VoxelGrid& world, const std::string& world_name, const SimOptions& options,
               const std::function<void(const Progress&)>& progress, SimTimings* timings) {

@@ -77,6 +77,10 @@ struct SimTimings {
   double scan = 0, library = 0, sfi = 0, coverage = 0, lonely = 0, exchange = 0, mission = 0;
 };
 
+// Where robots start in a map when no start is given: the free point nearest the map's centre, 1 m
+// above its floor, with 0.5 m of free space around it (searched outward on the floor plan).
+Vec3 defaultStart(const map::VoxelGrid& grid);
+
 // Runs one exploration. `world` names the ground truth in messages. Returns run.json (README,
 // "run.json"): deterministic, no wall-clock figures. Throws UsageError for options out of bounds
 // and DataError when the start is not free in the world.

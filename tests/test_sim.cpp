@@ -1,0 +1,271 @@
+// mmm-sim (issue 8): exploration by the mission protocol on seeded worlds and the shared maps,
+// checked against the ground truth: coverage, every trajectory segment free, every meeting held in
+// range and sight, on time, with the same library everywhere; determinism; lost robots and packets.
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "map/map_io.hpp"
+#include "sim/coverage.hpp"
+#include "sim/simulator.hpp"
+#include "support.hpp"
+#include "world/world.hpp"
+
+namespace {
+
+using nlohmann::json;
+using mmm::Vec3;
+
+struct SmallWorld {
+  mmm::map::VoxelGrid grid;
+  Vec3 start;
+};
+
+SmallWorld smallWorld(std::uint64_t seed, double size = 20, int obstacles = 8) {
+  mmm::world::WorldSpec spec;
+  spec.size = Vec3(size, size, 3);
+  spec.obstacles = obstacles;
+  spec.seed = seed;
+  auto w = mmm::world::generateWorld(spec);
+  return {std::move(w.grid), w.start};
+}
+
+Vec3 at(const json& p) { return Vec3(p[0].get<double>(), p[1].get<double>(), p[2].get<double>()); }
+
+bool segmentFree(const mmm::map::VoxelGrid& g, const Vec3& a, const Vec3& b) {
+  const Vec3 d = b - a;
+  const double len = d.norm();
+  if (len < 1e-12) return g.state(a) == mmm::map::Occupancy::free;
+  return g.castRay(a, d / len, len).stop == mmm::map::Occupancy::free;
+}
+
+// Every property of a run the ground truth can check.
+void checkRun(const mmm::map::VoxelGrid& truth, const json& run, double comm_range, const std::string& what) {
+  SCOPED_TRACE(what);
+  // No robot moves through an occupied or unknown voxel: every segment of every trajectory.
+  std::size_t segments = 0;
+  for (const auto& r : run["robots"]) {
+    const auto& tr = r["trajectory"];
+    for (std::size_t i = 1; i < tr.size(); ++i) {
+      const Vec3 a(tr[i - 1][1].get<double>(), tr[i - 1][2].get<double>(), tr[i - 1][3].get<double>());
+      const Vec3 b(tr[i][1].get<double>(), tr[i][2].get<double>(), tr[i][3].get<double>());
+      ASSERT_TRUE(segmentFree(truth, a, b)) << "robot " << r["id"] << " from " << a.transpose() << " to " << b.transpose() << " at "
+                                           << tr[i][0];
+      ASSERT_GE(tr[i][0].get<double>(), tr[i - 1][0].get<double>() - 1e-9);
+      ++segments;
+    }
+  }
+  EXPECT_GT(segments, 0u);
+  // Every meeting: the participants in one group by range and sight in the ground truth, each on
+  // time for the mission it completes, all holding the same library afterwards.
+  for (const auto& m : run["meetings"]) {
+    const auto parts = m["participants"].get<std::vector<std::uint32_t>>();
+    std::map<std::uint32_t, Vec3> pos;
+    for (auto it = m["positions"].begin(); it != m["positions"].end(); ++it) pos[std::stoul(it.key())] = at(it.value());
+    std::set<std::uint32_t> reached = {parts.front()};
+    for (bool grew = true; grew;) {
+      grew = false;
+      for (const auto& [a, pa] : pos)
+        for (const auto& [b, pb] : pos)
+          if (reached.count(a) && !reached.count(b) && (pa - pb).norm() <= comm_range && segmentFree(truth, pa, pb))
+            reached.insert(b), grew = true;
+    }
+    for (auto p : parts) EXPECT_TRUE(reached.count(p)) << "meeting " << m["id"] << ": robot " << p << " out of range or sight";
+    if (m.contains("mission_time")) {
+      for (auto p : parts) {
+        EXPECT_LE(m["arrivals"][std::to_string(p)].get<double>(), m["mission_time"].get<double>() + 1e-6)
+            << "meeting " << m["id"] << ": robot " << p << " late";
+      }
+    }
+    std::set<std::uint32_t> crcs;
+    for (auto p : parts) crcs.insert(m["library_crc"][std::to_string(p)].get<std::uint32_t>());
+    EXPECT_EQ(crcs.size(), 1u) << "meeting " << m["id"] << ": the participants hold different libraries";
+  }
+  EXPECT_TRUE(run["plan_errors"].empty()) << run["plan_errors"].dump();
+}
+
+mmm::sim::SimOptions options(std::size_t robots, const Vec3& start, std::uint64_t seed = 1) {
+  mmm::sim::SimOptions o;
+  o.robots = robots;
+  o.start = start;
+  o.seed = seed;
+  o.time_limit = 900;
+  o.sense_every = 3;  // lighter runs; the benchmark runs the default
+  return o;
+}
+
+TEST(Coverage, CountsReachableClearCellsAndMarksByBruteForce) {
+  // A closed 6 x 5 x 3 room with one pillar: the reference by brute force over every voxel.
+  mmm::world::WorldSpec spec;
+  spec.size = Vec3(6, 5, 3);
+  spec.obstacles = 1;
+  spec.seed = 4;
+  spec.start_clear = 1;
+  const auto w = mmm::world::generateWorld(spec);
+  mmm::sim::CoverageOptions co;
+  co.z_min = 0, co.z_max = 2;
+  const mmm::sim::CoverageGrid cov(w.grid, w.start, co);
+  std::size_t expect = 0;
+  for (double z = co.cell / 2; z < 2; z += co.cell)
+    for (double y = co.cell / 2; y < 5; y += co.cell)
+      for (double x = co.cell / 2; x < 6; x += co.cell) {
+        const Vec3 c(x, y, z);
+        if (w.grid.state(c) != mmm::map::Occupancy::free) continue;
+        bool clear = true;
+        for (std::size_t i = 0; i < w.grid.voxelCount() && clear; ++i) {
+          const mmm::map::Index3 v(int(i % std::size_t(w.grid.dims().x())), int(i / std::size_t(w.grid.dims().x()) % std::size_t(w.grid.dims().y())),
+                                   int(i / (std::size_t(w.grid.dims().x()) * std::size_t(w.grid.dims().y()))));
+          if (w.grid.at(v) != mmm::map::Occupancy::free && (w.grid.centre(v) - c).norm() <= co.clearance + 1e-9) clear = false;
+        }
+        expect += clear;  // the room is one connected space (mmm-world fills pockets)
+      }
+  EXPECT_EQ(cov.reachableCells(), expect);
+  ASSERT_GT(expect, 100u);
+  // Marking by a ball: the cells counted are exactly the reachable ones whose centre is in it.
+  mmm::sim::CoverageGrid marked(w.grid, w.start, co);
+  const Vec3 c(3, 2.5, 1);
+  mmm::Box3 box;
+  box.extend(c - Vec3::Constant(2)), box.extend(c + Vec3::Constant(2));
+  marked.markSeen(box, 0, [&](const Vec3& x) { return (x - c).norm() <= 2; });
+  marked.markSeen(box, 1, [&](const Vec3& x) { return (x - c).norm() <= 1; });
+  std::size_t in2 = 0, in1 = 0;
+  mmm::sim::CoverageGrid probe(w.grid, w.start, co);
+  for (double z = co.cell / 2; z < 2; z += co.cell)
+    for (double y = co.cell / 2; y < 5; y += co.cell)
+      for (double x = co.cell / 2; x < 6; x += co.cell) {
+        const Vec3 p(x, y, z);
+        const std::size_t before = probe.knownCells();
+        mmm::Box3 b;
+        b.extend(p), b.extend(p);
+        probe.markSeen(b, 5, [&](const Vec3& x) { return (x - p).norm() < 1e-6; });  // is p a counted cell?
+        if (probe.knownCells() == before) continue;
+        in2 += (p - c).norm() <= 2;
+        in1 += (p - c).norm() <= 1;
+      }
+  EXPECT_EQ(marked.knownCells(), in2);
+  EXPECT_NEAR(marked.repeatedShare(), double(in1) / double(in2), 1e-12);
+  EXPECT_NEAR(marked.coverage(), double(in2) / double(expect), 1e-12);
+}
+
+// 2, 3 and 4 robots on seeded worlds reach 99% within the time limit, and every run satisfies the protocol.
+TEST(Simulator, TeamsOfTwoToFourCoverSeededWorldsByTheProtocol) {
+  const int seeds = mmm::test::scaled(2);
+  for (std::size_t robots : {2u, 3u, 4u})
+    for (int s = 0; s < seeds; ++s) {
+      const auto w = smallWorld(std::uint64_t(10 + s));
+      const auto o = options(robots, w.start, std::uint64_t(s + 1));
+      const json run = mmm::sim::simulate(w.grid, "seeded world", o);
+      const std::string what = std::to_string(robots) + " robots, world seed " + std::to_string(10 + s);
+      EXPECT_TRUE(run["finished"].get<bool>()) << what << ": " << run["end"] << " at coverage " << run["coverage"];
+      EXPECT_GE(run["coverage"].get<double>(), 0.99) << what;
+      EXPECT_FALSE(run["exploration_time"]["99"].is_null()) << what;
+      EXPECT_GE(run["meetings"].size(), 1u) << what;
+      EXPECT_EQ(run["meetings"][0]["kind"], "first") << what;
+      EXPECT_EQ(run["meetings"][0]["participants"].size(), robots) << what;
+      EXPECT_GT(run["bytes"]["total"].get<std::uint64_t>(), 0u) << what;
+      checkRun(w.grid, run, o.comm_range, what);
+    }
+}
+
+TEST(Simulator, SameSeedSameRunJsonByteForByte) {
+  const auto w = smallWorld(21);
+  auto o = options(2, w.start, 7);
+  o.packet_loss = 0.2;
+  const std::string a = mmm::sim::simulate(w.grid, "w", o).dump();
+  const std::string b = mmm::sim::simulate(w.grid, "w", o).dump();
+  EXPECT_EQ(a, b);
+  o.seed = 8;  // another seed: other losses
+  EXPECT_NE(mmm::sim::simulate(w.grid, "w", o).dump(), a);
+}
+
+TEST(Simulator, ALostRobotIsPresumedLostAndTheOthersFinish) {
+  const auto w = smallWorld(12, 24, 10);
+  auto o = options(3, w.start, 3);
+  o.failures.push_back({2, 8.0});
+  o.meeting_timeout = 10;
+  // Past the whole world (it is covered before the first mission is due): until the meeting that
+  // gives robot 2 up (the second is robots 1 and 3 meeting by chance).
+  o.target = 1.0;
+  o.stop_after_meetings = 3;
+  const json run = mmm::sim::simulate(w.grid, "w", o);
+  EXPECT_EQ(run["end"], "meetings") << run["end"] << " at " << run["coverage"];
+  EXPECT_GE(run["coverage"].get<double>(), 0.99);
+  EXPECT_FALSE(run["robots"][1]["alive"].get<bool>());
+  bool presumed = false;
+  for (const auto& m : run["meetings"]) {
+    if (m["time"].get<double>() <= 8.0) continue;
+    for (auto p : m["participants"]) EXPECT_NE(p.get<int>(), 2) << "the failed robot took part in meeting " << m["id"];
+    for (auto p : m.value("presumed_lost", json::array())) presumed |= p.get<int>() == 2;
+  }
+  EXPECT_TRUE(presumed) << "no meeting presumed robot 2 lost";
+  checkRun(w.grid, run, o.comm_range, "robot 2 fails at 8 s");
+}
+
+TEST(Simulator, LostPacketsAreSentAgainAndCounted) {
+  const auto w = smallWorld(13);
+  auto o = options(2, w.start, 5);
+  const json clean = mmm::sim::simulate(w.grid, "w", o);
+  o.packet_loss = 0.3;
+  const json lossy = mmm::sim::simulate(w.grid, "w", o);
+  EXPECT_TRUE(lossy["finished"].get<bool>());
+  EXPECT_GT(lossy["bytes"]["packets_lost"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(clean["bytes"]["packets_lost"].get<std::uint64_t>(), 0u);
+  // The same exploration (retransmission takes no simulated time), more bytes on the air.
+  EXPECT_EQ(lossy["exploration_time"], clean["exploration_time"]);
+  EXPECT_GT(lossy["bytes"]["total"].get<std::uint64_t>(), clean["bytes"]["total"].get<std::uint64_t>());
+  std::uint64_t by_record = 0;
+  for (const auto& [k, v] : lossy["bytes"]["by_record"].items()) by_record += v.get<std::uint64_t>();
+  EXPECT_EQ(by_record, lossy["bytes"]["total"].get<std::uint64_t>());
+  checkRun(w.grid, lossy, o.comm_range, "30% packet loss");
+}
+
+TEST(Simulator, OneRobotExploresAloneByMissionsToItself) {
+  const auto w = smallWorld(14);
+  const auto o = options(1, w.start);
+  const json run = mmm::sim::simulate(w.grid, "w", o);
+  EXPECT_TRUE(run["finished"].get<bool>()) << run["end"] << " at " << run["coverage"];
+  EXPECT_EQ(run["independent_percent"].get<double>(), 0.0);
+  EXPECT_EQ(run["repeated_percent"].get<double>(), 0.0);
+  checkRun(w.grid, run, o.comm_range, "one robot");
+}
+
+TEST(Simulator, BadOptionsAndStartsAreRefused) {
+  const auto w = smallWorld(15);
+  auto o = options(2, w.start);
+  o.method = "burgard";
+  EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::UsageError);
+  o = options(0, w.start);
+  EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::UsageError);
+  o = options(2, w.start);
+  o.packet_loss = 0.95;
+  EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::UsageError);
+  o = options(2, Vec3(0.05, 0.05, 0.05));  // in the floor and the wall
+  EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::DataError);
+  o = options(2, Vec3(std::nan(""), 1, 1));
+  EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::UsageError);
+  o = options(2, w.start);
+  o.failures.push_back({3, 1.0});
+  EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::UsageError);
+}
+
+// The world maps of the shared data (the real scans are not worlds; fr_078's start is given).
+TEST(Simulator, SharedWorldMapsAreCoveredByTwoRobots) {
+  struct Case {
+    const char* file;
+  };
+  const Case cases[] = {{"office_surface.pcd"}, {"pillar.pcd"}};
+  const int n = mmm::test::testScale() < 1 ? 1 : 2;
+  for (int i = 0; i < n; ++i) {
+    const auto& c = cases[i];
+    if (!std::filesystem::exists(mmm::test::dataDir() / c.file)) GTEST_SKIP() << "shared data " << c.file << " not found";
+    const auto grid = mmm::map::loadMap((mmm::test::dataDir() / c.file).string());
+    const Vec3 start = mmm::sim::defaultStart(grid);
+    ASSERT_EQ(grid.state(start), mmm::map::Occupancy::free) << c.file;
+    const auto o = options(2, start);
+    const json run = mmm::sim::simulate(grid, c.file, o);
+    EXPECT_TRUE(run["finished"].get<bool>()) << c.file << ": " << run["end"] << " at " << run["coverage"];
+    checkRun(grid, run, o.comm_range, c.file);
+  }
+}
+
+}  // namespace

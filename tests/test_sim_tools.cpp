@@ -1,0 +1,106 @@
+// mmm-sim as users run it: run.json and --record on a world file; the shell replay of a recorded
+// round (pipelines/explore-round.sh, through robot-step.sh and meeting.sh) gives the simulator's
+// library and mission bytes; bad options and worlds get their exit codes and write nothing.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support.hpp"
+
+namespace mmm {
+namespace {
+
+using test::run;
+using test::toolPath;
+
+TEST(MmmSim, RunJsonAndTheRecordOfARound) {
+  test::TempDir dir;
+  const std::string world = dir / "w.bt", rec = dir / "rec";
+  ASSERT_EQ(run(toolPath("mmm-world") + " --size 16x16x3 --obstacles 6 --seed 3 -o " + world).code, 0);
+  const auto r = run(toolPath("mmm-sim") + " --world " + world + " --robots 2 --sense-every 3 --target 1 --stop-after-meetings 2 --record " +
+                     rec + " --json " + (dir / "run.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 robots: not finished (meetings)"), std::string::npos) << r.out;
+  const auto run_json = nlohmann::json::parse(test::slurp(dir / "run.json"));
+  ASSERT_EQ(run_json["meetings"].size(), 2u);
+  EXPECT_EQ(run_json["end"], "meetings");
+  for (const char* f : {"events.txt", "meetings/001-mission.mmm", "meetings/001-robots.json", "meetings/001-robot-1.mmm",
+                        "meetings/001-robot-2.mmm", "meetings/002-mission.mmm", "meetings/002-robot-2.mmm"})
+    EXPECT_TRUE(test::fs::exists(test::fs::path(rec) / f)) << f;
+  // Every recorded file is read back by mmm-info.
+  for (const char* f : {"001-mission.mmm", "002-robot-1.mmm"}) {
+    const auto info = run(toolPath("mmm-info") + " " + rec + "/meetings/" + f);
+    EXPECT_EQ(info.code, 0) << f << ": " << info.err;
+  }
+  // The replay with the binaries alone: the same bytes for both libraries and the mission at both meetings.
+  const auto replay = run("MMM_BIN=" + std::string(MMM_TOOLS_DIR) + " bash " + std::string(MMM_SOURCE_DIR) + "/pipelines/explore-round.sh " +
+                          world + " " + rec + " " + (dir / "replay"));
+  EXPECT_EQ(replay.code, 0) << replay.err;
+  EXPECT_NE(replay.err.find("6 of 6 libraries and missions have the simulator's bytes"), std::string::npos) << replay.err;
+  // The comparison can fail: a library altered in the record is reported (on the first meeting alone, for time).
+  const std::string rec2 = dir / "rec2";
+  test::fs::copy(rec, rec2, test::fs::copy_options::recursive);
+  std::string events = test::slurp(rec + "/events.txt");
+  events = events.substr(0, events.find("\nplan ") + 1);  // up to the first meeting
+  test::spit(rec2 + "/events.txt", ByteSpan(reinterpret_cast<const std::uint8_t*>(events.data()), events.size()));
+  const std::string lib1 = rec2 + "/meetings/001-robot-1.mmm";
+  auto bytes = test::slurpBytes(lib1);
+  bytes[bytes.size() / 2] ^= 1;
+  test::spit(lib1, bytes);
+  const auto bad = run("MMM_BIN=" + std::string(MMM_TOOLS_DIR) + " bash " + std::string(MMM_SOURCE_DIR) + "/pipelines/explore-round.sh " +
+                       world + " " + rec2 + " " + (dir / "replay2"));
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("001-robot-1.mmm differs"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("2 of 3 libraries and missions"), std::string::npos) << bad.err;
+}
+
+TEST(MmmSim, ADeterministicRunJsonOnStdoutAndAProgressBarOnlyOnATerminal) {
+  test::TempDir dir;
+  const std::string world = dir / "w.bt";
+  ASSERT_EQ(run(toolPath("mmm-world") + " --size 14x14x3 --obstacles 4 --seed 5 -o " + world).code, 0);
+  const std::string cmd = toolPath("mmm-sim") + " --world " + world + " --robots 2 --sense-every 3 --seed 4 --packet-loss 0.3 --json -";
+  const auto a = run(cmd), b = run(cmd);
+  ASSERT_EQ(a.code, 0) << a.err;
+  EXPECT_EQ(a.out, b.out);
+  const auto j = nlohmann::json::parse(a.out);  // only run.json on stdout; the summary went to stderr
+  EXPECT_TRUE(j["finished"].get<bool>());
+  EXPECT_NE(a.err.find("exploration time"), std::string::npos);
+  EXPECT_EQ(a.err.find("\r"), std::string::npos) << "a progress bar although stderr is not a terminal";
+}
+
+TEST(MmmSim, BadOptionsAndWorldsExitWithTheirCodes) {
+  test::TempDir dir;
+  const std::string world = dir / "w.bt";
+  ASSERT_EQ(run(toolPath("mmm-world") + " --size 14x14x3 --obstacles 4 --seed 5 -o " + world).code, 0);
+  const std::string sim = toolPath("mmm-sim") + " --world " + world;
+  struct Case {
+    std::string args;
+    int code;
+    std::string says;
+  };
+  const Case cases[] = {
+      {" --robots 0", 64, "--robots"},
+      {" --method rooker", 64, "--method"},
+      {" --packet-loss 1", 64, "--packet-loss"},
+      {" --fail-robot 3@10", 64, "--fail-robot"},
+      {" --fail-robot 1x10", 64, "--fail-robot"},
+      {" --start 0.05,0.05,0.05", 65, "not free"},
+      {" --start 1,nan,1", 64, "--start"},
+      {" --strategy middle", 64, "--strategy"},
+      {" --speed 0", 64, "--speed"},
+  };
+  for (const auto& c : cases) {
+    const auto r = run(sim + c.args + " --json " + (dir / "run.json"));
+    EXPECT_EQ(r.code, c.code) << c.args << ": " << r.err;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << c.args << ": " << r.err;
+    EXPECT_FALSE(test::fs::exists(dir / "run.json")) << c.args << ": wrote run.json";
+  }
+  auto missing = run(toolPath("mmm-sim") + " --world " + (dir / "absent.bt"));
+  EXPECT_EQ(missing.code, 66) << missing.err;
+  test::spit(dir / "cut.bt", ByteSpan(test::slurpBytes(world)).subspan(0, 200));
+  auto cut = run(toolPath("mmm-sim") + " --world " + (dir / "cut.bt"));
+  EXPECT_EQ(cut.code, 65) << cut.err;
+  EXPECT_NE(cut.err.find("cut.bt"), std::string::npos) << cut.err;
+}
+
+}  // namespace
+}  // namespace mmm
