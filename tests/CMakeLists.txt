@@ -21,7 +21,7 @@ mmm_test(test_tools tool mmm_info mmm_sfi mmm_plan nlohmann_json::nlohmann_json)
 
 # Tool tests run the binaries: build them first.
 add_dependencies(test_samples mmm-info)
-add_dependencies(test_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export mmm-merge mmm-plan)
+add_dependencies(test_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export mmm-merge mmm-plan mmm-sim)
 mmm_test(test_freespace unit mmm_freespace mmm_world)
 mmm_test(test_star_tools tool mmm_core nlohmann_json::nlohmann_json assimp::assimp)
 add_dependencies(test_star_tools mmm-info mmm-world mmm-star mmm-export)
