@@ -51,8 +51,9 @@ void requireInside(const PoseGraph& graph, const Vec3& p, std::uint32_t robot, c
 
 // Shortest paths between `points` through the pose graph, with what the report counts.
 std::vector<double> poseLengths(const PoseGraph& graph, const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>& paths,
-                                PlanReport& rep, std::size_t super_viewpoints, Clock::time_point t0) {
-  auto len = graph.lengths(points, &paths);
+                                PlanReport& rep, std::size_t super_viewpoints, Clock::time_point t0, std::size_t hubs = SIZE_MAX,
+                                double radius = PoseGraph::kNoRadius) {
+  auto len = graph.lengths(points, &paths, hubs, radius);
   rep.matrix_ms = msSince(t0);
   rep.pose_nodes = graph.polytopes();
   rep.pose_edges = graph.edges();
@@ -315,7 +316,8 @@ RouteFile planLonelyRoute(const frontier::EnvironmentLibrary& lib, const formats
   std::vector<Vec3> points = {position, mission.meeting_position};
   for (const auto& s : svps) points.push_back(s.position);
   std::vector<std::vector<PosePath>> paths;
-  const auto len = poseLengths(graph, points, paths, rep, svps.size(), t0);
+  // The robot and the meeting are the hubs: their paths to everything are exact.
+  const auto len = poseLengths(graph, points, paths, rep, svps.size(), t0, 2, request.search_radius);
   if (len[1] == kUnreachable)
     throw DataError(name, "no path through the library's free space from robot " + std::to_string(request.robot) + " at " + where(position) +
                               " to the meeting position " + where(mission.meeting_position));

@@ -34,7 +34,7 @@ struct MeetingRequest {
   double makespan_weight = 0;
   double extra_time = 0;  // T_e
   double now = 0;         // T_cur
-  double looked_radius = 0.5;  // metres: see lookedFrom
+  double looked_radius = 0.5;  // metres: see worthVisiting
 };
 
 struct PlanReport {
@@ -63,7 +63,10 @@ struct LonelyRequest {
   double now = 0;
   double penalty = 1.0;          // a super viewpoint on another robot's route is worth (1 - penalty) x its area
   double match_radius = 1.0;     // metres: a super viewpoint this close to one of the mission's is that one
-  double looked_radius = 0.5;    // metres: see lookedFrom
+  double looked_radius = 0.5;    // metres: see worthVisiting
+  // Paths between super viewpoints are searched this far (metres); farther pairs go by way of the
+  // robot or the meeting position (PoseGraph::lengths): real paths, upper bounds, far faster on big libraries.
+  double search_radius = 30.0;
   std::string mission_name = "<mission>";  // for messages
   SolveOptions solve;
 };

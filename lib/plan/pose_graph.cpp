@@ -50,7 +50,9 @@ std::vector<std::size_t> PoseGraph::containing(const Vec3& p) const {
   return out;
 }
 
-std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>* paths) const {
+std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>* paths, std::size_t hubs,
+                                       double radius) const {
+  hubs = std::min(hubs, points.size());
   const std::size_t n = points.size(), m = origins_.size();
   std::vector<std::vector<std::size_t>> attach(n);
   for (std::size_t a = 0; a < n; ++a) attach[a] = containing(points[a]);
@@ -72,10 +74,12 @@ std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, std::vec
       prev[i] = -1;
       queue.push({dist[i], std::uint32_t(i)});
     }
+    const double reach = a < hubs ? kNoRadius : radius;
     while (!queue.empty()) {
       const auto [d, i] = queue.top();
       queue.pop();
       if (d > dist[i]) continue;
+      if (d > reach) break;  // the rest is farther: left to the detours through the hubs
       for (const auto& [j, w] : adjacent_[i])
         if (d + w < dist[j]) dist[j] = d + w, prev[j] = i, queue.push({dist[j], j});
     }
@@ -98,6 +102,26 @@ std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, std::vec
       (*paths)[b][a].polyline.assign(line.rbegin(), line.rend());
     }
   }
+  // Pairs the bounded searches did not join: through the best hub.
+  if (hubs < n && radius < kNoRadius)
+    for (std::size_t a = hubs; a < n; ++a)
+      for (std::size_t b = a + 1; b < n; ++b) {
+        // (A pair the bounded search reached keeps its path unless a detour is shorter: the search
+        // stopped early, so its lengths are real paths but not always the shortest.)
+        double best = out[a * n + b];
+        std::size_t via = hubs;
+        for (std::size_t h = 0; h < hubs; ++h)
+          if (out[a * n + h] + out[h * n + b] < best) best = out[a * n + h] + out[h * n + b], via = h;
+        if (via == hubs) continue;
+        out[a * n + b] = out[b * n + a] = best;
+        if (!paths) continue;
+        std::vector<Vec3> line = (*paths)[a][via].polyline;
+        const auto& rest = (*paths)[via][b].polyline;
+        line.insert(line.end(), rest.begin() + 1, rest.end());
+        (*paths)[a][b].length = (*paths)[b][a].length = best;
+        (*paths)[b][a].polyline.assign(line.rbegin(), line.rend());
+        (*paths)[a][b].polyline = std::move(line);
+      }
   if (paths)
     for (std::size_t a = 0; a < n; ++a)
       for (std::size_t b = 0; b < n; ++b)

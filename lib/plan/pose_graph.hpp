@@ -5,6 +5,7 @@
 // A point (a robot, a super viewpoint) is joined to the origins of the polytopes that contain it.
 // Shortest paths (Dijkstra) give lengths in metres and polylines through known free space.
 #include <cstdint>
+#include <cstddef>
 #include <vector>
 
 #include "core/geometry.hpp"
@@ -29,7 +30,15 @@ class PoseGraph {
   // Shortest paths between every pair of `points`: lengths[a * n + b] and, when `paths` is given,
   // the polyline of each pair (a < b stored as a -> b; b -> a is its reverse). A point inside no
   // polytope is unreachable from everything but itself.
-  std::vector<double> lengths(const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>* paths = nullptr) const;
+  //
+  // `hubs` and `radius` trade exactness for time on many points: the searches from points[0..hubs)
+  // cover the whole graph, those from the other points stop `radius` metres out. A pair of non-hub
+  // points farther apart than that is joined through the hub that gives the shortest detour (its
+  // length and polyline are that detour's: an upper bound, and a real path). By default every
+  // search is whole and every length exact.
+  std::vector<double> lengths(const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>* paths = nullptr,
+                              std::size_t hubs = SIZE_MAX, double radius = kNoRadius) const;
+  static constexpr double kNoRadius = 1e300;
 
   std::size_t polytopes() const { return origins_.size(); }
   std::size_t edges() const;
