@@ -24,10 +24,9 @@ echo "test.sh: release build and tests $((SECONDS - start)) s" >&2
 
 if [ "${MMM_SKIP_ASAN:-0}" != "1" ]; then
   cmake --preset asan >/dev/null
-  # The test programs of the library's own tests (and what they need), not every binary.
-  targets=$(sed -n 's/^mmm_test(\(test_[a-z_]*\) \(unit\|format\) .*/\1/p' tests/CMakeLists.txt)
-  # shellcheck disable=SC2086
-  cmake --build --preset asan -j"$jobs" --target $targets
+  # The test programs of the library's own tests (and what they need), not every binary: one target,
+  # so that make keeps both cores busy.
+  cmake --build --preset asan -j"$jobs" --target mmm_library_tests
   # PCL and OctoMap hold some allocations until exit; leaks in our code are looked for in issue 11's
   # fuzz runs. Every other sanitizer report fails the run.
   echo "test.sh: asan build done at $((SECONDS - start)) s" >&2

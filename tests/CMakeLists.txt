@@ -1,5 +1,9 @@
 include(GoogleTest)
 
+# Every program of the library's own tests (labels unit and format), to build in one go (the
+# sanitizer pass of scripts/test.sh builds only these).
+add_custom_target(mmm_library_tests)
+
 # mmm_test(NAME LABELS lib...): one GoogleTest program, its tests discovered, labelled for ctest -L.
 function(mmm_test name labels)
   add_executable(${name} ${name}.cpp)
@@ -8,6 +12,9 @@ function(mmm_test name labels)
   target_compile_definitions(${name} PRIVATE MMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              MMM_TOOLS_DIR="$<TARGET_FILE_DIR:mmm-info>")
   gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 120)
+  if(labels STREQUAL "unit" OR labels STREQUAL "format")
+    add_dependencies(mmm_library_tests ${name})
+  endif()
 endfunction()
 
 mmm_test(test_core unit mmm_core)

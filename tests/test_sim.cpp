@@ -21,8 +21,11 @@ struct SmallWorld {
   Vec3 start;
 };
 
-SmallWorld smallWorld(std::uint64_t seed, double size = 20, int obstacles = 8) {
+// Under the sanitizer pass (MMM_TEST_SCALE below 1) the worlds shrink by a third: a run there costs
+// ten times what it costs in the release pass, which runs them whole.
+SmallWorld smallWorld(std::uint64_t seed, double size = 20, int obstacles = 8, bool shrink = true) {
   mmm::world::WorldSpec spec;
+  if (shrink && mmm::test::testScale() < 1) size = std::round(size * 0.65), obstacles = std::max(2, obstacles / 2);
   spec.size = Vec3(size, size, 3);
   spec.obstacles = obstacles;
   spec.seed = seed;
@@ -149,7 +152,7 @@ TEST(Coverage, CountsReachableClearCellsAndMarksByBruteForce) {
 
 // 2, 3 and 4 robots on seeded worlds reach 99% within the time limit, and every run satisfies the protocol.
 TEST(Simulator, TeamsOfTwoToFourCoverSeededWorldsByTheProtocol) {
-  const int seeds = mmm::test::scaled(2);
+  const int seeds = mmm::test::testScale() < 1 ? 1 : 2;
   for (std::size_t robots : {2u, 3u, 4u})
     for (int s = 0; s < seeds; ++s) {
       const auto w = smallWorld(std::uint64_t(10 + s));
@@ -178,18 +181,17 @@ TEST(Simulator, SameSeedSameRunJsonByteForByte) {
   EXPECT_NE(mmm::sim::simulate(w.grid, "w", o).dump(), a);
 }
 
-TEST(Simulator, ALostRobotIsPresumedLostAndTheOthersFinish) {
-  const auto w = smallWorld(12, 24, 10);
-  auto o = options(3, w.start, 3);
+TEST(Simulator, ALostRobotIsPresumedLostAndTheOtherGoesOn) {
+  const auto w = smallWorld(12, 24, 10, false);  // whole: in a smaller world robot 1 is done before the rendezvous
+  auto o = options(2, w.start, 3);
   o.failures.push_back({2, 8.0});
   o.meeting_timeout = 10;
-  // Past the whole world (it is covered before the first mission is due): until the meeting that
-  // gives robot 2 up (the second is robots 1 and 3 meeting by chance).
-  o.target = 1.0;
-  o.stop_after_meetings = 3;
+  // Robot 1 alone: it waits at the first rendezvous, gives robot 2 up and explores on by missions to itself.
   const json run = mmm::sim::simulate(w.grid, "w", o);
-  EXPECT_EQ(run["end"], "meetings") << run["end"] << " at " << run["coverage"];
-  EXPECT_GE(run["coverage"].get<double>(), 0.99);
+  EXPECT_TRUE(run["finished"].get<bool>()) << run["end"] << " at " << run["coverage"];
+  ASSERT_GE(run["meetings"].size(), 2u);
+  EXPECT_EQ(run["meetings"][1]["kind"], "timeout");
+  EXPECT_GE(run["meetings"][1]["time"].get<double>(), run["meetings"][1]["mission_time"].get<double>() + o.meeting_timeout - 1e-9);
   EXPECT_FALSE(run["robots"][1]["alive"].get<bool>());
   bool presumed = false;
   for (const auto& m : run["meetings"]) {
@@ -254,8 +256,9 @@ TEST(Simulator, SharedWorldMapsAreCoveredByTwoRobots) {
     const char* file;
   };
   const Case cases[] = {{"office_surface.pcd"}, {"pillar.pcd"}};
-  const int n = mmm::test::testScale() < 1 ? 1 : 2;
-  for (int i = 0; i < n; ++i) {
+  // A shared map costs a minute and a half under ASan: the sanitizer pass leaves them to the release pass.
+  if (mmm::test::testScale() < 1) GTEST_SKIP() << "the release pass runs the shared maps (MMM_TEST_SCALE < 1)";
+  for (int i = 0; i < 2; ++i) {
     const auto& c = cases[i];
     if (!std::filesystem::exists(mmm::test::dataDir() / c.file)) GTEST_SKIP() << "shared data " << c.file << " not found";
     const auto grid = mmm::map::loadMap((mmm::test::dataDir() / c.file).string());

@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"furthest", "nearest", "shortest"}))
       ->capture_default_str();
   cli.add_option("--passes", o.passes, "Local-search passes of every plan (mmm-plan --passes)")->capture_default_str();
-  cli.add_option("--target", o.target, "Coverage of the reachable free space at which the run has finished")->capture_default_str();
+  cli.add_option("--target", o.target, "Coverage of the reachable free space at which the run has finished (above 1: never; the run goes on until nothing is left to do)")->capture_default_str();
   cli.add_option("--stop-after-meetings", stop_after, "End the run after this many meetings (0: never)")->capture_default_str();
   return tool.run(
       argc, argv,

@@ -171,7 +171,7 @@ class Simulation {
                                 {o_.time_limit, 0.0, 1e7, "--time-limit"}, {o_.packet_loss, 0.0, 0.9, "--packet-loss"},
                                 {o_.dt, 1e-3, 10.0, "--dt"}, {o_.sense_every, 0.1, 100.0, "--sense-every"},
                                 {o_.extra_time, 0.0, 1e5, "--extra-time"}, {o_.meeting_timeout, 0.0, 1e5, "--meeting-timeout"},
-                                {o_.target, 0.01, 1.0, "--target"}})
+                                {o_.target, 0.01, 2.0, "--target"}})
       if (!std::isfinite(v) || v < lo || v > hi) bad(std::string(n) + " must be in [" + exact(lo) + ", " + exact(hi) + "]");
     if (!o_.start.allFinite()) bad("--start must be finite");
     for (const auto& f : o_.failures)

@@ -57,7 +57,7 @@ struct SimOptions {
   double sense_every = 2.0;     // m travelled between scans
   double extra_time = 10;       // T_e, s
   double meeting_timeout = 30;  // s past a mission's time after which the absent are presumed lost
-  double target = 0.99;         // coverage at which a run has finished
+  double target = 0.99;         // coverage at which a run has finished (above 1: never)
   std::size_t passes = 20;      // local-search passes of every plan (deterministic)
   plan::MeetingStrategy strategy = plan::MeetingStrategy::furthest;
   freespace::StarOptions star;  // the sensor (star.range is the sensor range)
