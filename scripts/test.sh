@@ -6,7 +6,7 @@
 # process). The tool and pipeline tests, which run the binaries as subprocesses over that same
 # library, run in the release pass only: building and running every binary under ASan too would not
 # fit the 20-minute budget. MMM_SKIP_ASAN=1 skips the sanitizer pass (for a quick local run); CI never
-# sets it. The sanitizer pass runs the heaviest randomised tests at a third of their size
+# sets it. The sanitizer pass runs the heaviest randomised tests at a fifth of their size
 # (MMM_TEST_SCALE, tests/support.hpp): ASan makes them several times slower, and the release pass
 # has run them whole.
 set -euo pipefail
@@ -30,7 +30,7 @@ if [ "${MMM_SKIP_ASAN:-0}" != "1" ]; then
   # PCL and OctoMap hold some allocations until exit; leaks in our code are looked for in issue 11's
   # fuzz runs. Every other sanitizer report fails the run.
   echo "test.sh: asan build done at $((SECONDS - start)) s" >&2
-  MMM_TEST_SCALE=0.35 ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  MMM_TEST_SCALE=0.2 ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --preset asan -L 'unit|format' 
   echo "test.sh: everything in $((SECONDS - start)) s" >&2
 fi

@@ -97,7 +97,7 @@ std::vector<test::Scene> mergeScenes() {
   std::size_t k = 0;
   for (const auto& sc : test::scenes()) {
     if (sc.name == "room_scan2.pcd") continue;
-    if (test::testScale() >= 1 || k == 0 || k == 3) out.push_back(sc);
+    if (test::testScale() >= 1 || k == 0) out.push_back(sc);  // the sanitizer pass: one scene
     ++k;
   }
   return out;

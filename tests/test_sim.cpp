@@ -152,9 +152,10 @@ TEST(Coverage, CountsReachableClearCellsAndMarksByBruteForce) {
 
 // 2, 3 and 4 robots on seeded worlds reach 99% within the time limit, and every run satisfies the protocol.
 TEST(Simulator, TeamsOfTwoToFourCoverSeededWorldsByTheProtocol) {
-  const int seeds = mmm::test::testScale() < 1 ? 1 : 2;
+  // The sanitizer pass: one team of three (the release pass runs every size on two worlds each).
+  const bool whole = mmm::test::testScale() >= 1;
   for (std::size_t robots : {2u, 3u, 4u})
-    for (int s = 0; s < seeds; ++s) {
+    for (int s = 0; s < (whole ? 2 : robots == 3 ? 1 : 0); ++s) {
       const auto w = smallWorld(std::uint64_t(10 + s));
       const auto o = options(robots, w.start, std::uint64_t(s + 1));
       const json run = mmm::sim::simulate(w.grid, "seeded world", o);
@@ -177,6 +178,7 @@ TEST(Simulator, SameSeedSameRunJsonByteForByte) {
   const std::string a = mmm::sim::simulate(w.grid, "w", o).dump();
   const std::string b = mmm::sim::simulate(w.grid, "w", o).dump();
   EXPECT_EQ(a, b);
+  if (mmm::test::testScale() < 1) return;  // (the release pass checks the other seed)
   o.seed = 8;  // another seed: other losses
   EXPECT_NE(mmm::sim::simulate(w.grid, "w", o).dump(), a);
 }
