@@ -73,6 +73,7 @@ struct Robot {
   formats::SfiRecords sfi;
   std::deque<Mission> missions;         // in the order they are due
   std::optional<plan::RouteFile> route;
+  std::optional<plan::RouteFile> previous;  // the last route planned: the next plan's warm start
   std::size_t next = 1;                 // the next polyline vertex to head for
   std::optional<double> arrived;        // when it reached the end of its route (the rendezvous)
   double since_sense = 0;
@@ -253,13 +254,13 @@ class Simulation {
     if (events_.is_open()) events_ << "plan " << r.id << " " << exact(t) << " " << exact(r.position) << " " << m.id << "\n";
     try {
       Stopwatch w(timings_.lonely);
-      r.route = plan::planLonelyRoute(r.lib, r.sfi, mf, req, previous_.count(r.id) ? &previous_[r.id] : nullptr,
+      r.route = plan::planLonelyRoute(r.lib, r.sfi, mf, req, r.previous ? &*r.previous : nullptr,
                                       "robot " + std::to_string(r.id) + "'s library");
     } catch (const DataError& e) {
       plan_errors_.push_back({{"time", t}, {"robot", r.id}, {"error", e.what()}});
       return;
     }
-    previous_[r.id] = *r.route;
+    r.previous = r.route;
     if (r.next >= r.route->polyline.size()) r.arrived = t;  // already at the rendezvous
   }
 
@@ -744,7 +745,6 @@ class Simulation {
   std::optional<Box3> region_;
   double z_min_ = 0, z_max_ = 0;
   std::vector<Robot> robots_;
-  std::map<std::uint32_t, plan::RouteFile> previous_;
   std::vector<std::pair<double, double>> curve_;
   std::map<double, double> reached_;
   json meetings_ = json::array(), exchanges_ = json::array(), bytes_by_type_ = json::object(), plan_errors_ = json::array();
