@@ -24,6 +24,7 @@ add_compile_options(-Wall -Wextra)
 # Dependencies, found the Debian way (DESIGN.md section 2). Eigen before CGAL.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED)
 find_package(octomap REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io)
 find_package(CGAL REQUIRED)

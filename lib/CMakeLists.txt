@@ -60,6 +60,11 @@ add_library(mmm::info ALIAS mmm_info)
 target_link_libraries(mmm_info PUBLIC mmm_formats mmm_map mmm_freespace mmm_plan)
 
 # The multi-robot simulator (paper IV-A, V-A): robots with their own libraries, the mission protocol.
-add_library(mmm_sim STATIC sim/coverage.cpp sim/simulator.cpp)
+add_library(mmm_sim STATIC sim/coverage.cpp sim/frontier_assignment.cpp sim/simulator.cpp)
 add_library(mmm::sim ALIAS mmm_sim)
 target_link_libraries(mmm_sim PUBLIC mmm_merge mmm_plan)
+
+# Pictures of simulated runs (mmm-render): SVG by hand, PNG through libpng.
+add_library(mmm_render STATIC render/run_picture.cpp)
+add_library(mmm::render ALIAS mmm_render)
+target_link_libraries(mmm_render PUBLIC mmm_core nlohmann_json::nlohmann_json PRIVATE PNG::PNG)

@@ -28,7 +28,7 @@ mmm_test(test_tools tool mmm_info mmm_sfi mmm_plan nlohmann_json::nlohmann_json)
 
 # Tool tests run the binaries: build them first.
 add_dependencies(test_samples mmm-info)
-add_dependencies(test_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export mmm-merge mmm-plan mmm-sim)
+add_dependencies(test_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export mmm-merge mmm-plan mmm-sim mmm-render)
 mmm_test(test_freespace unit mmm_freespace mmm_world)
 mmm_test(test_star_tools tool mmm_core nlohmann_json::nlohmann_json assimp::assimp)
 add_dependencies(test_star_tools mmm-info mmm-world mmm-star mmm-export)
@@ -66,5 +66,5 @@ add_dependencies(test_plan_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cl
 mmm_test(test_plan_slow slow mmm_plan)
 # The simulator against the ground truth: coverage, free trajectories, meetings by the protocol.
 mmm_test(test_sim unit mmm_sim mmm_world)
-mmm_test(test_sim_tools tool mmm_core nlohmann_json::nlohmann_json)
-add_dependencies(test_sim_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-plan mmm-sim)
+mmm_test(test_sim_tools tool mmm_core nlohmann_json::nlohmann_json PNG::PNG)
+add_dependencies(test_sim_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-plan mmm-sim mmm-render)

@@ -3,10 +3,14 @@
 // range and sight, on time, with the same library everywhere; determinism; lost robots and packets.
 #include <gtest/gtest.h>
 
+#include <map>
+#include <random>
 #include <set>
 
 #include "map/map_io.hpp"
+#include "plan/routing.hpp"
 #include "sim/coverage.hpp"
+#include "sim/frontier_assignment.hpp"
 #include "sim/simulator.hpp"
 #include "support.hpp"
 #include "world/world.hpp"
@@ -236,7 +240,7 @@ TEST(Simulator, OneRobotExploresAloneByMissionsToItself) {
 TEST(Simulator, BadOptionsAndStartsAreRefused) {
   const auto w = smallWorld(15);
   auto o = options(2, w.start);
-  o.method = "burgard";
+  o.method = "frontier";
   EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::UsageError);
   o = options(0, w.start);
   EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::UsageError);
@@ -274,3 +278,141 @@ TEST(Simulator, SharedWorldMapsAreCoveredByTwoRobots) {
 }
 
 }  // namespace
+
+// ---- the baselines (--method burgard|rooker|global) -------------------------------------------------
+
+// Burgard's Table I against a brute force over every order in which robots could be served: the
+// greedy pick is the pair with the best utility minus scaled cost at each round.
+TEST(FrontierAssignment, FollowsBurgardsTableIAgainstAReferenceByHand) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0, 20);
+  for (int trial = 0; trial < 200; ++trial) {
+    mmm::sim::AssignmentProblem p;
+    const std::size_t robots = 1 + trial % 4, targets = 1 + std::size_t(trial % 7);
+    for (std::size_t t = 0; t < targets; ++t) p.targets.push_back(Vec3(u(rng), u(rng), 1));
+    for (std::size_t i = 0; i < robots; ++i) {
+      std::vector<double> c;
+      for (std::size_t t = 0; t < targets; ++t) c.push_back(trial % 5 == 0 && t == 0 ? mmm::plan::kUnreachable : 1 + u(rng));
+      p.cost.push_back(c);
+    }
+    if (trial % 3 == 0) p.held.push_back(Vec3(u(rng), u(rng), 1));
+    const auto got = mmm::sim::assignTargets(p);
+    ASSERT_EQ(got.size(), robots);
+    // The reference, written out again: utilities, discounts, the best pair per round.
+    std::vector<double> U(targets, 1);
+    auto P = [&](const Vec3& a, const Vec3& b) { const double d = (a - b).norm(); return d < p.range ? 1 - d / p.range : 0.0; };
+    for (const auto& h : p.held)
+      for (std::size_t t = 0; t < targets; ++t) U[t] -= P(h, p.targets[t]);
+    std::vector<double> most(robots, 0);
+    for (std::size_t i = 0; i < robots; ++i)
+      for (double c : p.cost[i])
+        if (c != mmm::plan::kUnreachable) most[i] = std::max(most[i], c);
+    std::set<std::size_t> served;
+    for (std::size_t round = 0; round < robots; ++round) {
+      double best = -1e300;
+      std::size_t bi = robots, bt = 0;
+      for (std::size_t i = 0; i < robots; ++i)
+        for (std::size_t t = 0; t < targets && !served.count(i); ++t)
+          if (p.cost[i][t] != mmm::plan::kUnreachable && U[t] - p.cost[i][t] / most[i] > best) best = U[t] - p.cost[i][t] / most[i], bi = i, bt = t;
+      if (bi == robots) break;
+      ASSERT_TRUE(got[bi].has_value()) << "trial " << trial << ": robot " << bi;
+      EXPECT_EQ(*got[bi], bt) << "trial " << trial << ": robot " << bi;
+      served.insert(bi);
+      for (std::size_t t = 0; t < targets; ++t) U[t] -= P(p.targets[bt], p.targets[t]);
+    }
+    for (std::size_t i = 0; i < robots; ++i)
+      if (!served.count(i)) {
+        EXPECT_FALSE(got[i].has_value()) << "trial " << trial << ": robot " << i << " reaches no target";
+      }
+  }
+  // The point of the discount: two robots side by side, two targets equally far in opposite
+  // directions, get one each (without it both would take the first).
+  mmm::sim::AssignmentProblem two;
+  two.targets = {Vec3(-8, 0, 1), Vec3(8, 0, 1)};
+  two.cost = {{8, 8}, {8, 8}};
+  const auto g = mmm::sim::assignTargets(two);
+  ASSERT_TRUE(g[0] && g[1]);
+  EXPECT_NE(*g[0], *g[1]);
+}
+
+// Positions of every robot at each step's end (the last trajectory point at or before it).
+std::vector<std::vector<Vec3>> positionsByStep(const json& run, double dt) {
+  std::vector<std::vector<Vec3>> out;
+  const double end = run["time"].get<double>();
+  for (double t = 0; t <= end + 1e-9; t += dt) {
+    std::vector<Vec3> at_t;
+    for (const auto& r : run["robots"]) {
+      Vec3 p = Vec3::Zero();
+      for (const auto& q : r["trajectory"])
+        if (q[0].get<double>() <= t + 1e-9) p = Vec3(q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+      at_t.push_back(p);
+    }
+    out.push_back(at_t);
+  }
+  return out;
+}
+
+bool connected(const mmm::map::VoxelGrid& truth, const std::vector<Vec3>& p, double range) {
+  std::set<std::size_t> reached = {0};
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (std::size_t a = 0; a < p.size(); ++a)
+      for (std::size_t b = 0; b < p.size(); ++b)
+        if (reached.count(a) && !reached.count(b) && (p[a] - p[b]).norm() <= range && segmentFree(truth, p[a], p[b])) reached.insert(b), grew = true;
+  }
+  return reached.size() == p.size();
+}
+
+// Each baseline explores a seeded world to 99% in the same simulator, through free space only;
+// global never leaves anyone out of contact, and rooker keeps the team connected at every step.
+TEST(Baselines, BurgardRookerAndGlobalCoverSeededWorlds) {
+  const auto w = smallWorld(10);
+  // (The sanitizer pass: rooker alone, which goes through every path the others take but the contact exchange.)
+  const bool whole = mmm::test::testScale() >= 1;
+  for (const char* method : {"burgard", "global", "rooker"}) {
+    if (!whole && std::string(method) != "rooker") continue;
+    auto o = options(2, w.start, 2);
+    o.method = method;
+    o.time_limit = 1500;
+    const json run = mmm::sim::simulate(w.grid, "seeded world", o);
+    SCOPED_TRACE(method);
+    EXPECT_EQ(run["method"], method);
+    EXPECT_TRUE(run["finished"].get<bool>()) << run["end"] << " at coverage " << run["coverage"];
+    EXPECT_TRUE(run["meetings"].empty());
+    checkRun(w.grid, run, o.comm_range, method);
+    if (std::string(method) == "global") {
+      EXPECT_EQ(run["independent_percent"].get<double>(), 0.0);
+    }
+    if (std::string(method) == "burgard") {
+      EXPECT_GT(run["bytes"]["total"].get<std::uint64_t>(), 0u);
+    }
+    if (std::string(method) == "rooker") {
+      std::size_t steps = 0;
+      for (const auto& p : positionsByStep(run, o.dt)) {
+        ASSERT_TRUE(connected(w.grid, p, o.comm_range)) << "the team split at step " << steps;
+        ++steps;
+      }
+      EXPECT_GT(steps, 10u);
+      EXPECT_EQ(run["independent_percent"].get<double>(), 0.0);
+    }
+  }
+}
+
+// The floor plan in run.json agrees with the coverage: as many known columns as the curve implies
+// at least, each marked by a robot of the run, and nothing known where nothing is reachable.
+TEST(Simulator, FloorPlanShowsWhoExploredWhat) {
+  const auto w = smallWorld(11);
+  const json run = mmm::sim::simulate(w.grid, "w", options(2, w.start, 4));
+  const auto& fp = run["floor_plan"];
+  ASSERT_EQ(fp["rows"].size(), fp["height"].get<std::size_t>());
+  std::map<char, std::size_t> count;
+  for (const auto& row : fp["rows"]) {
+    ASSERT_EQ(row.get<std::string>().size(), fp["width"].get<std::size_t>());
+    for (char c : row.get<std::string>()) ++count[c];
+  }
+  for (const auto& [c, n] : count) EXPECT_TRUE(c == ' ' || c == '.' || c == '1' || c == '2') << "unexpected '" << c << "'";
+  EXPECT_GT(count['1'] + count['2'], 10 * count['.']) << "a finished run leaves little unknown";
+  // A column is known when some reachable cell of it is: known columns x cells per column bound the known cells.
+  const double cells_per_column = std::floor(2.0 / fp["cell"].get<double>());
+  EXPECT_GE(double(count['1'] + count['2']) * cells_per_column, run["coverage"].get<double>() * run["world"]["reachable_cells"].get<double>() - 1e-9);
+}

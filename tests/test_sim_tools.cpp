@@ -3,6 +3,9 @@
 // library and mission bytes; bad options and worlds get their exit codes and write nothing.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <png.h>
+
+#include <cstdio>
 
 #include "support.hpp"
 
@@ -79,7 +82,7 @@ TEST(MmmSim, BadOptionsAndWorldsExitWithTheirCodes) {
   };
   const Case cases[] = {
       {" --robots 0", 64, "--robots"},
-      {" --method rooker", 64, "--method"},
+      {" --method frontier", 64, "--method"},
       {" --packet-loss 1", 64, "--packet-loss"},
       {" --fail-robot 3@10", 64, "--fail-robot"},
       {" --fail-robot 1x10", 64, "--fail-robot"},
@@ -100,6 +103,67 @@ TEST(MmmSim, BadOptionsAndWorldsExitWithTheirCodes) {
   auto cut = run(toolPath("mmm-sim") + " --world " + (dir / "cut.bt"));
   EXPECT_EQ(cut.code, 65) << cut.err;
   EXPECT_NE(cut.err.find("cut.bt"), std::string::npos) << cut.err;
+}
+
+// A PNG decoded by libpng: width, height, RGB rows (a second reader of mmm-render's output).
+struct Decoded {
+  int width = 0, height = 0;
+  std::vector<std::array<std::uint8_t, 3>> px;
+};
+Decoded decodePng(const std::string& path) {
+  Decoded d;
+  png_image img{};
+  img.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&img, path.c_str())) return d;
+  img.format = PNG_FORMAT_RGB;
+  std::vector<std::uint8_t> buf(PNG_IMAGE_SIZE(img));
+  if (!png_image_finish_read(&img, nullptr, buf.data(), 0, nullptr)) return d;
+  d.width = int(img.width), d.height = int(img.height);
+  for (std::size_t i = 0; i + 2 < buf.size(); i += 3) d.px.push_back({buf[i], buf[i + 1], buf[i + 2]});
+  return d;
+}
+
+TEST(MmmRender, PngAndSvgOfARunDecodeAtTheRequestedSizeAndShowIt) {
+  test::TempDir dir;
+  const std::string world = dir / "w.bt", run_json = dir / "run.json";
+  ASSERT_EQ(run(toolPath("mmm-world") + " --size 16x12x3 --obstacles 5 --seed 3 -o " + world).code, 0);
+  ASSERT_EQ(run(toolPath("mmm-sim") + " --world " + world + " --robots 2 --sense-every 3 --json " + run_json).code, 0);
+  const auto png = run(toolPath("mmm-render") + " " + run_json + " -o " + (dir / "run.png") + " --pixels-per-metre 20");
+  ASSERT_EQ(png.code, 0) << png.err;
+  EXPECT_TRUE(png.out.empty()) << "nothing on stdout: " << png.out;
+  const Decoded d = decodePng(dir / "run.png");
+  // The floor plan (16 x 12 m at 20 px/m) plus 20 px margins and the legend below.
+  EXPECT_EQ(d.width, 16 * 20 + 40);
+  EXPECT_GE(d.height, 12 * 20 + 40);
+  ASSERT_EQ(d.px.size(), std::size_t(d.width) * std::size_t(d.height));
+  // Not blank: walls, robot 1's and robot 2's colours (Tableau blue and orange, tinted or not) all appear.
+  std::set<std::array<std::uint8_t, 3>> colours(d.px.begin(), d.px.end());
+  EXPECT_GT(colours.size(), 5u);
+  EXPECT_TRUE(colours.count({70, 70, 70})) << "no walls";
+  EXPECT_TRUE(colours.count({31, 119, 180})) << "no trajectory of robot 1";
+  EXPECT_TRUE(colours.count({255, 127, 14})) << "no trajectory of robot 2";
+  // The SVG is well-formed XML (Python's parser) with a trajectory per robot and a mark per meeting.
+  const auto svg = run(toolPath("mmm-render") + " " + run_json + " -o " + (dir / "run.svg"));
+  ASSERT_EQ(svg.code, 0) << svg.err;
+  const auto xml = run("python3 -c \"import sys, xml.dom.minidom as m; d = m.parse(sys.argv[1]); "
+                       "print(len(d.getElementsByTagName('polyline')), len(d.getElementsByTagName('circle')))\" " + (dir / "run.svg"));
+  ASSERT_EQ(xml.code, 0) << xml.err;
+  const auto parsed = nlohmann::json::parse(test::slurp(run_json));
+  EXPECT_EQ(xml.out, std::to_string(parsed["robots"].size()) + " " + std::to_string(parsed["meetings"].size()) + "\n");
+  // Bad input: not JSON, JSON without the floor plan, an unknown extension; nothing written.
+  test::spit(dir / "bad.json", ByteSpan(reinterpret_cast<const std::uint8_t*>("{\"robots\": ["), 12));
+  auto bad = run(toolPath("mmm-render") + " " + (dir / "bad.json") + " -o " + (dir / "bad.png"));
+  EXPECT_EQ(bad.code, 65) << bad.err;
+  EXPECT_NE(bad.err.find("bad.json"), std::string::npos) << bad.err;
+  test::spit(dir / "plain.json", ByteSpan(reinterpret_cast<const std::uint8_t*>("{\"robots\": []}"), 15));
+  bad = run(toolPath("mmm-render") + " " + (dir / "plain.json") + " -o " + (dir / "bad.png"));
+  EXPECT_EQ(bad.code, 65) << bad.err;
+  EXPECT_NE(bad.err.find("floor_plan"), std::string::npos) << bad.err;
+  bad = run(toolPath("mmm-render") + " " + run_json + " -o " + (dir / "bad.gif"));
+  EXPECT_EQ(bad.code, 64) << bad.err;
+  EXPECT_FALSE(test::fs::exists(dir / "bad.png"));
+  EXPECT_FALSE(test::fs::exists(dir / "bad.gif"));
+  EXPECT_EQ(run(toolPath("mmm-render") + " " + (dir / "absent.json") + " -o " + (dir / "x.png")).code, 66);
 }
 
 }  // namespace

@@ -35,7 +35,9 @@ int main(int argc, char** argv) {
   cli.add_option("--sensor-range", o.star.range, "Sensor range R (mmm-star --range), metres")->capture_default_str();
   cli.add_option("--comm-range", o.comm_range, "Communication range, metres (and line of sight)")->capture_default_str();
   cli.add_option("--speed", o.speed, "Robot speed, m/s")->capture_default_str();
-  cli.add_option("--method", o.method, "Exploration method: mmm")->capture_default_str();
+  cli.add_option("--method", o.method, "Exploration method: mmm (ours), burgard, rooker or global (README, \"The baselines\")")
+      ->check(CLI::IsMember({"mmm", "burgard", "rooker", "global"}))
+      ->capture_default_str();
   cli.add_option("--seed", o.seed, "Random seed (packet loss; a generated world's layout)")->capture_default_str();
   cli.add_option("--time-limit", o.time_limit, "Simulated seconds after which the run stops unfinished")->capture_default_str();
   cli.add_option("--packet-loss", o.packet_loss, "Probability that one transmission is lost (it is sent again), [0, 0.9]")->capture_default_str();

@@ -50,56 +50,83 @@ std::vector<std::size_t> PoseGraph::containing(const Vec3& p) const {
   return out;
 }
 
+void PoseGraph::search(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
+                       std::vector<std::int64_t>& prev) const {
+  dist.assign(origins_.size(), kUnreachable);
+  prev.assign(origins_.size(), -2);
+  using Item = std::pair<double, std::uint32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  for (auto i : attach) {
+    dist[i] = (p - origins_[i]).norm();
+    prev[i] = -1;
+    queue.push({dist[i], std::uint32_t(i)});
+  }
+  while (!queue.empty()) {
+    const auto [d, i] = queue.top();
+    queue.pop();
+    if (d > dist[i]) continue;
+    if (d > reach) break;  // the rest is farther: left to the detours through the hubs
+    for (const auto& [j, w] : adjacent_[i])
+      if (d + w < dist[j]) dist[j] = d + w, prev[j] = i, queue.push({dist[j], j});
+  }
+}
+
+// The shortest way from the searched point `from` to `to` (attached to the polytopes `attach`):
+// its length and, when `line` is given, its polyline from `from` to `to`.
+double PoseGraph::reach(const Vec3& from, const Vec3& to, const std::vector<std::size_t>& attach, const std::vector<double>& dist,
+                        const std::vector<std::int64_t>& prev, std::vector<Vec3>* line) const {
+  double best = kUnreachable;
+  std::int64_t via = -1;
+  for (auto i : attach) {
+    const double d = dist[i] + (to - origins_[i]).norm();
+    if (d < best) best = d, via = std::int64_t(i);
+  }
+  if (line && via >= 0) {
+    line->assign(1, to);
+    for (std::int64_t i = via; i >= 0; i = prev[std::size_t(i)]) line->push_back(origins_[std::size_t(i)]);
+    line->push_back(from);
+    std::reverse(line->begin(), line->end());
+  }
+  return best;
+}
+
+std::vector<PosePath> PoseGraph::pathsFrom(const Vec3& source, const std::vector<Vec3>& targets) const {
+  std::vector<PosePath> out(targets.size());
+  const auto attach = containing(source);
+  std::vector<double> dist;
+  std::vector<std::int64_t> prev;
+  search(source, attach, kNoRadius, dist, prev);
+  for (std::size_t b = 0; b < targets.size(); ++b) {
+    out[b].length = attach.empty() ? kUnreachable : reach(source, targets[b], containing(targets[b]), dist, prev, &out[b].polyline);
+    if (out[b].length == kUnreachable) out[b].polyline.clear();
+  }
+  return out;
+}
+
 std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>* paths, std::size_t hubs,
                                        double radius) const {
   hubs = std::min(hubs, points.size());
-  const std::size_t n = points.size(), m = origins_.size();
+  const std::size_t n = points.size();
   std::vector<std::vector<std::size_t>> attach(n);
   for (std::size_t a = 0; a < n; ++a) attach[a] = containing(points[a]);
   std::vector<double> out(n * n, kUnreachable);
   if (paths) paths->assign(n, std::vector<PosePath>(n));
-  std::vector<double> dist(m);
-  std::vector<std::int64_t> prev(m);
+  std::vector<double> dist;
+  std::vector<std::int64_t> prev;
   for (std::size_t a = 0; a < n; ++a) {
     out[a * n + a] = 0;
     if (paths) (*paths)[a][a].polyline = {points[a]};
     if (attach[a].empty()) continue;
-    // Dijkstra from the point over the origins (prev -1: joined to the point directly).
-    std::fill(dist.begin(), dist.end(), kUnreachable);
-    std::fill(prev.begin(), prev.end(), -2);
-    using Item = std::pair<double, std::uint32_t>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
-    for (auto i : attach[a]) {
-      dist[i] = (points[a] - origins_[i]).norm();
-      prev[i] = -1;
-      queue.push({dist[i], std::uint32_t(i)});
-    }
-    const double reach = a < hubs ? kNoRadius : radius;
-    while (!queue.empty()) {
-      const auto [d, i] = queue.top();
-      queue.pop();
-      if (d > dist[i]) continue;
-      if (d > reach) break;  // the rest is farther: left to the detours through the hubs
-      for (const auto& [j, w] : adjacent_[i])
-        if (d + w < dist[j]) dist[j] = d + w, prev[j] = i, queue.push({dist[j], j});
-    }
+    search(points[a], attach[a], a < hubs ? kNoRadius : radius, dist, prev);
     for (std::size_t b = a + 1; b < n; ++b) {
-      double best = kUnreachable;
-      std::int64_t via = -1;
-      for (auto i : attach[b]) {
-        const double d = dist[i] + (points[b] - origins_[i]).norm();
-        if (d < best) best = d, via = std::int64_t(i);
-      }
+      std::vector<Vec3> line;
+      const double best = reach(points[a], points[b], attach[b], dist, prev, paths ? &line : nullptr);
       out[a * n + b] = out[b * n + a] = best;
-      if (!paths || via < 0) continue;
-      std::vector<Vec3> line = {points[b]};
-      for (std::int64_t i = via; i >= 0; i = prev[std::size_t(i)]) line.push_back(origins_[std::size_t(i)]);
-      line.push_back(points[a]);
-      std::reverse(line.begin(), line.end());
+      if (!paths || best == kUnreachable) continue;
       (*paths)[a][b].length = best;
-      (*paths)[a][b].polyline = line;
       (*paths)[b][a].length = best;
       (*paths)[b][a].polyline.assign(line.rbegin(), line.rend());
+      (*paths)[a][b].polyline = std::move(line);
     }
   }
   // Pairs the bounded searches did not join: through the best hub.

@@ -39,11 +39,21 @@ class PoseGraph {
   std::vector<double> lengths(const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>* paths = nullptr,
                               std::size_t hubs = SIZE_MAX, double radius = kNoRadius) const;
   static constexpr double kNoRadius = 1e300;
+  // The shortest paths from `source` to each of `targets`, by one search (what a robot choosing one
+  // target needs: the frontier-assignment baselines of mmm-sim).
+  std::vector<PosePath> pathsFrom(const Vec3& source, const std::vector<Vec3>& targets) const;
 
   std::size_t polytopes() const { return origins_.size(); }
   std::size_t edges() const;
 
  private:
+  // Dijkstra from `p` (joined to the polytopes `attach`) over the origins, stopping `reach` metres out;
+  // prev[i] = -1: origin i is joined to p directly.
+  void search(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
+              std::vector<std::int64_t>& prev) const;
+  double reach(const Vec3& from, const Vec3& to, const std::vector<std::size_t>& attach, const std::vector<double>& dist,
+               const std::vector<std::int64_t>& prev, std::vector<Vec3>* line) const;
+
   const frontier::EnvironmentLibrary& lib_;
   std::vector<Vec3> origins_;
   std::vector<double> radius_;

@@ -44,6 +44,7 @@ CoverageGrid::CoverageGrid(const map::VoxelGrid& truth, const Vec3& start, const
   const std::size_t n = std::size_t(dims_.x()) * std::size_t(dims_.y()) * std::size_t(dims_.z());
   counted_.assign(n, 0);
   seen_.assign(n, 0);
+  first_.assign(n, 0);
   const auto reach = reachableMask(truth, start);
   const int r = int(std::ceil(o.clearance / truth.resolution() - 1e-9));
   for (int k = 0; k < dims_.z(); ++k)
@@ -83,9 +84,28 @@ void CoverageGrid::markSeen(const Box3& box, std::uint32_t robot, const std::fun
         if (!contains(origin_ + (Vec3(i, j, k).array() + 0.5).matrix() * cell_)) continue;
         const int before = std::popcount(seen_[c]);
         seen_[c] |= bit;
-        if (before == 0) ++known_;
+        if (before == 0) ++known_, first_[c] = std::uint8_t(1 + robot % 64);
         else if (before == 1) ++repeated_;
       }
+}
+
+std::vector<std::uint8_t> CoverageGrid::floorPlan() const {
+  std::vector<std::uint8_t> out(std::size_t(std::max(0, dims_.x())) * std::size_t(std::max(0, dims_.y())), 0);
+  for (int j = 0; j < dims_.y(); ++j)
+    for (int i = 0; i < dims_.x(); ++i) {
+      std::uint8_t v = 0;
+      for (int k = 0; k < dims_.z(); ++k) {
+        const std::size_t c = std::size_t(i) + std::size_t(dims_.x()) * (std::size_t(j) + std::size_t(dims_.y()) * std::size_t(k));
+        if (!counted_[c]) continue;
+        if (first_[c]) {
+          v = first_[c];
+          break;
+        }
+        v = 255;
+      }
+      out[std::size_t(i) + std::size_t(dims_.x()) * std::size_t(j)] = v;
+    }
+  return out;
 }
 
 }  // namespace mmm::sim

@@ -35,12 +35,22 @@ class CoverageGrid {
   double repeatedShare() const { return known_ ? double(repeated_) / double(known_) : 0.0; }
   std::size_t knownCells() const { return known_; }
 
+  // The floor plan (mmm-render's picture): per column (i, j) of cells, row-major from the lowest
+  // corner (index i + width * j), 0 when no cell of the column is reachable free, 255 when none of
+  // its reachable cells is known yet, else 1 + the robot that first saw the column's lowest known cell.
+  std::vector<std::uint8_t> floorPlan() const;
+  int width() const { return dims_.x(); }
+  int height() const { return dims_.y(); }
+  Vec3 origin() const { return origin_; }
+  double cell() const { return cell_; }
+
  private:
   Vec3 origin_;
   double cell_ = 0.5;
   Eigen::Vector3i dims_;
   std::vector<std::uint8_t> counted_;  // per cell: 1 when reachable free
   std::vector<std::uint64_t> seen_;    // per cell: a bit per robot
+  std::vector<std::uint8_t> first_;    // per cell: 1 + the robot that saw it first, 0 for none
   std::size_t reachable_ = 0, known_ = 0, repeated_ = 0;
 };
 

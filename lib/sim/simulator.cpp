@@ -23,8 +23,10 @@
 #include "merge/library_merge.hpp"
 #include "plan/mission.hpp"
 #include "plan/plan_library.hpp"
+#include "plan/pose_graph.hpp"
 #include "sfi/super_frontier_information.hpp"
 #include "sim/coverage.hpp"
+#include "sim/frontier_assignment.hpp"
 
 namespace mmm::sim {
 
@@ -81,6 +83,16 @@ struct Robot {
   std::vector<std::uint32_t> group;     // its communication group at the last step
   std::optional<formats::VersionVector> failed_plan_at;  // versions when a mission could not be planned
   std::vector<std::pair<double, Vec3>> trajectory;
+  // The baselines (--method burgard|rooker|global): the target chosen, and (rooker) how long the
+  // robot has waited for its team and whether it is closing up on the anchor.
+  std::optional<Vec3> goal;
+  double waited = 0;
+  bool closing_up = false;
+  double close_to = 0;     // how near it closes up, metres
+  bool contracting = false;  // closing up straight along its radio link (when the path there is blocked)
+  // Polytopes from peers since its SFI was last brought up to date: the frontiers then (the SFI is
+  // updated when it is next needed, not on every packet).
+  std::optional<std::vector<frontier::FrontierFacet>> stale_since;
   double distance = 0, alone = 0, alive_time = 0;
   std::size_t scans = 0;
 };
@@ -148,10 +160,15 @@ class Simulation {
         for (const auto& f : o_.failures)
           if (f.robot == r.id && f.time <= t1 + 1e-12) r.alive = false;
         if (!r.alive) continue;
-        move(r, t);
+        if (o_.method == "rooker") {
+          if (convoy_ && r.id != anchor()) r.contracting = true;
+          moveKeepingTheTeam(r, t);
+        }
+        else move(r, t);
       }
       t = t1;
       communicate(t);
+      if (o_.method == "rooker") watchProgress(t);
       for (double c = coverage_->coverage(); t >= next_sample - 1e-9; next_sample += 10) curve_.push_back({next_sample, c});
       for (auto c : {0.90, 0.95, 0.99})
         if (!reached_.count(c) && coverage_->coverage() >= c) reached_[c] = t;
@@ -167,7 +184,8 @@ class Simulation {
   void validate() const {
     auto bad = [](const std::string& m) { throw UsageError(m); };
     if (o_.robots < 1 || o_.robots > 64) bad("--robots must be in [1, 64]");
-    if (o_.method != "mmm") bad("--method " + o_.method + ": only mmm is built so far (burgard, rooker and global come with the benchmark)");
+    if (o_.method != "mmm" && o_.method != "burgard" && o_.method != "rooker" && o_.method != "global")
+      bad("--method " + o_.method + ": one of mmm, burgard, rooker, global");
     for (auto [v, lo, hi, n] : {std::tuple{o_.comm_range, 0.0, 1e4, "--comm-range"}, {o_.speed, 1e-3, 100.0, "--speed"},
                                 {o_.time_limit, 0.0, 1e7, "--time-limit"}, {o_.packet_loss, 0.0, 0.9, "--packet-loss"},
                                 {o_.dt, 1e-3, 10.0, "--dt"}, {o_.sense_every, 0.1, 100.0, "--sense-every"},
@@ -212,7 +230,8 @@ class Simulation {
     if (events_.is_open()) events_ << "scan " << r.id << " " << seq << " " << exact(t) << " " << exact(r.position) << "\n";
     Box3 box;
     for (const auto& v : poly.vertices) box.extend(v);
-    const auto before = r.sfi.has_clusters ? r.lib.frontiers() : std::vector<frontier::FrontierFacet>{};
+    const auto before = r.stale_since ? *r.stale_since : r.sfi.has_clusters ? r.lib.frontiers() : std::vector<frontier::FrontierFacet>{};
+    r.stale_since.reset();
     std::optional<Stopwatch> w(timings_.library);
     const auto added = r.lib.add(std::move(poly), "robot " + std::to_string(r.id));
     w.reset();
@@ -224,7 +243,10 @@ class Simulation {
       coverage_->markSeen(box, r.id - 1, [&](const Vec3& x) { return r.lib.polytopeContains(idx, x); });
     }
     refreshSfi(r, before);
+    if (!mmm() && !exchanging_ && !added.duplicate) share(r, t);
   }
+
+  bool mmm() const { return o_.method == "mmm"; }
 
   void refreshSfi(Robot& r, const std::vector<frontier::FrontierFacet>& before) {
     Stopwatch w(timings_.sfi);
@@ -235,8 +257,21 @@ class Simulation {
     sfi::updateViewpoints(r.sfi, known, sfi::ViewpointOptions{}, z_min_, z_max_);
   }
 
-  // mmm-plan lonely toward the first mission held.
+  // mmm-plan lonely toward the first mission held (the baselines: a new target).
   void replan(Robot& r, double t) {
+    if (!mmm()) {
+      // A target is kept until it is reached or explored (Burgard 2005); the way there is found
+      // again on the grown library.
+      if (r.goal && !r.closing_up && (r.position - *r.goal).norm() > 1e-6 && stillATarget(r, *r.goal)) {
+        const auto path = plan::PoseGraph(r.lib).pathsFrom(r.position, {*r.goal});
+        if (path[0].length != plan::kUnreachable) {
+          setRoute(r, path[0], t, r.route ? r.route->visits.front().super_viewpoint : 0, r.route ? float(r.route->value) : 0.f);
+          return;
+        }
+      }
+      chooseTargets({r.id}, t);
+      return;
+    }
     r.route.reset();
     r.next = 1;
     r.arrived.reset();
@@ -274,7 +309,10 @@ class Simulation {
   void move(Robot& r, double t) {
     r.alive_time += o_.dt;
     double left = o_.speed * o_.dt;
-    while (left > 1e-12 && r.route && r.next < r.route->polyline.size()) {
+    // Rooker checks the step's end before it is taken (stepAhead): the step ends at the first scan.
+    const bool one_leg = o_.method == "rooker";
+    const std::size_t scans_before = r.scans;
+    while (left > 1e-12 && r.route && r.next < r.route->polyline.size() && !(one_leg && r.scans != scans_before)) {
       const auto& pl = r.route->polyline;
       const Vec3 target = pl[r.next];
       const Vec3 d = target - r.position;
@@ -315,7 +353,8 @@ class Simulation {
     ++r.next;
     if (r.next >= route.polyline.size()) {
       r.arrived = at;
-      if (r.since_sense > 1e-9) sense(r, at);  // look around at the rendezvous; the route is done
+      if (r.since_sense > 1e-9) sense(r, at);  // look around at the rendezvous (the target); the route is done
+      if (!mmm()) replan(r, at);               // the baselines: the next target
       return;
     }
     // A super viewpoint reached: look from it (unless this is where the last scan was made).
@@ -331,6 +370,12 @@ class Simulation {
 
   std::vector<std::vector<std::uint32_t>> groups() const {
     const std::size_t n = robots_.size();
+    if (o_.method == "global") {  // the reference: everyone hears everyone, everywhere
+      std::vector<std::uint32_t> all;
+      for (const auto& r : robots_)
+        if (r.alive) all.push_back(r.id);
+      return {all};
+    }
     std::vector<std::size_t> parent(n);
     for (std::size_t i = 0; i < n; ++i) parent[i] = i;
     std::function<std::size_t(std::size_t)> find = [&](std::size_t i) { return parent[i] == i ? i : parent[i] = find(parent[i]); };
@@ -351,6 +396,7 @@ class Simulation {
   }
 
   Robot& robot(std::uint32_t id) { return robots_[id - 1]; }
+  const Robot& robot(std::uint32_t id) const { return robots_[id - 1]; }
 
   void communicate(double t) {
     for (const auto& g : groups()) {
@@ -399,6 +445,18 @@ class Simulation {
   }
 
   void handleGroup(const std::vector<std::uint32_t>& g, bool changed, double t) {
+    if (!mmm()) {
+      // The baselines: robots that come within range share their maps and choose their targets
+      // together (Burgard 2005, limited communication: coordination within the group in range).
+      // Only when someone joins: a robot leaving the group changes nothing the others know.
+      bool joined = false;
+      for (auto id : g) joined |= !within(g, robot(id).group);
+      if (!joined) return;
+      if (g.size() >= 2) exchange(g, t, "contact");
+      for (auto id : g) robot(id).group = g;
+      chooseTargets(g, t);
+      return;
+    }
     // What is due: missions whose every expected participant is here and holds it first.
     bool exchanged = false;
     const std::size_t meetings_before = meetings_.size();
@@ -487,8 +545,11 @@ class Simulation {
   // Everyone in `g` looks where it is, sends the host (the lowest id) what it lacks; the host merges
   // and sends each what it lacks. Mission copies and presumed losses are shared too.
   void exchange(const std::vector<std::uint32_t>& g, double t, const char* why) {
+    exchanging_ = true;
     for (auto id : g)
       if (robot(id).since_sense > 1e-9) sense(robot(id), t);  // where it is now, unless it scanned here
+    exchanging_ = false;
+    for (auto id : g) ensureSfi(robot(id));
     Robot& host = robot(g.front());
     json by_type = json::object();
     std::uint64_t bytes = 0;
@@ -670,7 +731,302 @@ class Simulation {
     meetings_.push_back(std::move(entry));
   }
 
+  // ---- the baselines (--method burgard|rooker|global) -------------------------------------------
+
+  // A new scan goes to everyone in the robot's group at once (the baselines share maps whenever
+  // they are in range): a packet of what the peer lacks, added to its library as its own scans are
+  // (the frontier set does not depend on the order of additions), its SFI updated incrementally.
+  // A robot whose target the scan has explored chooses again.
+  void share(Robot& from, double t) {
+    json by_type = json::object();
+    std::uint64_t bytes = 0;
+    formats::PacketFile packet;
+    packet.sender.owner = from.id;
+    packet.sender.bounded = from.lib.region().has_value();
+    if (from.lib.region()) packet.sender.region = *from.lib.region();
+    packet.head = from.lib.versions();
+    for (auto id : from.group) {
+      if (id == from.id || !robot(id).alive) continue;
+      Robot& q = robot(id);
+      packet.recipient = q.id;
+      packet.base = q.lib.versions();
+      packet.polytopes.clear();
+      for (std::size_t i = 0; i < from.lib.size(); ++i)
+        if (!q.lib.holds(from.lib.record(i).robot, from.lib.record(i).sequence)) packet.polytopes.push_back(from.lib.record(i));
+      if (packet.polytopes.empty()) continue;
+      const Bytes pb = formats::writePacketFile(packet);
+      if (!transmit(pb, by_type, bytes)) continue;
+      {
+        Stopwatch w(timings_.exchange);
+        const auto got = formats::readPacketFile(formats::parseContainer(pb, "<packet>"), "<packet>");
+        if (!q.stale_since) q.stale_since = q.sfi.has_clusters ? q.lib.frontiers() : std::vector<frontier::FrontierFacet>{};
+        for (const auto& rec : got.polytopes) q.lib.add(rec, "packet from robot " + std::to_string(from.id));
+        q.lib.raiseVersions(got.head);
+      }
+      // (A robot on its way checks its target at its own next scan.)
+      if (!q.route) chooseTargets({q.id}, t);
+    }
+    total_bytes_ += bytes;
+    addBytes(by_type);
+  }
+
+  void ensureSfi(Robot& r) {
+    if (!r.stale_since) return;
+    const auto before = std::move(*r.stale_since);
+    r.stale_since.reset();
+    refreshSfi(r, before);
+  }
+
+  std::vector<formats::SuperViewpointRecord> targetsOf(Robot& r) {
+    ensureSfi(r);
+    return plan::worthVisiting(r.lib, r.sfi, 0.5);
+  }
+
+  bool stillATarget(Robot& r, const Vec3& goal) {
+    for (const auto& v : targetsOf(r))
+      if ((v.position - goal).norm() < 1.0) return true;
+    return false;
+  }
+
+  // Burgard's assignment (sim/frontier_assignment.hpp) for the robots `who` on the first one's
+  // library (in a group they hold the same after an exchange); the targets the others in their
+  // group hold discount the utilities. Rooker: a robot closing up on the anchor heads for it instead.
+  void chooseTargets(const std::vector<std::uint32_t>& who, double t) {
+    Robot& base = robot(who.front());
+    std::vector<std::uint32_t> choosing;
+    for (auto id : who) {
+      Robot& r = robot(id);
+      r.route.reset(), r.goal.reset(), r.next = 1, r.arrived.reset();
+      if (!r.alive) continue;
+      if (r.closing_up && closeUp(r, t)) continue;
+      choosing.push_back(id);
+    }
+    if (choosing.empty()) return;
+    Stopwatch w(timings_.lonely);
+    auto svps = targetsOf(base);
+    AssignmentProblem p;
+    // Every target's utility starts at 1 (Burgard 2005, Table I).
+    // Rooker: the others choose among the targets within communication range of the anchor's.
+    std::optional<Vec3> near;
+    if (o_.method == "rooker" && robot(anchor()).goal && !std::count(choosing.begin(), choosing.end(), anchor())) near = robot(anchor()).goal;
+    std::vector<formats::SuperViewpointRecord> kept;
+    for (const auto& v : svps)
+      if (!near || (v.position - *near).norm() <= o_.comm_range) kept.push_back(v);
+    svps = std::move(kept);
+    for (const auto& v : svps) p.targets.push_back(v.position);
+    p.range = o_.star.range;
+    for (auto id : base.group)
+      if (!std::count(choosing.begin(), choosing.end(), id) && robot(id).alive && robot(id).goal) p.held.push_back(*robot(id).goal);
+    const plan::PoseGraph graph(base.lib);
+    std::vector<std::vector<plan::PosePath>> paths;
+    for (auto id : choosing) {
+      paths.push_back(graph.pathsFrom(robot(id).position, p.targets));
+      std::vector<double> c;
+      for (const auto& q : paths.back()) c.push_back(q.length);
+      p.cost.push_back(std::move(c));
+    }
+    const auto chosen = assignTargets(p);
+    for (std::size_t i = 0; i < choosing.size(); ++i) {
+      if (!chosen[i]) continue;
+      const auto& v = svps[*chosen[i]];
+      setRoute(robot(choosing[i]), paths[i][*chosen[i]], t, v.id, float(v.area));
+    }
+  }
+
+  void setRoute(Robot& r, const plan::PosePath& path, double t, std::uint32_t svp, float value) {
+    plan::RouteFile rf;
+    rf.robot = r.id;
+    rf.now = t;
+    rf.position = r.position;
+    rf.meeting = path.polyline.back();
+    rf.time = path.length / o_.speed;
+    rf.deadline = t + rf.time;
+    rf.value = value;
+    rf.visits.push_back({svp, path.polyline.back(), t + rf.time, value});
+    rf.polyline = path.polyline;
+    r.goal = path.polyline.back();
+    r.route = std::move(rf);
+    r.next = 1;
+    if (r.next >= r.route->polyline.size()) r.arrived = t;
+  }
+
+  // Rooker: the anchor is the lowest id alive; the others keep within reach of the team around it.
+  std::uint32_t anchor() const {
+    for (const auto& r : robots_)
+      if (r.alive) return r.id;
+    return 0;
+  }
+
+  // Heads for where the anchor is going (the next point of its route, in its sight; where it
+  // stands when it has none) while farther than half the communication range from it; false when there.
+  bool closeUp(Robot& r, double t) {
+    const Robot& a = robot(anchor());
+    const Vec3 to = a.route && a.next < a.route->polyline.size() ? a.route->polyline[a.next] : a.position;
+    if (a.id == r.id || (to - r.position).norm() <= r.close_to) {
+      r.closing_up = false;
+      return false;
+    }
+    const auto path = plan::PoseGraph(r.lib).pathsFrom(r.position, {to});
+    if (path[0].length == plan::kUnreachable) {
+      r.closing_up = false;
+      return false;
+    }
+    setRoute(r, path[0], t, 0, 0.f);
+    return true;
+  }
+
+  // Where one step along its route would take the robot (no side effects).
+  Vec3 stepAhead(const Robot& r) const {
+    Vec3 p = r.position;
+    if (!r.route) return p;
+    double left = std::min(o_.speed * o_.dt, std::max(o_.sense_every - r.since_sense, 1e-6));
+    for (std::size_t k = r.next; k < r.route->polyline.size() && left > 1e-12; ++k) {
+      const Vec3 d = r.route->polyline[k] - p;
+      const double len = d.norm();
+      if (len <= left) {
+        p = r.route->polyline[k], left -= len;
+        continue;
+      }
+      p += d / len * left;
+      left = 0;
+    }
+    return p;
+  }
+
+  // Whether every alive robot is linked to every other (transitively) with `who` at `at`.
+  bool teamConnected(const Robot& who, const Vec3& at) const {
+    std::vector<const Robot*> alive;
+    for (const auto& r : robots_)
+      if (r.alive) alive.push_back(&r);
+    auto pos = [&](const Robot* r) { return r == &who ? at : r->position; };
+    std::vector<char> reached(alive.size(), 0);
+    std::vector<std::size_t> stack = {0};
+    reached[0] = 1;
+    while (!stack.empty()) {
+      const std::size_t i = stack.back();
+      stack.pop_back();
+      for (std::size_t j = 0; j < alive.size(); ++j) {
+        if (reached[j]) continue;
+        const Vec3 a = pos(alive[i]), b = pos(alive[j]);
+        if ((a - b).norm() <= o_.comm_range && segmentFree(a, b)) reached[j] = 1, stack.push_back(j);
+      }
+    }
+    return std::all_of(reached.begin(), reached.end(), [](char c) { return c != 0; });
+  }
+
+  // Rooker 2007: a robot moves only where the team stays connected. One that has waited
+  // `kPatience` seconds closes up on the anchor, then chooses a target again; the anchor, when it
+  // has waited that long, calls the others to where it is going.
+  void moveKeepingTheTeam(Robot& r, double t) {
+    static constexpr double kPatience = 3.0;
+    if (r.contracting) {
+      contractStep(r, t);
+      return;
+    }
+    if (r.route && r.next < r.route->polyline.size() && !teamConnected(r, stepAhead(r))) {
+      r.alive_time += o_.dt;
+      r.waited += o_.dt;
+      if (r.waited >= kPatience - 1e-9) {
+        r.waited = 0;
+        // Closing up did not get it there: it goes straight along its link instead.
+        if (r.closing_up) {
+          r.contracting = true;
+          return;
+        }
+        std::vector<std::uint32_t> callees;
+        if (r.id != anchor()) callees.push_back(r.id);
+        else
+          for (const auto& q : robots_)
+            if (q.alive && q.id != r.id) callees.push_back(q.id);
+        for (auto id : callees) {
+          Robot& q = robot(id);
+          if (q.closing_up) continue;
+          q.closing_up = true;
+          // Called by the anchor: right up to where it is going (it cannot take its step otherwise).
+          q.close_to = r.id == anchor() ? 0.25 : o_.comm_range / 2;
+          if (!closeUp(q, t)) chooseTargets({q.id}, t);
+        }
+      }
+      return;
+    }
+    r.waited = 0;
+    move(r, t);
+  }
+
+  // Rooker: when the team has gained nothing for kStall seconds (its members keep stopping each
+  // other), the others follow the anchor in a convoy until the team has gained 1% more.
+  void watchProgress(double t) {
+    static constexpr double kStall = 60;
+    const double c = coverage_->coverage();
+    if (c > progress_at_ + 1e-3) progress_at_ = c, progress_time_ = t;
+    if (!convoy_ && t - progress_time_ >= kStall) convoy_ = true, convoy_from_ = c;
+    if (convoy_ && c >= convoy_from_ + 0.01) {
+      convoy_ = false;
+      for (auto& r : robots_) r.contracting = false;
+    }
+  }
+
+  // The robot next on the way to the anchor over the links (breadth first from the anchor).
+  const Robot* parentOf(const Robot& r) const {
+    std::vector<const Robot*> alive;
+    for (const auto& q : robots_)
+      if (q.alive) alive.push_back(&q);
+    std::map<const Robot*, const Robot*> parent;
+    std::vector<const Robot*> todo = {&robot(anchor())};
+    parent[todo.front()] = nullptr;
+    for (std::size_t k = 0; k < todo.size(); ++k)
+      for (const Robot* q : alive)
+        if (!parent.count(q) && (q->position - todo[k]->position).norm() <= o_.comm_range && segmentFree(q->position, todo[k]->position))
+          parent[q] = todo[k], todo.push_back(q);
+    const auto it = parent.find(&r);
+    return it == parent.end() ? nullptr : it->second;
+  }
+
+  // One step straight toward the robot it is linked to on the way to the anchor: the segment is in
+  // sight (that is the link), so the link holds and the team stays connected; the deepest robots
+  // can always take such a step, so the team cannot deadlock. Done within 0.2 m: it chooses again.
+  void contractStep(Robot& r, double t) {
+    r.alive_time += o_.dt;
+    const Robot* p = r.id == anchor() ? nullptr : parentOf(r);
+    const double d = p ? (p->position - r.position).norm() : 0;
+    if (convoy_ && p && d <= 0.2 + 1e-9) return;  // in convoy: it stays behind the one it follows
+    if (!p || d <= 0.2 + 1e-9) {
+      r.contracting = r.closing_up = false;
+      chooseTargets({r.id}, t);
+      return;
+    }
+    const double step = std::min({o_.speed * o_.dt, d - 0.2, std::max(o_.sense_every - r.since_sense, 1e-6)});
+    const Vec3 to = r.position + (p->position - r.position) / d * step;
+    if (!segmentFree(r.position, to) || !teamConnected(r, to)) return;  // (a sibling's link it carried: wait)
+    r.position = to;
+    r.distance += step;
+    r.since_sense += step;
+    const double at = t + step / o_.speed;
+    r.trajectory.push_back({at, r.position});
+    if (r.since_sense >= o_.sense_every - 1e-9) sense(r, at);
+  }
+
   // ---- the report ------------------------------------------------------------------------------
+
+  // The floor plan of what each robot explored (formats/SIMULATION.md, "floor_plan"): a character a
+  // column, rows from the lowest y up.
+  json floorPlanJson() const {
+    static const char* kRobot = "123456789abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ#$%";
+    const auto plan = coverage_->floorPlan();
+    json rows = json::array();
+    for (int j = 0; j < coverage_->height(); ++j) {
+      std::string row(std::size_t(coverage_->width()), ' ');
+      for (int i = 0; i < coverage_->width(); ++i) {
+        const std::uint8_t v = plan[std::size_t(i) + std::size_t(coverage_->width()) * std::size_t(j)];
+        row[std::size_t(i)] = v == 0 ? ' ' : v == 255 ? '.' : kRobot[(v - 1) % 64];
+      }
+      rows.push_back(std::move(row));
+    }
+    const Vec3 o = coverage_->origin();
+    return {{"cell", coverage_->cell()}, {"origin", {o.x(), o.y()}}, {"width", coverage_->width()}, {"height", coverage_->height()},
+            {"legend", "' ' no reachable free space, '.' not yet known, 1-9 a-z A-Z #$%: the robot (1-64) that saw it first"},
+            {"rows", rows}};
+  }
 
   json report(double t, const std::string& end) const {
     json out;
@@ -730,6 +1086,7 @@ class Simulation {
                     {"packets_lost", lost_packets_}};
     out["meetings"] = meetings_;
     out["exchanges"] = exchanges_;
+    out["floor_plan"] = floorPlanJson();
     out["blocked_moves"] = blocked_;
     out["plan_errors"] = plan_errors_;
     out["robots"] = per;
@@ -749,6 +1106,9 @@ class Simulation {
   std::map<double, double> reached_;
   json meetings_ = json::array(), exchanges_ = json::array(), bytes_by_type_ = json::object(), plan_errors_ = json::array();
   std::uint64_t total_bytes_ = 0, lost_packets_ = 0, blocked_ = 0;
+  bool exchanging_ = false;
+  bool convoy_ = false;  // rooker: see watchProgress
+  double progress_at_ = 0, progress_time_ = 0, convoy_from_ = 0;
   std::ofstream events_;
 
  public:
