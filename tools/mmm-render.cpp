@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
       [&] {
         if (format.empty()) format = mmm::extensionOf(output) == ".svg" ? "svg" : mmm::extensionOf(output) == ".png" ? "png" : "";
         if (format != "svg" && format != "png") throw mmm::UsageError("-o " + output + ": say --format svg or png (the name ends in neither)");
-        if (!(o.pixels_per_metre >= 0) || o.pixels_per_metre > 200) throw mmm::UsageError("--pixels-per-metre must be in (0, 200]");
+        if (!(o.pixels_per_metre >= 0) || o.pixels_per_metre > 200) throw mmm::UsageError("--pixels-per-metre must be in [0, 200] (0: from --longest-side)");
         if (o.longest_side < 100 || o.longest_side > 20000) throw mmm::UsageError("--longest-side must be in [100, 20000]");
         o.meeting_labels = !no_labels;
       },
