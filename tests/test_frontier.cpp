@@ -97,7 +97,7 @@ TEST(MeshTable, EqualsBruteForceAtEveryResolution) {
   std::mt19937_64 rng(5);
   std::size_t queries = 0, inside = 0;
   for (const auto& sc : test::scenes())
-    for (const auto& p : scenePolytopes(sc, 2)) {
+    for (const auto& p : scenePolytopes(sc, test::testScale() < 1 ? 1 : 2)) {  // (the sanitizer pass: one a scene)
       const auto points = probePoints(p, rng, std::size_t(test::scaled(3000, 300)));
       std::vector<char> want;  // brute force once per point (the slow side, under ASan above all)
       for (const auto& x : points) want.push_back(frontier::insideByBruteForce(p, x));

@@ -368,6 +368,9 @@ class Simulation {
 
   // ---- communication ---------------------------------------------------------------------------
 
+  // The radio: within range and in sight in the ground truth.
+  bool linked(const Vec3& a, const Vec3& b) const { return (a - b).norm() <= o_.comm_range && segmentFree(a, b); }
+
   std::vector<std::vector<std::uint32_t>> groups() const {
     const std::size_t n = robots_.size();
     if (o_.method == "global") {  // the reference: everyone hears everyone, everywhere
@@ -382,9 +385,7 @@ class Simulation {
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t j = i + 1; j < n; ++j) {
         if (!robots_[i].alive || !robots_[j].alive) continue;
-        if ((robots_[i].position - robots_[j].position).norm() > o_.comm_range) continue;
-        if (!segmentFree(robots_[i].position, robots_[j].position)) continue;
-        parent[find(j)] = find(i);
+        if (linked(robots_[i].position, robots_[j].position)) parent[find(j)] = find(i);
       }
     std::map<std::size_t, std::vector<std::uint32_t>> by_root;
     for (std::size_t i = 0; i < n; ++i)
@@ -735,8 +736,9 @@ class Simulation {
 
   // A new scan goes to everyone in the robot's group at once (the baselines share maps whenever
   // they are in range): a packet of what the peer lacks, added to its library as its own scans are
-  // (the frontier set does not depend on the order of additions), its SFI updated incrementally.
-  // A robot whose target the scan has explored chooses again.
+  // (the frontier set does not depend on the order of additions); its SFI is brought up to date
+  // when next needed (ensureSfi). A robot without a target chooses one at once; one on its way
+  // checks its target at its own next scan.
   void share(Robot& from, double t) {
     json by_type = json::object();
     std::uint64_t bytes = 0;
@@ -763,7 +765,6 @@ class Simulation {
         for (const auto& rec : got.polytopes) q.lib.add(rec, "packet from robot " + std::to_string(from.id));
         q.lib.raiseVersions(got.head);
       }
-      // (A robot on its way checks its target at its own next scan.)
       if (!q.route) chooseTargets({q.id}, t);
     }
     total_bytes_ += bytes;
@@ -908,7 +909,7 @@ class Simulation {
       for (std::size_t j = 0; j < alive.size(); ++j) {
         if (reached[j]) continue;
         const Vec3 a = pos(alive[i]), b = pos(alive[j]);
-        if ((a - b).norm() <= o_.comm_range && segmentFree(a, b)) reached[j] = 1, stack.push_back(j);
+        if (linked(a, b)) reached[j] = 1, stack.push_back(j);
       }
     }
     return std::all_of(reached.begin(), reached.end(), [](char c) { return c != 0; });
@@ -976,7 +977,7 @@ class Simulation {
     parent[todo.front()] = nullptr;
     for (std::size_t k = 0; k < todo.size(); ++k)
       for (const Robot* q : alive)
-        if (!parent.count(q) && (q->position - todo[k]->position).norm() <= o_.comm_range && segmentFree(q->position, todo[k]->position))
+        if (!parent.count(q) && linked(q->position, todo[k]->position))
           parent[q] = todo[k], todo.push_back(q);
     const auto it = parent.find(&r);
     return it == parent.end() ? nullptr : it->second;
