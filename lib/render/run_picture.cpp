@@ -303,7 +303,7 @@ Layout layoutOf(const Scene& s, const PictureOptions& o) {
   l.legend = 40 + 20.0 * ((double(s.robots.size()) + 3) / 4);
   l.width = int(std::ceil(w * l.scale + 2 * l.margin));
   l.height = int(std::ceil(h * l.scale + 2 * l.margin + l.legend));
-  if (double(l.width) * l.height > 4e8) throw UsageError("the picture would be larger than 400 megapixels: lower --pixels-per-metre");
+  if (double(l.width) * l.height > 1e8) throw UsageError("the picture would be larger than 100 megapixels: lower --pixels-per-metre");
   return l;
 }
 
