@@ -83,9 +83,8 @@ struct Robot {
   std::vector<std::uint32_t> group;     // its communication group at the last step
   std::optional<formats::VersionVector> failed_plan_at;  // versions when a mission could not be planned
   std::vector<std::pair<double, Vec3>> trajectory;
-  // The baselines (--method burgard|rooker|global): the target chosen, and (rooker) how long the
-  // robot has waited for its team and whether it is closing up on the anchor.
-  std::optional<Vec3> goal;
+  // The baselines (--method burgard|rooker|global; the target is the end of the route): (rooker)
+  // how long the robot has waited for its team and whether it is closing up on the anchor.
   double waited = 0;
   bool closing_up = false;
   double close_to = 0;     // how near it closes up, metres
@@ -262,8 +261,9 @@ class Simulation {
     if (!mmm()) {
       // A target is kept until it is reached or explored (Burgard 2005); the way there is found
       // again on the grown library.
-      if (r.goal && !r.closing_up && (r.position - *r.goal).norm() > 1e-6 && stillATarget(r, *r.goal)) {
-        const auto path = plan::PoseGraph(r.lib).pathsFrom(r.position, {*r.goal});
+      const auto goal = goalOf(r);
+      if (goal && !r.closing_up && (r.position - *goal).norm() > 1e-6 && stillATarget(r, *goal)) {
+        const auto path = plan::PoseGraph(r.lib).pathsFrom(r.position, {*goal});
         if (path[0].length != plan::kUnreachable) {
           setRoute(r, path[0], t, r.route ? r.route->visits.front().super_viewpoint : 0, r.route ? float(r.route->value) : 0.f);
           return;
@@ -778,6 +778,12 @@ class Simulation {
     refreshSfi(r, before);
   }
 
+  // A baseline robot's target: where its route ends.
+  static std::optional<Vec3> goalOf(const Robot& r) {
+    if (!r.route || r.route->polyline.empty()) return std::nullopt;
+    return r.route->polyline.back();
+  }
+
   std::vector<formats::SuperViewpointRecord> targetsOf(Robot& r) {
     ensureSfi(r);
     return plan::worthVisiting(r.lib, r.sfi, 0.5);
@@ -797,7 +803,7 @@ class Simulation {
     std::vector<std::uint32_t> choosing;
     for (auto id : who) {
       Robot& r = robot(id);
-      r.route.reset(), r.goal.reset(), r.next = 1, r.arrived.reset();
+      r.route.reset(), r.next = 1, r.arrived.reset();
       if (!r.alive) continue;
       if (r.closing_up && closeUp(r, t)) continue;
       choosing.push_back(id);
@@ -809,7 +815,7 @@ class Simulation {
     // Every target's utility starts at 1 (Burgard 2005, Table I).
     // Rooker: the others choose among the targets within communication range of the anchor's.
     std::optional<Vec3> near;
-    if (o_.method == "rooker" && robot(anchor()).goal && !std::count(choosing.begin(), choosing.end(), anchor())) near = robot(anchor()).goal;
+    if (o_.method == "rooker" && !std::count(choosing.begin(), choosing.end(), anchor())) near = goalOf(robot(anchor()));
     std::vector<formats::SuperViewpointRecord> kept;
     for (const auto& v : svps)
       if (!near || (v.position - *near).norm() <= o_.comm_range) kept.push_back(v);
@@ -817,7 +823,7 @@ class Simulation {
     for (const auto& v : svps) p.targets.push_back(v.position);
     p.range = o_.star.range;
     for (auto id : base.group)
-      if (!std::count(choosing.begin(), choosing.end(), id) && robot(id).alive && robot(id).goal) p.held.push_back(*robot(id).goal);
+      if (!std::count(choosing.begin(), choosing.end(), id) && robot(id).alive && goalOf(robot(id))) p.held.push_back(*goalOf(robot(id)));
     const plan::PoseGraph graph(base.lib);
     std::vector<std::vector<plan::PosePath>> paths;
     for (auto id : choosing) {
@@ -845,7 +851,6 @@ class Simulation {
     rf.value = value;
     rf.visits.push_back({svp, path.polyline.back(), t + rf.time, value});
     rf.polyline = path.polyline;
-    r.goal = path.polyline.back();
     r.route = std::move(rf);
     r.next = 1;
     if (r.next >= r.route->polyline.size()) r.arrived = t;
