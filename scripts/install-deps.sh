@@ -20,6 +20,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
   coinor-cbc             # exact reference for the planners
   python3                # small helper scripts in pipelines and benchmarks
+  python3-open3d         # a third reader of our PLY/OBJ/glb exports in tests
+  groff-base             # man pages: the build writes them, tests check them with groff
 )
 
 missing=()

@@ -58,14 +58,55 @@ void append(ExportMesh& into, const ExportMesh& m) {
   join(into.vertex_scalars, m.vertex_scalars);
   join(into.face_scalars, m.face_scalars);
 }
+
+// Keeps the faces with keep[f] and the vertices they use (a polytope's mesh, before it has edges).
+void keepFaces(ExportMesh& m, const std::vector<char>& keep) {
+  std::vector<std::uint32_t> remap(m.vertices.size(), UINT32_MAX);
+  std::size_t nf = 0, nv = 0;
+  for (std::size_t f = 0; f < m.faces.size(); ++f) {
+    if (!keep[f]) continue;
+    m.faces[nf] = m.faces[f];
+    m.face_colour[nf] = m.face_colour[f];
+    for (auto& [name, v] : m.face_scalars) v[nf] = v[f];
+    for (const auto i : m.faces[nf]) remap[i] = 0;  // used; numbered below, in vertex order
+    ++nf;
+  }
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+    if (remap[i] == UINT32_MAX) continue;
+    remap[i] = std::uint32_t(nv);
+    m.vertices[nv] = m.vertices[i];
+    m.vertex_colour[nv] = m.vertex_colour[i];
+    for (auto& [name, v] : m.vertex_scalars) v[nv] = v[i];
+    ++nv;
+  }
+  m.faces.resize(nf);
+  m.face_colour.resize(nf);
+  for (auto& [name, v] : m.face_scalars) v.resize(nf);
+  m.vertices.resize(nv);
+  m.vertex_colour.resize(nv);
+  for (auto& [name, v] : m.vertex_scalars) v.resize(nv);
+  for (auto& f : m.faces)
+    for (auto& i : f) i = remap[i];
+}
 }  // namespace
 
+Rgb robotColour(std::uint32_t id) { return kRobot[id % 8]; }
+
 ExportMesh polytopesMesh(const std::vector<formats::PolytopeRecord>& records, const frontier::FrontierRule& rule,
-                         const std::string& file) {
+                         const std::string& file, const ExportContent& content, Colouring colouring) {
+  if (colouring == Colouring::cluster) throw UsageError("polytopes have no clusters: colour them by kind or robot");
   ExportMesh all;
   std::vector<float> robot, polytope;
   for (std::size_t i = 0; i < records.size(); ++i) {
-    const ExportMesh m = polytopeMesh(freespace::buildPolytope(records[i], file), rule);
+    ExportMesh m = polytopeMesh(freespace::buildPolytope(records[i], file), rule);
+    const auto& frontier = m.face_scalars[1].second;
+    std::vector<char> keep(m.faces.size());
+    for (std::size_t f = 0; f < m.faces.size(); ++f) {
+      keep[f] = frontier[f] != 0 ? content.frontiers : content.polytopes;
+      if (colouring == Colouring::robot && frontier[f] == 0) m.face_colour[f] = robotColour(records[i].robot);
+    }
+    if (colouring == Colouring::robot) std::fill(m.vertex_colour.begin(), m.vertex_colour.end(), robotColour(records[i].robot));
+    keepFaces(m, keep);
     append(all, m);
     robot.insert(robot.end(), m.faces.size(), float(records[i].robot));
     polytope.insert(polytope.end(), m.faces.size(), float(i));
@@ -91,46 +132,77 @@ Rgb clusterColour(std::uint32_t id) {
   return {u8(r), u8(g), u8(b)};
 }
 
-ExportMesh libraryMesh(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords* sfi) {
+ExportMesh libraryMesh(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords* sfi,
+                       const ExportContent& content, Colouring colouring) {
   ExportMesh all;
   std::vector<float> robot, polytope, cluster;
   const bool clustered = sfi && sfi->has_clusters;
+  if (clustered && sfi->cluster_of.size() != lib.frontierCount())
+    throw Error(ExitCode::software, "library export: cluster assignments do not match the frontiers");
   const auto live = lib.frontiers();  // canonical order, as the polytopes below
   std::size_t next = 0, index = 0;
   for (const std::size_t i : lib.canonicalOrder()) {
     const auto& p = lib.polytope(i);
     ExportMesh m = polytopeMesh(p, lib.rule());
-    const Rgb colour = kRobot[p.record.robot % 8];
-    std::fill(m.vertex_colour.begin(), m.vertex_colour.end(), colour);
+    const Rgb colour = robotColour(p.record.robot);
+    if (colouring != Colouring::kind) std::fill(m.vertex_colour.begin(), m.vertex_colour.end(), colour);
     auto& face_frontier = m.face_scalars[1].second;  // "frontier": here the live ones after deletion
+    std::vector<char> keep(m.faces.size());
+    std::vector<float> face_cluster(m.faces.size());
     for (std::uint32_t f = 0; f < m.faces.size(); ++f) {
       const bool is_live = next < live.size() && live[next].robot == p.record.robot &&
                            live[next].sequence == p.record.sequence && live[next].facet == f;
       const std::uint32_t id = is_live && clustered ? sfi->cluster_of[next] : formats::kNoId;
       next += is_live;
       face_frontier[f] = is_live ? 1.f : 0.f;
-      m.face_colour[f] = !is_live ? colour : id != formats::kNoId ? clusterColour(id) : kFrontier;
-      cluster.push_back(id == formats::kNoId ? -1.f : float(id));
+      keep[f] = !is_live ? content.polytopes : content.frontiers || (content.clusters && id != formats::kNoId);
+      if (is_live) m.face_colour[f] = colouring == Colouring::cluster && id != formats::kNoId ? clusterColour(id) : kFrontier;
+      else if (colouring != Colouring::kind) m.face_colour[f] = colour;
+      face_cluster[f] = id == formats::kNoId ? -1.f : float(id);
     }
+    m.face_scalars.emplace_back("cluster", std::move(face_cluster));
+    keepFaces(m, keep);
     append(all, m);
     robot.insert(robot.end(), m.faces.size(), float(p.record.robot));
     polytope.insert(polytope.end(), m.faces.size(), float(index++));
   }
   if (next != live.size()) throw Error(ExitCode::software, "library export: a live frontier names no facet");
+  // Scalars in the documented order: obstacle, frontier, robot, polytope, cluster.
+  std::vector<float> cluster_of_face;
+  if (!all.face_scalars.empty()) {
+    cluster_of_face = std::move(all.face_scalars.back().second);
+    all.face_scalars.pop_back();
+  } else {
+    all.face_scalars = {{"obstacle", {}}, {"frontier", {}}};
+  }
   all.face_scalars.emplace_back("robot", std::move(robot));
   all.face_scalars.emplace_back("polytope", std::move(polytope));
-  all.face_scalars.emplace_back("cluster", std::move(cluster));
-  if (clustered && sfi->cluster_of.size() != live.size())
-    throw Error(ExitCode::software, "library export: cluster assignments do not match the frontiers");
+  all.face_scalars.emplace_back("cluster", std::move(cluster_of_face));
+  if (all.vertex_scalars.empty()) all.vertex_scalars = {{"obstacle", {}}};
   if (sfi && sfi->has_viewpoints) {
     MarkerElement vp{"viewpoint", "cluster", {230, 40, 200}, {}}, svp{"super_viewpoint", "id", {250, 220, 40}, {}};
     auto dir = [](const std::array<float, 3>& d) { return Vec3(d[0], d[1], d[2]).normalized(); };
-    for (const auto& v : sfi->viewpoints) vp.markers.push_back({v.position, dir(v.direction), std::int32_t(v.cluster)});
-    for (const auto& v : sfi->super_viewpoints) svp.markers.push_back({v.position, dir(v.direction), std::int32_t(v.id)});
-    all.elements.push_back(std::move(vp));
-    all.elements.push_back(std::move(svp));
+    if (content.viewpoints)
+      for (const auto& v : sfi->viewpoints) vp.markers.push_back({v.position, dir(v.direction), std::int32_t(v.cluster)});
+    if (content.super_viewpoints)
+      for (const auto& v : sfi->super_viewpoints) svp.markers.push_back({v.position, dir(v.direction), std::int32_t(v.id)});
+    if (content.viewpoints) all.elements.push_back(std::move(vp));
+    if (content.super_viewpoints) all.elements.push_back(std::move(svp));
   }
   return all;
+}
+
+void addPolyline(ExportMesh& m, const std::vector<Vec3>& points, Rgb colour, std::uint32_t robot) {
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const auto v = std::uint32_t(m.vertices.size());
+    m.vertices.push_back(points[k]);
+    m.vertex_colour.push_back(colour);
+    for (auto& [name, values] : m.vertex_scalars) values.push_back(0.f);
+    if (k == 0) continue;
+    m.edges.push_back({v - 1, v});
+    m.edge_colour.push_back(colour);
+    m.edge_robot.push_back(float(robot));
+  }
 }
 
 ExportMesh withMarkerArrows(const ExportMesh& m) {
@@ -168,6 +240,10 @@ Bytes writePly(const ExportMesh& m, const std::string& comment) {
   h += "element face " + std::to_string(m.faces.size()) +
        "\nproperty list uchar int vertex_indices\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n";
   for (const auto& [name, v] : m.face_scalars) h += "property float scalar_" + name + "\n";
+  if (!m.edges.empty())
+    h += "element edge " + std::to_string(m.edges.size()) +
+         "\nproperty int vertex1\nproperty int vertex2\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+         "property float scalar_robot\n";
   for (const auto& e : m.elements)
     h += "element " + e.element + " " + std::to_string(e.markers.size()) +
          "\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
@@ -185,6 +261,11 @@ Bytes writePly(const ExportMesh& m, const std::string& comment) {
     for (auto v : m.faces[i]) w.put(std::int32_t(v));
     for (auto c : m.face_colour[i]) w.put(c);
     for (const auto& [name, v] : m.face_scalars) w.put(v[i]);
+  }
+  for (std::size_t i = 0; i < m.edges.size(); ++i) {
+    for (auto v : m.edges[i]) w.put(std::int32_t(v));
+    for (auto c : m.edge_colour[i]) w.put(c);
+    w.put(m.edge_robot[i]);
   }
   for (const auto& e : m.elements)
     for (const auto& mk : e.markers) {
