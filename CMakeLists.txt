@@ -35,11 +35,20 @@ find_package(spectra 1.0 REQUIRED PATHS /usr/share/spectra/cmake)
 find_package(nanoflann 1.4 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(PNG REQUIRED)
 
 include(GNUInstallDirs)
 add_subdirectory(lib)
 add_subdirectory(tools)
+
+# The CMake package: find_package(mmm) in a downstream project (tests/downstream builds one).
+include(CMakePackageConfigHelpers)
+set(mmm_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/mmm)
+install(EXPORT mmmTargets NAMESPACE mmm:: DESTINATION ${mmm_cmake_dir})
+configure_package_config_file(cmake/mmmConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/mmmConfig.cmake
+                              INSTALL_DESTINATION ${mmm_cmake_dir} PATH_VARS CMAKE_INSTALL_BINDIR)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/mmmConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/mmmConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/mmmConfigVersion.cmake
+              cmake/FindCHOLMOD.cmake DESTINATION ${mmm_cmake_dir})
 
 if(MMM_BUILD_TESTS)
   enable_testing()

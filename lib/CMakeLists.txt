@@ -1,7 +1,7 @@
 # One static library per layer (DESIGN.md section 1); a layer links only layers below it.
 # Heavy dependencies (OctoMap, PCL; CGAL later) are PRIVATE to the one layer that uses them.
 
-add_library(mmm_core STATIC core/crc32.cpp core/file_io.cpp core/parse.cpp core/tool.cpp)
+add_library(mmm_core STATIC core/crc32.cpp core/file_io.cpp core/man_page.cpp core/parse.cpp core/tool.cpp)
 add_library(mmm::core ALIAS mmm_core)
 target_include_directories(mmm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 target_compile_definitions(mmm_core PUBLIC MMM_VERSION="${PROJECT_VERSION}")
@@ -50,9 +50,9 @@ add_library(mmm::plan ALIAS mmm_plan)
 target_link_libraries(mmm_plan PUBLIC mmm_sfi PRIVATE nlohmann_json::nlohmann_json)
 
 # Exports for viewers: our PLY writer, assimp for OBJ and glTF (PRIVATE: only this layer sees it).
-add_library(mmm_export STATIC export/mesh_export.cpp export/assimp_export.cpp)
+add_library(mmm_export STATIC export/mesh_export.cpp export/assimp_export.cpp export/route_lines.cpp)
 add_library(mmm::export ALIAS mmm_export)
-target_link_libraries(mmm_export PUBLIC mmm_frontier PRIVATE assimp::assimp)
+target_link_libraries(mmm_export PUBLIC mmm_frontier mmm_plan PRIVATE assimp::assimp)
 
 # What mmm-info reports: a reporting layer over formats, map and freespace (it rebuilds meshes to count them).
 add_library(mmm_info STATIC info/describe.cpp)
@@ -65,6 +65,17 @@ add_library(mmm::sim ALIAS mmm_sim)
 target_link_libraries(mmm_sim PUBLIC mmm_merge mmm_plan)
 
 # Pictures of simulated runs (mmm-render): SVG by hand, PNG through libpng.
-add_library(mmm_render STATIC render/run_picture.cpp)
+add_library(mmm_render STATIC render/canvas.cpp render/run_picture.cpp render/mesh_picture.cpp)
 add_library(mmm::render ALIAS mmm_render)
-target_link_libraries(mmm_render PUBLIC mmm_core nlohmann_json::nlohmann_json PRIVATE PNG::PNG)
+target_link_libraries(mmm_render PUBLIC mmm_core mmm_export nlohmann_json::nlohmann_json PRIVATE PNG::PNG)
+
+# Installed: every layer (static), exported as mmm::<layer> for find_package(mmm), and the headers
+# under include/mmm, where the layers' own includes ("core/error.hpp") find each other.
+set(mmm_layers core formats map world freespace frontier sfi merge plan export info sim render)
+foreach(layer IN LISTS mmm_layers)
+  set_target_properties(mmm_${layer} PROPERTIES EXPORT_NAME ${layer})
+endforeach()
+target_include_directories(mmm_core PUBLIC $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/mmm>)
+list(TRANSFORM mmm_layers PREPEND mmm_ OUTPUT_VARIABLE mmm_layer_targets)
+install(TARGETS ${mmm_layer_targets} EXPORT mmmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mmm FILES_MATCHING PATTERN "*.hpp")

@@ -62,9 +62,33 @@ target_compile_definitions(test_plan_tools PRIVATE MMM_SOURCE_DIR="${PROJECT_SOU
                                                    MMM_ROUND_DIR="${MMM_ROUND_DIR}")
 gtest_discover_tests(test_plan_tools PROPERTIES LABELS tool FIXTURES_REQUIRED round DISCOVERY_TIMEOUT 120)
 add_dependencies(test_plan_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-export mmm-plan)
+# Exports read back by assimp's command line, PCL's PLY reader and Open3D (Debian's python3-open3d,
+# for the system Python), on the round's outputs.
+find_program(MMM_OPEN3D_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+add_executable(test_export_interop test_export_interop.cpp)
+target_link_libraries(test_export_interop PRIVATE GTest::gtest_main mmm_core nlohmann_json::nlohmann_json pcl_common pcl_io)
+target_include_directories(test_export_interop PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(test_export_interop SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(test_export_interop PRIVATE MMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MMM_TOOLS_DIR="$<TARGET_FILE_DIR:mmm-info>"
+                                                       MMM_ROUND_DIR="${MMM_ROUND_DIR}" MMM_OPEN3D_PYTHON="${MMM_OPEN3D_PYTHON}")
+gtest_discover_tests(test_export_interop PROPERTIES LABELS tool FIXTURES_REQUIRED round DISCOVERY_TIMEOUT 120)
+add_dependencies(test_export_interop mmm-info mmm-frontier mmm-export)
+# mmm-render on libraries, polytopes, missions and routes: the round's outputs again.
+add_executable(test_render_tools test_render_tools.cpp)
+target_link_libraries(test_render_tools PRIVATE GTest::gtest_main mmm_core nlohmann_json::nlohmann_json PNG::PNG)
+target_include_directories(test_render_tools PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_render_tools PRIVATE MMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MMM_TOOLS_DIR="$<TARGET_FILE_DIR:mmm-info>"
+                                                     MMM_ROUND_DIR="${MMM_ROUND_DIR}")
+gtest_discover_tests(test_render_tools PROPERTIES LABELS tool FIXTURES_REQUIRED round DISCOVERY_TIMEOUT 120)
+add_dependencies(test_render_tools mmm-info mmm-export mmm-render)
 # CBC on a paper-sized case, 10 minutes at most: run by hand (ctest -L slow), not by default.
 mmm_test(test_plan_slow slow mmm_plan)
 # The simulator against the ground truth: coverage, free trajectories, meetings by the protocol.
 mmm_test(test_sim unit mmm_sim mmm_world)
 mmm_test(test_sim_tools tool mmm_core nlohmann_json::nlohmann_json PNG::PNG)
 add_dependencies(test_sim_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-plan mmm-sim mmm-render)
+
+# cmake --install into a fresh prefix, then a downstream project built with find_package(mmm) and run.
+add_test(NAME Install.DownstreamFindPackageBuildsAndRuns
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/downstream/check.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/downstream)
+set_tests_properties(Install.DownstreamFindPackageBuildsAndRuns PROPERTIES LABELS tool)

@@ -3,10 +3,10 @@
 // library and mission bytes; bad options and worlds get their exit codes and write nothing.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <png.h>
 
 #include <cstdio>
 
+#include "png_reader.hpp"
 #include "support.hpp"
 
 namespace mmm {
@@ -105,23 +105,8 @@ TEST(MmmSim, BadOptionsAndWorldsExitWithTheirCodes) {
   EXPECT_NE(cut.err.find("cut.bt"), std::string::npos) << cut.err;
 }
 
-// A PNG decoded by libpng: width, height, RGB rows (a second reader of mmm-render's output).
-struct Decoded {
-  int width = 0, height = 0;
-  std::vector<std::array<std::uint8_t, 3>> px;
-};
-Decoded decodePng(const std::string& path) {
-  Decoded d;
-  png_image img{};
-  img.version = PNG_IMAGE_VERSION;
-  if (!png_image_begin_read_from_file(&img, path.c_str())) return d;
-  img.format = PNG_FORMAT_RGB;
-  std::vector<std::uint8_t> buf(PNG_IMAGE_SIZE(img));
-  if (!png_image_finish_read(&img, nullptr, buf.data(), 0, nullptr)) return d;
-  d.width = int(img.width), d.height = int(img.height);
-  for (std::size_t i = 0; i + 2 < buf.size(); i += 3) d.px.push_back({buf[i], buf[i + 1], buf[i + 2]});
-  return d;
-}
+using test::decodePng;
+using test::Decoded;
 
 TEST(MmmRender, PngAndSvgOfARunDecodeAtTheRequestedSizeAndShowIt) {
   test::TempDir dir;

@@ -49,6 +49,35 @@ TEST(Tools, HelpAndVersionGoToStdoutWithExitZero) {
   }
 }
 
+// The man page the build writes (man/man1/TOOL.1, from --help-man) is well-formed roff (groff warns
+// about nothing) and documents every long option --help lists, for every tool and subcommand.
+TEST(Tools, ManPagesAreWellFormedAndDocumentEveryOption) {
+  const test::fs::path man = test::fs::path(MMM_TOOLS_DIR).parent_path() / "man" / "man1";
+  for (const auto& t : kTools) {
+    const std::string page = (man / (t + ".1")).string();
+    ASSERT_TRUE(test::fs::exists(page)) << page;
+    const std::string text = test::slurp(page);
+    EXPECT_EQ(text, run(toolPath(t) + " --help-man").out) << t;
+    const auto g = run("groff -man -Tutf8 -ww -z " + page);
+    EXPECT_EQ(g.code, 0) << t;
+    EXPECT_EQ(g.err, "") << t << ": groff: " << g.err;
+    std::string help = run(toolPath(t) + " --help").out;
+    if (t == "mmm-plan")
+      for (const std::string sub : {"meeting", "lonely", "matrix"}) help += run(toolPath(t) + " " + sub + " --help").out;
+    std::size_t options = 0;
+    for (std::size_t at = help.find("--"); at != std::string::npos; at = help.find("--", at + 2)) {
+      std::size_t end = at + 2;
+      while (end < help.size() && (std::isalnum(static_cast<unsigned char>(help[end])) || help[end] == '-')) ++end;
+      if (end == at + 2 || (at > 0 && help[at - 1] != ' ' && help[at - 1] != ',')) continue;
+      std::string roff;
+      for (std::size_t k = at; k < end; ++k) roff += help[k] == '-' ? std::string("\\-") : std::string(1, help[k]);
+      EXPECT_NE(text.find(roff), std::string::npos) << t << ": " << help.substr(at, end - at) << " is not in " << page;
+      ++options;
+    }
+    EXPECT_GE(options, 3u) << t;
+  }
+}
+
 TEST(Tools, ReadmeShowsEachToolsHelpVerbatim) {
   const std::string readme = test::slurp(test::fs::path(MMM_SOURCE_DIR) / "README.md");
   for (const auto& t : kTools) {

@@ -5,6 +5,7 @@
 
 #include "core/error.hpp"
 #include "core/file_io.hpp"
+#include "core/man_page.hpp"
 
 namespace mmm {
 
@@ -28,6 +29,11 @@ void Tool::warn(const std::string& message) {
 }
 
 int Tool::run(int argc, char** argv, const std::function<void()>& validate, const std::function<void()>& execute) {
+  // The build writes each tool's man page with this (tools/CMakeLists.txt); not in --help.
+  if (argc == 2 && std::string(argv[1]) == "--help-man") {
+    std::cout << manPage(app_, MMM_VERSION);
+    return 0;
+  }
   try {
     try {
       app_.parse(argc, argv);

@@ -1,7 +1,5 @@
 #include "render/run_picture.hpp"
 
-#include <png.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -12,34 +10,13 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "render/canvas.hpp"
 
 namespace mmm::render {
 
 namespace {
 
 using json = nlohmann::json;
-
-struct Rgb {
-  std::uint8_t r = 0, g = 0, b = 0;
-};
-
-// Tableau 10: one colour a robot (repeating after ten).
-Rgb robotColour(int id) {
-  static const Rgb k[10] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44},  {214, 39, 40},  {148, 103, 189},
-                            {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
-  return k[(std::max(id, 1) - 1) % 10];
-}
-Rgb tint(Rgb c, double keep) {  // toward white: the explored area under the darker trajectories
-  auto f = [&](std::uint8_t v) { return std::uint8_t(std::lround(255 - (255 - v) * keep)); };
-  return {f(c.r), f(c.g), f(c.b)};
-}
-const Rgb kWall{70, 70, 70}, kUnknown{222, 222, 222}, kInk{20, 20, 20}, kWhite{255, 255, 255};
-
-std::string hex(Rgb c) {
-  char b[8];
-  std::snprintf(b, sizeof b, "#%02x%02x%02x", c.r, c.g, c.b);
-  return b;
-}
 
 // What the picture shows, read from run.json.
 struct Scene {
@@ -143,151 +120,6 @@ Scene readScene(const json& run, const std::string& name) {
   return s;
 }
 
-// The drawing, in pixels (y down); the two outputs implement it.
-class Canvas {
- public:
-  virtual ~Canvas() = default;
-  virtual void rect(double x, double y, double w, double h, Rgb fill) = 0;
-  virtual void polyline(const std::vector<std::array<double, 2>>& p, Rgb colour, double width) = 0;
-  virtual void disc(double x, double y, double r, Rgb fill, Rgb ring) = 0;
-  virtual void text(double x, double y, const std::string& s, double size, Rgb colour) = 0;
-};
-
-class SvgCanvas : public Canvas {
- public:
-  SvgCanvas(int w, int h) {
-    out_ = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + std::to_string(w) +
-           "\" height=\"" + std::to_string(h) + "\" viewBox=\"0 0 " + std::to_string(w) + " " + std::to_string(h) +
-           "\" font-family=\"sans-serif\">\n";
-  }
-  void rect(double x, double y, double w, double h, Rgb fill) override {
-    out_ += "<rect x=\"" + n(x) + "\" y=\"" + n(y) + "\" width=\"" + n(w) + "\" height=\"" + n(h) + "\" fill=\"" + hex(fill) + "\"/>\n";
-  }
-  void polyline(const std::vector<std::array<double, 2>>& p, Rgb colour, double width) override {
-    if (p.size() < 2) return;
-    out_ += "<polyline fill=\"none\" stroke=\"" + hex(colour) + "\" stroke-width=\"" + n(width) + "\" stroke-linejoin=\"round\" points=\"";
-    for (const auto& q : p) out_ += n(q[0]) + "," + n(q[1]) + " ";
-    out_ += "\"/>\n";
-  }
-  void disc(double x, double y, double r, Rgb fill, Rgb ring) override {
-    out_ += "<circle cx=\"" + n(x) + "\" cy=\"" + n(y) + "\" r=\"" + n(r) + "\" fill=\"" + hex(fill) + "\" stroke=\"" + hex(ring) +
-            "\" stroke-width=\"1.5\"/>\n";
-  }
-  void text(double x, double y, const std::string& s, double size, Rgb colour) override {
-    std::string e;
-    for (char c : s) e += c == '<' ? "&lt;" : c == '>' ? "&gt;" : c == '&' ? "&amp;" : std::string(1, c);
-    out_ += "<text x=\"" + n(x) + "\" y=\"" + n(y + size * 0.8) + "\" font-size=\"" + n(size) + "\" fill=\"" + hex(colour) + "\">" + e + "</text>\n";
-  }
-  Bytes finish() {
-    out_ += "</svg>\n";
-    return Bytes(out_.begin(), out_.end());
-  }
-
- private:
-  static std::string n(double v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.2f", v);
-    return b;
-  }
-  std::string out_;
-};
-
-// 5x7 glyphs (rows top down, bit 4 leftmost) for what the PNG's labels use; others draw as blanks.
-const std::uint8_t* glyph(char c) {
-  static const std::map<char, std::array<std::uint8_t, 7>> k = {
-      {'0', {0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E}}, {'1', {0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E}},
-      {'2', {0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F}}, {'3', {0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E}},
-      {'4', {0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02}}, {'5', {0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E}},
-      {'6', {0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E}}, {'7', {0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08}},
-      {'8', {0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E}}, {'9', {0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C}},
-      {'M', {0x11, 0x1B, 0x15, 0x15, 0x11, 0x11, 0x11}}, {'R', {0x1E, 0x11, 0x11, 0x1E, 0x14, 0x12, 0x11}},
-      {'s', {0x00, 0x00, 0x0E, 0x10, 0x0E, 0x01, 0x1E}}, {'m', {0x00, 0x00, 0x1A, 0x15, 0x15, 0x11, 0x11}},
-      {'%', {0x18, 0x19, 0x02, 0x04, 0x08, 0x13, 0x03}}, {'.', {0x00, 0x00, 0x00, 0x00, 0x00, 0x0C, 0x0C}},
-      {':', {0x00, 0x0C, 0x0C, 0x00, 0x0C, 0x0C, 0x00}}, {',', {0x00, 0x00, 0x00, 0x00, 0x0C, 0x04, 0x08}},
-      {'-', {0x00, 0x00, 0x00, 0x1F, 0x00, 0x00, 0x00}}};
-  const auto it = k.find(c);
-  return it == k.end() ? nullptr : it->second.data();
-}
-
-class RasterCanvas : public Canvas {
- public:
-  RasterCanvas(int w, int h) : w_(w), h_(h), px_(std::size_t(w) * std::size_t(h), kWhite) {}
-  void rect(double x, double y, double w, double h, Rgb fill) override {
-    const int x0 = std::max(0, int(std::floor(x))), y0 = std::max(0, int(std::floor(y)));
-    const int x1 = std::min(w_, int(std::ceil(x + w))), y1 = std::min(h_, int(std::ceil(y + h)));
-    for (int j = y0; j < y1; ++j)
-      for (int i = x0; i < x1; ++i) px_[std::size_t(j) * std::size_t(w_) + std::size_t(i)] = fill;
-  }
-  void polyline(const std::vector<std::array<double, 2>>& p, Rgb colour, double width) override {
-    const double r = width / 2;
-    for (std::size_t k = 1; k < p.size(); ++k) {
-      const double ax = p[k - 1][0], ay = p[k - 1][1], bx = p[k][0], by = p[k][1];
-      const int x0 = std::max(0, int(std::floor(std::min(ax, bx) - r))), x1 = std::min(w_ - 1, int(std::ceil(std::max(ax, bx) + r)));
-      const int y0 = std::max(0, int(std::floor(std::min(ay, by) - r))), y1 = std::min(h_ - 1, int(std::ceil(std::max(ay, by) + r)));
-      const double dx = bx - ax, dy = by - ay, len2 = dx * dx + dy * dy;
-      for (int j = y0; j <= y1; ++j)
-        for (int i = x0; i <= x1; ++i) {
-          const double px = i + 0.5 - ax, py = j + 0.5 - ay;
-          const double t = len2 > 0 ? std::clamp((px * dx + py * dy) / len2, 0.0, 1.0) : 0.0;
-          const double ex = px - t * dx, ey = py - t * dy;
-          if (ex * ex + ey * ey <= r * r) px_[std::size_t(j) * std::size_t(w_) + std::size_t(i)] = colour;
-        }
-    }
-  }
-  void disc(double x, double y, double r, Rgb fill, Rgb ring) override {
-    for (int j = std::max(0, int(y - r - 2)); j <= std::min(h_ - 1, int(y + r + 2)); ++j)
-      for (int i = std::max(0, int(x - r - 2)); i <= std::min(w_ - 1, int(x + r + 2)); ++i) {
-        const double d = std::hypot(i + 0.5 - x, j + 0.5 - y);
-        if (d <= r) px_[std::size_t(j) * std::size_t(w_) + std::size_t(i)] = d > r - 1.5 ? ring : fill;
-      }
-  }
-  void text(double x, double y, const std::string& s, double size, Rgb colour) override {
-    const int scale = std::max(1, int(std::lround(size / 8)));
-    int cx = int(x);
-    for (char c : s) {
-      if (const std::uint8_t* g = glyph(c))
-        for (int row = 0; row < 7; ++row)
-          for (int col = 0; col < 5; ++col)
-            if (g[row] & (0x10 >> col)) rect(cx + col * scale, int(y) + row * scale, scale, scale, colour);
-      cx += 6 * scale;
-    }
-  }
-  Bytes finish(const std::string& name) const {
-    Bytes out;
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-    png_infop info = png ? png_create_info_struct(png) : nullptr;
-    if (!png || !info) throw Error(ExitCode::software, name + ": libpng could not start");
-    if (setjmp(png_jmpbuf(png))) {
-      png_destroy_write_struct(&png, &info);
-      throw Error(ExitCode::software, name + ": libpng failed to encode the picture");
-    }
-    png_set_write_fn(
-        png, &out, [](png_structp p, png_bytep data, png_size_t n) {
-          auto* o = static_cast<Bytes*>(png_get_io_ptr(p));
-          o->insert(o->end(), data, data + n);
-        },
-        nullptr);
-    png_set_IHDR(png, info, png_uint_32(w_), png_uint_32(h_), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-                 PNG_FILTER_TYPE_DEFAULT);
-    png_write_info(png, info);
-    std::vector<std::uint8_t> row(std::size_t(w_) * 3);
-    for (int j = 0; j < h_; ++j) {
-      for (int i = 0; i < w_; ++i) {
-        const Rgb c = px_[std::size_t(j) * std::size_t(w_) + std::size_t(i)];
-        row[std::size_t(i) * 3] = c.r, row[std::size_t(i) * 3 + 1] = c.g, row[std::size_t(i) * 3 + 2] = c.b;
-      }
-      png_write_row(png, row.data());
-    }
-    png_write_end(png, nullptr);
-    png_destroy_write_struct(&png, &info);
-    return out;
-  }
-
- private:
-  int w_, h_;
-  std::vector<Rgb> px_;
-};
-
 struct Layout {
   double scale = 1;      // pixels per metre
   double margin = 20;    // pixels around the plan
@@ -349,16 +181,7 @@ void draw(const Scene& s, const Layout& l, Canvas& c, const PictureOptions& o) {
     std::snprintf(label, sizeof label, "R%d %ld m", s.robots[k].id, std::lround(s.robots[k].distance));
     c.text(x + 20, yy, label, 12, kInk);
   }
-  // A bar of a round length near a fifth of the plan's width.
-  const double want = s.width * s.cell / 5;
-  double bar = std::pow(10.0, std::floor(std::log10(std::max(want, 1e-3))));
-  for (double f : {2.0, 5.0})
-    if (bar * f <= want) bar = std::pow(10.0, std::floor(std::log10(std::max(want, 1e-3)))) * f;
-  const double bx = l.width - l.margin - bar * l.scale;
-  c.rect(bx, top + l.margin + 4, bar * l.scale, 4, kInk);
-  char label[32];
-  std::snprintf(label, sizeof label, "%g m", bar);
-  c.text(bx, top + l.margin + 12, label, 12, kInk);
+  scaleBar(c, l.width - l.margin, top + l.margin + 4, s.width * s.cell / 5, l.scale);
 }
 
 }  // namespace
