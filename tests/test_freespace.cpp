@@ -86,7 +86,7 @@ TEST(StarPolytope, SafeAtLeast999PerMilleFreeTheRestWithinOneVoxelOfTheSurface) 
 TEST(StarPolytope, StarConvexSegmentsToTheOriginStayInside) {
   std::mt19937_64 rng(5);
   for (const auto& [sc, b] : polytopes()) {
-    for (const auto& x : b.poly.sampleInside(rng, 300))
+    for (const auto& x : b.poly.sampleInside(rng, std::size_t(test::scaled(300, 30))))
       for (double t = 0.1; t < 1.0; t += 0.1)
         ASSERT_TRUE(b.poly.contains(b.poly.origin + t * (x - b.poly.origin), 1e-9)) << sc->name;
   }
@@ -122,7 +122,10 @@ TEST(StarPolytope, HullIsConvexAfterTheFlipAndMatchesQhull) {
     const auto& P = b.poly;
     const auto flipped = freespace::flippedPoints(b.rec);
     // Every flipped point lies inside every facet's plane (convexity), within rounding.
-    for (const auto& f : P.facets) {
+    // Every facet in the release pass; a sample of them in the sanitizer pass (MMM_TEST_SCALE).
+    const std::size_t stride = std::size_t(std::lround(1 / std::min(1.0, test::testScale())));
+    for (std::size_t i = 0; i < P.facets.size(); i += stride) {
+      const auto& f = P.facets[i];
       const Vec3 n = (flipped[f[1]] - flipped[f[0]]).cross(flipped[f[2]] - flipped[f[0]]);
       const double len = n.norm();
       if (len < 1e-12) continue;

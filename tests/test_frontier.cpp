@@ -254,7 +254,7 @@ TEST(Library, ContainsMatchesBruteForce) {
   std::mt19937_64 rng(8);
   std::size_t inside = 0, n = 0;
   for (std::size_t i = 0; i < lib.size(); ++i)
-    for (const auto& x : probePoints(lib.polytope(i), rng, 500)) {
+    for (const auto& x : probePoints(lib.polytope(i), rng, std::size_t(test::scaled(500, 50)))) {
       const bool want = lib.containsByBruteForce(x);
       ASSERT_EQ(lib.contains(x), want) << x.transpose();
       inside += want;
