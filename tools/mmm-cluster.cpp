@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
   cli.add_flag("--full", full, "Cluster every frontier anew (new ids), not only what changed");
   cli.add_option("--eigensolver", solver_name, "auto (dense for small components, else CHOLMOD shift-invert), dense, "
                                                "spectra or shift-invert")
-      ->check(CLI::IsMember({"auto", "dense", "spectra", "shift-invert"}))
+      ->check(mmm::IsMember({"auto", "dense", "spectra", "shift-invert"}))
       ->capture_default_str();
   return tool.run(
       argc, argv,

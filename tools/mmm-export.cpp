@@ -27,16 +27,16 @@ int main(int argc, char** argv) {
   auto& cli = tool.cli();
   cli.add_option("input", input, "A polytope file, a stream of them, or a library (- for stdin)")->required();
   cli.add_option("-o,--output", output, "Output .ply, .obj or .glb (- for stdout with --format ply)")->required();
-  cli.add_option("--format", format, "Output format when the name does not tell")->check(CLI::IsMember({"ply", "obj", "glb"}));
+  cli.add_option("--format", format, "Output format when the name does not tell")->check(mmm::IsMember({"ply", "obj", "glb"}));
   cli.add_option("--include", include,
                  "What goes in, comma-separated: polytopes (facets that are not live frontiers), frontiers, clusters "
                  "(the clustered frontiers), viewpoints, super-viewpoints, routes, mission (default: all the inputs have)")
       ->delimiter(',')
-      ->check(CLI::IsMember(kLayers));
+      ->check(mmm::IsMember(kLayers));
   cli.add_option("--colour", colour,
                  "Facet colours: kind (frontier orange, surface grey, other light blue; a polytope's default), robot, or "
                  "cluster (as robot, clustered frontiers a colour per cluster; a library's default)")
-      ->check(CLI::IsMember({"kind", "robot", "cluster"}));
+      ->check(mmm::IsMember({"kind", "robot", "cluster"}));
   cli.add_option("--mission", mission_path, "A mission (mmm-plan meeting): its routes as lines, its rendezvous as a marker");
   cli.add_option("--route", route_paths, "A lonely route (mmm-plan lonely) as a line; repeat for several");
   cli.add_option("--d-thr", rule.d_thr, "Frontier rule: an edge longer than this spans a depth discontinuity, metres")

@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
                "Print only the version vector of a library or packet as ROBOT:NEXT[,ROBOT:NEXT...] (none when empty), the "
                "form mmm-merge --for takes");
   cli.add_option("--resolution", opt.resolution, "Voxel size for describing point clouds as worlds, metres")
-      ->capture_default_str()->check(CLI::Range(0.005, 10.0));
+      ->capture_default_str()->check(mmm::Range(0.005, 10.0));
   return tool.run(argc, argv, nullptr, [&] {
     nlohmann::json all = nlohmann::json::array();
     for (const auto& f : files) {
@@ -34,9 +34,12 @@ int main(int argc, char** argv) {
         if (!d.contains("version_vector"))
           throw mmm::DataError(d["file"].get<std::string>(), "has no version vector (not a library or a packet)");
         std::string text;
-        for (const auto& e : d["version_vector"])
-          text += (text.empty() ? "" : ",") + std::to_string(e["robot"].get<std::uint32_t>()) + ":" +
-                  std::to_string(e["next_sequence"].get<std::uint32_t>());
+        for (const auto& e : d["version_vector"]) {
+          if (!text.empty()) text += ',';
+          text += std::to_string(e["robot"].get<std::uint32_t>());
+          text += ':';
+          text += std::to_string(e["next_sequence"].get<std::uint32_t>());
+        }
         std::cout << (text.empty() ? "none" : text) << '\n';
       }
     } else if (json) {

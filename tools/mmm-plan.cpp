@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
   matrix->add_option("-o,--output", output, "Where to write the answer (default: stdout)");
   for (auto* sub : {meeting, matrix}) {
     sub->add_option("--strategy", strategy, "Rendezvous: furthest, nearest or shortest (paper IV-C)")
-        ->check(CLI::IsMember({"furthest", "nearest", "shortest"}))
+        ->check(mmm::IsMember({"furthest", "nearest", "shortest"}))
         ->capture_default_str();
     sub->add_option("--makespan-weight", makespan_weight, "J = sum of route times + W x the longest (0: the paper's J)");
   }
@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
   for (auto* sub : {meeting, lonely, matrix}) {
     sub->add_option("--time-budget-ms", budget_ms, "Time for the local search (meeting 50, lonely 20; small instances are solved exactly)");
     sub->add_option("--passes", passes, "Stop the local search after N passes over its moves instead of by time: the same answer on any machine (mmm-sim's planning)")
-        ->check(CLI::Range(std::size_t(1), std::size_t(1000000)));
+        ->check(mmm::Range(std::size_t(1), std::size_t(1000000)));
   }
   return tool.run(
       argc, argv,

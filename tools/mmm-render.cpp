@@ -29,8 +29,8 @@ int main(int argc, char** argv) {
   auto& cli = tool.cli();
   cli.add_option("input", input, "run.json from mmm-sim --json, or a library, polytope stream, mission or route .mmm (- for stdin)")->required();
   cli.add_option("-o,--output", output, "The picture: .svg or .png (- for stdout with --format)")->required();
-  cli.add_option("--format", format, "svg or png, when the output's name does not tell")->check(CLI::IsMember({"svg", "png"}));
-  cli.add_option("--view", view, "For .mmm input: top (x-y) or side (x-z)")->check(CLI::IsMember({"top", "side"}))->capture_default_str();
+  cli.add_option("--format", format, "svg or png, when the output's name does not tell")->check(mmm::IsMember({"svg", "png"}));
+  cli.add_option("--view", view, "For .mmm input: top (x-y) or side (x-z)")->check(mmm::IsMember({"top", "side"}))->capture_default_str();
   cli.add_option("--mission", mission_path, "For .mmm input: a mission to draw over it (routes, rendezvous and its time)");
   cli.add_option("--route", route_paths, "For .mmm input: a lonely route to draw over it; repeat for several");
   cli.add_option("--pixels-per-metre", o.pixels_per_metre, "Scale (default: the longer side of the drawing --longest-side pixels)");

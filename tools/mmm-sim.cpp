@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   cli.add_option("--comm-range", o.comm_range, "Communication range, metres (and line of sight)")->capture_default_str();
   cli.add_option("--speed", o.speed, "Robot speed, m/s")->capture_default_str();
   cli.add_option("--method", o.method, "Exploration method: mmm (ours), burgard, rooker or global (README, \"The baselines\")")
-      ->check(CLI::IsMember({"mmm", "burgard", "rooker", "global"}))
+      ->check(mmm::IsMember({"mmm", "burgard", "rooker", "global"}))
       ->capture_default_str();
   cli.add_option("--seed", o.seed, "Random seed (packet loss; a generated world's layout)")->capture_default_str();
   cli.add_option("--time-limit", o.time_limit, "Simulated seconds after which the run stops unfinished")->capture_default_str();
@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
   cli.add_option("--meeting-timeout", o.meeting_timeout, "Seconds past a mission's time after which absent participants are presumed lost")
       ->capture_default_str();
   cli.add_option("--strategy", strategy, "Rendezvous strategy of each meeting: furthest, nearest or shortest")
-      ->check(CLI::IsMember({"furthest", "nearest", "shortest"}))
+      ->check(mmm::IsMember({"furthest", "nearest", "shortest"}))
       ->capture_default_str();
   cli.add_option("--passes", o.passes, "Local-search passes of every plan (mmm-plan --passes)")->capture_default_str();
   cli.add_option("--target", o.target, "Coverage of the reachable free space at which the run has finished (above 1: never; the run goes on until nothing is left to do)")->capture_default_str();

@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
   cli.add_option("--inflate", mo.inflate, "Grow the map's obstacles by this radius first (the robot's size), metres")
       ->capture_default_str();
   cli.add_option("--layout", layout, "With --poses: write a stream of polytope files, or one library")
-      ->check(CLI::IsMember({"stream", "library"}))->capture_default_str();
+      ->check(mmm::IsMember({"stream", "library"}))->capture_default_str();
   cli.add_option("-o,--output", output, "Output file (- for stdout)")->required();
   std::vector<Pose> poses;
   return tool.run(

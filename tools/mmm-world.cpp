@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   auto& cli = tool.cli();
   cli.add_option("--size", size, "World size in metres, XxYxZ (default 100x100x3)")->type_name("XxYxZ");
   cli.add_option("--preset", preset, "The paper's buildings: small (2,500 m^2), medium (5,500 m^2), large (10,000 m^2)")
-      ->check(CLI::IsMember({"small", "medium", "large"}));
+      ->check(mmm::IsMember({"small", "medium", "large"}));
   cli.add_option("--obstacles", spec.obstacles, "Number of boxes and pillars")->capture_default_str();
   cli.add_option("--seed", spec.seed, "Random seed")->capture_default_str();
   cli.add_option("--resolution", spec.resolution, "Voxel size, metres")->capture_default_str();
@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
   cli.add_option("--start-clear", spec.start_clear, "Radius kept free around the start, metres")->capture_default_str();
   cli.add_option("-o,--output", output, "Output file: .bt, .pcd or .ply (- for stdout with --format)")->required();
   cli.add_option("--format", format, "Output format when it cannot be told from the file name")
-      ->check(CLI::IsMember({"bt", "pcd", "ply"}));
+      ->check(mmm::IsMember({"bt", "pcd", "ply"}));
   return tool.run(
       argc, argv,
       [&] {

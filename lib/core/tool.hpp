@@ -2,11 +2,13 @@
 // The one tool skeleton (after PDAL's kernels): each tools/*.cpp declares its options on cli(),
 // then calls run() with a validation step and an execute step. run() is the single place that
 // turns exceptions into `mmm-x: error: ...` on stderr and a sysexits code (DESIGN.md section 2).
-#include <CLI/CLI.hpp>
 #include <chrono>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+
+#include "core/options.hpp"
 
 namespace mmm {
 
@@ -16,8 +18,9 @@ class Tool {
  public:
   // `json_summary`: add the common `--json PATH` option (mmm-info uses --json as a flag instead).
   Tool(std::string name, std::string description, bool json_summary = true);
+  ~Tool();
 
-  CLI::App& cli() { return app_; }
+  Command& cli() { return cli_; }
   const std::string& name() const { return name_; }
 
   // What goes into the --json summary: "inputs", "counts", "timings_ms", "warnings" and anything else.
@@ -33,7 +36,8 @@ class Tool {
 
  private:
   std::string name_;
-  CLI::App app_;
+  std::unique_ptr<CLI::App> app_;
+  Command cli_;
   nlohmann::json summary_;
   std::string json_path_;
 };
