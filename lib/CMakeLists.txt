@@ -1,11 +1,18 @@
 # One static library per layer (DESIGN.md section 1); a layer links only layers below it.
 # Heavy dependencies (OctoMap, PCL; CGAL later) are PRIVATE to the one layer that uses them.
 
-add_library(mmm_core STATIC core/crc32.cpp core/file_io.cpp core/man_page.cpp core/options.cpp core/parse.cpp core/tool.cpp)
+add_library(mmm_core STATIC core/crc32.cpp core/file_io.cpp core/parse.cpp)
 add_library(mmm::core ALIAS mmm_core)
 target_include_directories(mmm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 target_compile_definitions(mmm_core PUBLIC MMM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(mmm_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json CLI11::CLI11 PRIVATE ZLIB::ZLIB)
+target_link_libraries(mmm_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
+
+# The tool skeleton (core/tool.hpp), its options over CLI11 (core/options.hpp) and man pages: a
+# library of their own that only the binaries link, so that CLI11 (PRIVATE here, and compiled in
+# these three files alone) stays out of everything else, the library's tests included.
+add_library(mmm_tool STATIC core/tool.cpp core/options.cpp core/man_page.cpp)
+add_library(mmm::tool ALIAS mmm_tool)
+target_link_libraries(mmm_tool PUBLIC mmm_core PRIVATE CLI11::CLI11)
 
 add_library(mmm_formats STATIC formats/container.cpp formats/records.cpp formats/packet.cpp)
 add_library(mmm::formats ALIAS mmm_formats)
@@ -71,7 +78,7 @@ target_link_libraries(mmm_render PUBLIC mmm_core mmm_export nlohmann_json::nlohm
 
 # Installed: every layer (static), exported as mmm::<layer> for find_package(mmm), and the headers
 # under include/mmm, where the layers' own includes ("core/error.hpp") find each other.
-set(mmm_layers core formats map world freespace frontier sfi merge plan export info sim render)
+set(mmm_layers core tool formats map world freespace frontier sfi merge plan export info sim render)
 foreach(layer IN LISTS mmm_layers)
   set_target_properties(mmm_${layer} PROPERTIES EXPORT_NAME ${layer})
 endforeach()

@@ -1,7 +1,7 @@
 # One thin main per binary: options, one library call, a report (lib/core/tool.hpp).
 function(mmm_tool name)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE ${ARGN})
+  target_link_libraries(${name} PRIVATE mmm_tool ${ARGN})
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   # Its man page, from the same option definitions as --help (lib/core/man_page.hpp).
   set(page ${PROJECT_BINARY_DIR}/man/man1/${name}.1)
