@@ -26,8 +26,7 @@ mmm_test(test_world unit mmm_world octomap octomath)
 target_include_directories(test_world SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 mmm_test(test_tools tool mmm_info mmm_sfi mmm_plan nlohmann_json::nlohmann_json)
 
-# Tool tests run the binaries: build them first.
-add_dependencies(test_samples mmm-info)
+# Tool tests run the binaries: build them first (the library's own tests, unit and format, run none).
 add_dependencies(test_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export mmm-merge mmm-plan mmm-sim mmm-render)
 mmm_test(test_freespace unit mmm_freespace mmm_world)
 mmm_test(test_star_tools tool mmm_core nlohmann_json::nlohmann_json assimp::assimp)

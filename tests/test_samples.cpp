@@ -5,6 +5,7 @@
 
 #include <cstdlib>
 
+#include "info/describe.hpp"
 #include "samples.hpp"
 #include "support.hpp"
 
@@ -27,13 +28,17 @@ TEST(GoldenSamples, WritersReproduceTheCommittedBytes) {
   }
 }
 
-TEST(GoldenSamples, MmmInfoJsonMatchesTheCommittedOutput) {
+// What mmm-info --json --full prints of each sample, made in process (the library behind the tool,
+// printed as the tool prints it), so that this test needs no binary; tests/test_tools.cpp runs the
+// binary itself on the same samples.
+TEST(GoldenSamples, DescriptionMatchesTheCommittedMmmInfoOutput) {
   for (const auto& [name, bytes] : test::goldenSamples()) {
-    const auto r = test::run(test::toolPath("mmm-info") + " --json --full " + name, kSamples.string());
-    ASSERT_EQ(r.code, 0) << r.err;
+    info::DescribeOptions o;
+    o.full = true;
+    const std::string out = info::describeFile(bytes, name, o).dump(2) + "\n";
     const auto expected = kSamples / (name + ".json");
-    if (rewriting()) test::spit(expected, ByteSpan(reinterpret_cast<const std::uint8_t*>(r.out.data()), r.out.size()));
-    EXPECT_EQ(r.out, test::slurp(expected)) << "mmm-info --json --full " << name;
+    if (rewriting()) test::spit(expected, ByteSpan(reinterpret_cast<const std::uint8_t*>(out.data()), out.size()));
+    EXPECT_EQ(out, test::slurp(expected)) << "mmm-info --json --full " << name;
   }
 }
 

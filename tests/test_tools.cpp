@@ -78,6 +78,15 @@ TEST(Tools, ManPagesAreWellFormedAndDocumentEveryOption) {
   }
 }
 
+// The binary prints exactly the committed description of every golden sample (formats/samples).
+TEST(Tools, MmmInfoPrintsTheCommittedJsonOfEverySample) {
+  for (const auto& [name, bytes] : test::goldenSamples()) {
+    const auto r = run(toolPath("mmm-info") + " --json --full " + name, kSamples.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.out, test::slurp(kSamples / (name + ".json"))) << "mmm-info --json --full " << name;
+  }
+}
+
 TEST(Tools, ReadmeShowsEachToolsHelpVerbatim) {
   const std::string readme = test::slurp(test::fs::path(MMM_SOURCE_DIR) / "README.md");
   for (const auto& t : kTools) {
