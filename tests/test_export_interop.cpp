@@ -2,7 +2,8 @@
 // Debian assimp-utils), PCL's PLY reader and Open3D (Debian python3-open3d), each with the vertex
 // and face counts mmm-export reports and the coordinates of our own PLY; and --include, --colour,
 // --mission and --route choosing what goes in. Inputs: the README round's outputs (a merged library
-// with its SFI, a mission, a lonely route, a stream of polytopes), a ctest fixture.
+// with its SFI, a mission, a lonely route, a stream of polytopes), a ctest fixture. And the atomic
+// output every tool shares (core/file_io.cpp), with mmm-export killed at random moments.
 #include <gtest/gtest.h>
 #include <pcl/PolygonMesh.h>
 #include <pcl/conversions.h>
@@ -16,6 +17,12 @@
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
+#include <csignal>
+#include <chrono>
+#include <random>
+#include <thread>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "support.hpp"
 
@@ -245,6 +252,64 @@ TEST(ExportInterop, IncludeColourMissionAndRouteChooseWhatGoesIn) {
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("bare.mmm"), std::string::npos) << r.err;
   EXPECT_FALSE(test::fs::exists(never));
+}
+
+// SIGKILL at 100 random moments of an export that replaces an existing file: the file is always
+// either the previous output, intact, or the new one, complete (issue 11's atomic outputs). The
+// moments are spread over the whole run, writing included (a 1.3 MB PLY, written to a temporary
+// file, fsync'ed and renamed into place); what a kill leaves is only that temporary file.
+TEST(AtomicOutput, SigkillAtRandomMomentsLeavesThePreviousOutputOrTheNewOne) {
+  test::TempDir d;
+  const std::string out = d / "out.ply";
+  const std::vector<std::string> args = {toolPath("mmm-export"), round("host.mmm"), "-o", out};
+  auto start = [&] {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      std::vector<char*> argv;
+      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      std::freopen("/dev/null", "w", stderr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    return pid;
+  };
+  // The new output, and how long a whole run takes (the slowest of three).
+  double whole = 0;
+  for (int k = 0; k < 3; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    int status = 0;
+    waitpid(start(), &status, 0);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+    whole = std::max(whole, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  const std::string fresh = test::slurp(out);
+  ASSERT_GT(fresh.size(), 1000000u);
+  const std::string previous = "ply\nformat ascii 1.0\ncomment the previous output\nend_header\n";
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> when(0, 1.2 * whole);
+  int kept = 0, replaced = 0;
+  for (int k = 0; k < 100; ++k) {
+    test::spit(out, ByteSpan(reinterpret_cast<const std::uint8_t*>(previous.data()), previous.size()));
+    const pid_t pid = start();
+    std::this_thread::sleep_for(std::chrono::duration<double>(when(rng)));
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    const std::string now = test::slurp(out);
+    if (now == previous) ++kept;
+    else if (now == fresh) ++replaced;
+    else ADD_FAILURE() << "kill " << k << ": a partial output of " << now.size() << " bytes";
+  }
+  for (const auto& e : test::fs::directory_iterator(d.path)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(name == "out.ply" || name.rfind(".out.ply.tmp.", 0) == 0) << name;
+  }
+  RecordProperty("previous_kept", kept);
+  RecordProperty("new_complete", replaced);
+  std::printf("AtomicOutput: 100 kills over %.0f ms runs: %d left the previous output, %d the new one\n", whole * 1e3, kept,
+              replaced);
+  EXPECT_EQ(kept + replaced, 100);
 }
 
 }  // namespace

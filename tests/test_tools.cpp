@@ -5,8 +5,16 @@
 #include <nlohmann/json.hpp>
 
 #include <random>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <cstring>
+
+#include "core/bytes.hpp"
 #include "core/error.hpp"
+#include "formats/container.hpp"
+#include "formats/records.hpp"
 #include "info/describe.hpp"
 #include "samples.hpp"
 #include "support.hpp"
@@ -85,6 +93,77 @@ TEST(Tools, MmmInfoPrintsTheCommittedJsonOfEverySample) {
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_EQ(r.out, test::slurp(kSamples / (name + ".json"))) << "mmm-info --json --full " << name;
   }
+}
+
+// Runs a tool directly (no shell in between, so that the peak resident memory wait4 reports is the
+// tool's own); returns the exit code and that peak in KiB. Output goes to /dev/null.
+std::pair<int, long> runMeasured(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  wait4(pid, &status, 0, &usage);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, usage.ru_maxrss};
+}
+
+// Files of about 100 bytes that declare a billion records (or 4 GiB of payload): every tool that
+// reads them refuses them with 65 before allocating, so their peak memory is within 4 MiB of reading
+// a small valid library (issue 11's limits).
+TEST(Tools, HugeDeclaredCountsAreRefusedWithinAFewMegabytes) {
+  test::TempDir d;
+  namespace fmt = formats;
+  auto library = [](fmt::ChunkType type, std::size_t count_at, std::size_t bytes) {
+    fmt::ContainerWriter w(fmt::Kind::library);
+    w.add(fmt::kLibraryHeaderChunk, fmt::encodeLibraryHeader({}));
+    Bytes payload(bytes, 0);
+    const std::uint32_t billion = 1000000000u;
+    std::memcpy(payload.data() + count_at, &billion, 4);
+    if (type != fmt::kVersionVectorChunk) w.add(fmt::kVersionVectorChunk, Bytes(4, 0));
+    w.add(type, payload);
+    return w.finish();
+  };
+  std::vector<std::pair<std::string, Bytes>> files = {
+      {"vvec.mmm", library(fmt::kVersionVectorChunk, 0, 8)},  {"frnt.mmm", library(fmt::kFrontierChunk, 0, 8)},
+      {"clst.mmm", library(fmt::kClusterChunk, 32, 40)},       {"view.mmm", library(fmt::kViewpointChunk, 32, 40)},
+      {"svpt.mmm", library(fmt::kSuperViewpointChunk, 0, 8)}};
+  // A chunk that declares 4 GiB.
+  Bytes big = files[0].second;
+  const std::uint32_t length = 0xFFFFFFF0u;
+  std::memcpy(big.data() + fmt::kHeaderSize, &length, 4);
+  files.push_back({"chunk.mmm", big});
+  for (const auto& [name, bytes] : files) {
+    EXPECT_LE(bytes.size(), 200u) << name;
+    test::spit(d / name, bytes);
+  }
+  // Each tool's own baseline: the same command on a file that is only a container header (refused
+  // at once, having read 20 bytes).
+  test::spit(d / "bare.mmm", ByteSpan(files[0].second).subspan(0, fmt::kHeaderSize));
+  auto command = [&](const std::string& tool, const std::string& file) -> std::vector<std::string> {
+    if (tool == "mmm-info") return {toolPath(tool), file};
+    if (tool == "mmm-merge") return {toolPath(tool), file, file, "-o", d / "x.mmm"};
+    return {toolPath(tool), file, "-o", d / (tool == "mmm-export" ? "x.ply" : "x.mmm")};
+  };
+  for (const std::string tool : {"mmm-info", "mmm-export", "mmm-merge", "mmm-cluster", "mmm-viewpoint"}) {
+    const auto [bare, baseline] = runMeasured(command(tool, d / "bare.mmm"));
+    ASSERT_EQ(bare, 65) << tool;
+    ASSERT_GT(baseline, 0);
+    for (const auto& [name, bytes] : files) {
+      const auto [code, peak] = runMeasured(command(tool, d / name));
+      EXPECT_EQ(code, 65) << tool << " " << name;
+      EXPECT_LE(peak, baseline + 4096) << tool << " " << name << ": " << peak << " KiB at the peak, " << baseline
+                                       << " KiB refusing a bare header";
+    }
+  }
+  EXPECT_FALSE(test::fs::exists(d / "x.ply"));
+  EXPECT_FALSE(test::fs::exists(d / "x.mmm"));
 }
 
 TEST(Tools, ReadmeShowsEachToolsHelpVerbatim) {
