@@ -14,7 +14,9 @@
 #include "core/bytes.hpp"
 #include "core/error.hpp"
 #include "formats/container.hpp"
+#include "formats/packet.hpp"
 #include "formats/records.hpp"
+#include "plan/mission.hpp"
 #include "info/describe.hpp"
 #include "samples.hpp"
 #include "support.hpp"
@@ -114,33 +116,84 @@ std::pair<int, long> runMeasured(const std::vector<std::string>& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, usage.ru_maxrss};
 }
 
-// Files of about 100 bytes that declare a billion records (or 4 GiB of payload): every tool that
-// reads them refuses them with 65 before allocating, so their peak memory is within 4 MiB of reading
-// a small valid library (issue 11's limits).
+// Files of 100 to 250 bytes that declare a billion records (or 4 GiB of payload): libraries (VVEC,
+// FRNT, CLST, VIEW, SVPT), missions (routes, visits), a route (visits), a packet (ZPOL): every tool
+// that reads them refuses them with 65 before allocating, within 4 MiB of the same tool's peak memory
+// on a bare header (issue 11's limits).
 TEST(Tools, HugeDeclaredCountsAreRefusedWithinAFewMegabytes) {
   test::TempDir d;
   namespace fmt = formats;
-  auto library = [](fmt::ChunkType type, std::size_t count_at, std::size_t bytes) {
+  // Empty SFI chunks as the writer makes them (valid parameters, count 0), to patch or to precede.
+  fmt::SfiRecords none;
+  none.has_clusters = none.has_viewpoints = true;
+  const std::map<fmt::ChunkType, Bytes> empty = {{fmt::kClusterChunk, fmt::encodeClusters(none)},
+                                                 {fmt::kClusterOfChunk, fmt::encodeClusterOf(none)},
+                                                 {fmt::kViewpointChunk, fmt::encodeViewpoints(none)},
+                                                 {fmt::kSuperViewpointChunk, fmt::encodeSuperViewpoints(none)}};
+  auto library = [&](fmt::ChunkType type, std::size_t count_at, std::size_t bytes) {
     fmt::ContainerWriter w(fmt::Kind::library);
     w.add(fmt::kLibraryHeaderChunk, fmt::encodeLibraryHeader({}));
-    Bytes payload(bytes, 0);
+    Bytes payload = empty.count(type) ? empty.at(type) : Bytes(bytes, 0);
+    EXPECT_EQ(payload.size(), count_at + 4);
     const std::uint32_t billion = 1000000000u;
     std::memcpy(payload.data() + count_at, &billion, 4);
+    // The chunks a reader wants before this one, empty (count 0), so that the count is what it refuses.
     if (type != fmt::kVersionVectorChunk) w.add(fmt::kVersionVectorChunk, Bytes(4, 0));
+    if (type == fmt::kClusterChunk || type == fmt::kViewpointChunk || type == fmt::kSuperViewpointChunk)
+      w.add(fmt::kFrontierChunk, Bytes(4, 0));
+    if (type == fmt::kViewpointChunk || type == fmt::kSuperViewpointChunk) {
+      w.add(fmt::kClusterChunk, empty.at(fmt::kClusterChunk));
+      w.add(fmt::kClusterOfChunk, empty.at(fmt::kClusterOfChunk));
+    }
     w.add(type, payload);
     return w.finish();
   };
   std::vector<std::pair<std::string, Bytes>> files = {
-      {"vvec.mmm", library(fmt::kVersionVectorChunk, 0, 8)},  {"frnt.mmm", library(fmt::kFrontierChunk, 0, 8)},
-      {"clst.mmm", library(fmt::kClusterChunk, 32, 40)},       {"view.mmm", library(fmt::kViewpointChunk, 32, 40)},
-      {"svpt.mmm", library(fmt::kSuperViewpointChunk, 0, 8)}};
+      {"vvec.mmm", library(fmt::kVersionVectorChunk, 0, 4)},  {"frnt.mmm", library(fmt::kFrontierChunk, 0, 4)},
+      {"clst.mmm", library(fmt::kClusterChunk, 32, 36)},       {"view.mmm", library(fmt::kViewpointChunk, 32, 36)},
+      {"svpt.mmm", library(fmt::kSuperViewpointChunk, 0, 4)}};
+  auto withCount = [](std::size_t bytes, std::size_t count_at, std::vector<std::pair<std::size_t, double>> doubles = {}) {
+    Bytes payload(bytes, 0);
+    const std::uint32_t billion = 1000000000u;
+    std::memcpy(payload.data() + count_at, &billion, 4);
+    for (const auto& [at, v] : doubles) std::memcpy(payload.data() + at, &v, 8);
+    return payload;
+  };
+  // A mission whose header declares a billion routes, and one whose route declares a billion
+  // visits (speed 1 m/s at byte 4, so that the count is what is wrong).
+  fmt::ContainerWriter m1(fmt::Kind::mission);
+  m1.add(plan::kMissionChunk, withCount(88, 84));
+  files.push_back({"mission-routes.mmm", m1.finish()});
+  fmt::ContainerWriter m2(fmt::Kind::mission);
+  Bytes header(88, 0);
+  const std::uint32_t one = 1;
+  std::memcpy(header.data() + 84, &one, 4);
+  m2.add(plan::kMissionChunk, header);
+  Bytes route = withCount(40, 20, {{4, 1.0}});
+  std::memcpy(route.data(), &one, 4);
+  m2.add(plan::kMissionRouteChunk, route);
+  files.push_back({"mission-visits.mmm", m2.finish()});
+  // A lonely route declaring a billion visits.
+  fmt::ContainerWriter r(fmt::Kind::route);
+  r.add(plan::kLonelyRouteChunk, withCount(96, 88));
+  files.push_back({"route.mmm", r.finish()});
+  // A packet whose packed polytopes claim a billion polytopes and a gigabyte inflated.
+  fmt::ContainerWriter pk(fmt::Kind::packet);
+  pk.add(fmt::kLibraryHeaderChunk, fmt::encodeLibraryHeader({}));
+  pk.add(fmt::kPacketHeaderChunk, Bytes(8, 0));
+  pk.add(fmt::kVersionVectorChunk, Bytes(4, 0));
+  pk.add(fmt::kBaseVersionChunk, Bytes(4, 0));
+  Bytes zpol = withCount(16, 0);
+  std::memcpy(zpol.data() + 4, zpol.data(), 4);
+  pk.add(fmt::kPackedPolytopesChunk, zpol);
+  files.push_back({"packet.mmm", pk.finish()});
   // A chunk that declares 4 GiB.
   Bytes big = files[0].second;
   const std::uint32_t length = 0xFFFFFFF0u;
   std::memcpy(big.data() + fmt::kHeaderSize, &length, 4);
   files.push_back({"chunk.mmm", big});
   for (const auto& [name, bytes] : files) {
-    EXPECT_LE(bytes.size(), 200u) << name;
+    EXPECT_LE(bytes.size(), 250u) << name;
     test::spit(d / name, bytes);
   }
   // Each tool's own baseline: the same command on a file that is only a container header (refused
@@ -148,10 +201,11 @@ TEST(Tools, HugeDeclaredCountsAreRefusedWithinAFewMegabytes) {
   test::spit(d / "bare.mmm", ByteSpan(files[0].second).subspan(0, fmt::kHeaderSize));
   auto command = [&](const std::string& tool, const std::string& file) -> std::vector<std::string> {
     if (tool == "mmm-info") return {toolPath(tool), file};
-    if (tool == "mmm-merge") return {toolPath(tool), file, file, "-o", d / "x.mmm"};
+    if (tool == "mmm-merge") return {toolPath(tool), (kSamples / "library.mmm").string(), file, "-o", d / "x.mmm"};
+    if (tool == "mmm-render") return {toolPath(tool), file, "-o", d / "x.png"};
     return {toolPath(tool), file, "-o", d / (tool == "mmm-export" ? "x.ply" : "x.mmm")};
   };
-  for (const std::string tool : {"mmm-info", "mmm-export", "mmm-merge", "mmm-cluster", "mmm-viewpoint"}) {
+  for (const std::string tool : {"mmm-info", "mmm-export", "mmm-merge", "mmm-cluster", "mmm-viewpoint", "mmm-render"}) {
     const auto [bare, baseline] = runMeasured(command(tool, d / "bare.mmm"));
     ASSERT_EQ(bare, 65) << tool;
     ASSERT_GT(baseline, 0);
@@ -164,6 +218,14 @@ TEST(Tools, HugeDeclaredCountsAreRefusedWithinAFewMegabytes) {
   }
   EXPECT_FALSE(test::fs::exists(d / "x.ply"));
   EXPECT_FALSE(test::fs::exists(d / "x.mmm"));
+  EXPECT_FALSE(test::fs::exists(d / "x.png"));
+  // mmm-info names the problem in each (so the count, not something before it, is what was refused).
+  for (const auto& [name, bytes] : files) {
+    const auto r = run(toolPath("mmm-info") + " " + (d / name));
+    EXPECT_EQ(r.code, 65) << name;
+    EXPECT_NE(r.err.find("limit"), std::string::npos) << name << ": " << r.err;
+    EXPECT_NE(r.err.find(name), std::string::npos) << r.err;
+  }
 }
 
 TEST(Tools, ReadmeShowsEachToolsHelpVerbatim) {
