@@ -1,4 +1,5 @@
 #pragma once
+#include <unistd.h>
 // Helpers shared by the tests: running the built tools, temporary folders, the shared data folder.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -85,6 +86,22 @@ inline void spit(const fs::path& p, ByteSpan b) {
 }
 
 // Runs a shell command line; captures stdout and stderr separately.
+// Starts a program directly (no shell in between, so that its pid, its signals and the resource use
+// wait4 reports are its own), with stdout and stderr sent to /dev/null; returns its pid.
+inline pid_t spawn(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
 inline RunResult run(const std::string& cmd, const std::string& cwd = "") {
   TempDir t;
   const std::string out = t / "out", err = t / "err";

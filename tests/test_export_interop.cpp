@@ -262,18 +262,7 @@ TEST(AtomicOutput, SigkillAtRandomMomentsLeavesThePreviousOutputOrTheNewOne) {
   test::TempDir d;
   const std::string out = d / "out.ply";
   const std::vector<std::string> args = {toolPath("mmm-export"), round("host.mmm"), "-o", out};
-  auto start = [&] {
-    const pid_t pid = fork();
-    if (pid == 0) {
-      std::vector<char*> argv;
-      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      std::freopen("/dev/null", "w", stderr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    return pid;
-  };
+  auto start = [&] { return test::spawn(args); };
   // The new output, and how long a whole run takes (the slowest of three).
   double whole = 0;
   for (int k = 0; k < 3; ++k) {

@@ -100,16 +100,7 @@ TEST(Tools, MmmInfoPrintsTheCommittedJsonOfEverySample) {
 // Runs a tool directly (no shell in between, so that the peak resident memory wait4 reports is the
 // tool's own); returns the exit code and that peak in KiB. Output goes to /dev/null.
 std::pair<int, long> runMeasured(const std::vector<std::string>& args) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    std::freopen("/dev/null", "w", stdout);
-    std::freopen("/dev/null", "w", stderr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
+  const pid_t pid = test::spawn(args);
   int status = 0;
   rusage usage{};
   wait4(pid, &status, 0, &usage);
