@@ -265,6 +265,22 @@ TEST(PointCloudInput, BadCloudsFailCleanly) {
   EXPECT_THROW(map::loadMapBytes(ByteSpan(reinterpret_cast<const std::uint8_t*>(nanply.data()), nanply.size()), "n.ply"),
                DataError);
   EXPECT_THROW(map::loadMapBytes(ByteSpan(), "e.pcd"), DataError);
+  // Found by fuzz/fuzz_map.cpp: PCL's reader crashed (SEGV) on a header line it does not know
+  // ("VERSIO.0N 7" for "VERSION 0.7"); and a TYPE its SIZE cannot have. Both refused before PCL reads.
+  for (const auto& [line, bad] : {std::pair{"VERSION 0.7", false}, {"VERSIO.0N 7", true}, {"WIBBLE 3", true}}) {
+    for (const char* type : {"TYPE F F F", "TYPE F F D", "TYPE F F", "TYPE F F I"}) {
+      std::string pcd = std::string("# .PCD v0.7\n") + line + "\nFIELDS x y z\nSIZE 4 4 4\n" + type +
+                        "\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA binary\n";
+      const float xyz[6] = {0, 0, 0, 1, 1, 1};
+      pcd.append(reinterpret_cast<const char*>(xyz), sizeof xyz);
+      const ByteSpan bytes(reinterpret_cast<const std::uint8_t*>(pcd.data()), pcd.size());
+      const bool refused = bad || std::string(type) != "TYPE F F F";  // (z an integer: not a coordinate)
+      if (refused)
+        EXPECT_THROW(map::loadMapBytes(bytes, "v.pcd"), DataError) << line << ", " << type;
+      else
+        EXPECT_NO_THROW(map::loadMapBytes(bytes, "v.pcd")) << line << ", " << type;
+    }
+  }
   const std::string text = "hello";
   EXPECT_THROW(map::loadMapBytes(ByteSpan(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()), "x.txt"),
                DataError);

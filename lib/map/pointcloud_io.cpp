@@ -57,6 +57,7 @@ void checkPcdHeader(ByteSpan b, const std::string& name) {
   std::size_t p = 0;
   std::vector<std::string> fields;
   std::vector<std::uint64_t> sizes, counts;
+  std::vector<char> types;
   std::uint64_t width = 0, height = 1, points = 0;
   bool have_points = false;
   std::string data;
@@ -95,14 +96,27 @@ void checkPcdHeader(ByteSpan b, const std::string& name) {
       if (r.ec != std::errc() || r.ptr != tok.data() + tok.size()) throw DataError(name, at, "PCD header: bad " + key);
       (key == "WIDTH" ? width : key == "HEIGHT" ? height : points) = x;
       have_points |= key == "POINTS";
+    } else if (key == "TYPE") {
+      std::string t;
+      while (line >> t) {
+        if (t != "F" && t != "I" && t != "U") throw DataError(name, at, "PCD header: TYPE '" + t + "' is not F, I or U");
+        types.push_back(t[0]);
+      }
     } else if (key == "DATA") {
       line >> data;
       data_at = p;
+    } else if (key != "VERSION" && key != "VIEWPOINT") {
+      // PCL's reader misreads (and has crashed on) lines it does not know: refuse them here.
+      throw DataError(name, at, "PCD header: unknown line '" + key.substr(0, 32) + "'");
     }
   }
   if (fields.empty() || sizes.size() != fields.size()) throw DataError(name, "PCD header: FIELDS and SIZE do not match");
   if (counts.empty()) counts.assign(fields.size(), 1);
   if (counts.size() != fields.size()) throw DataError(name, "PCD header: FIELDS and COUNT do not match");
+  if (!types.empty() && types.size() != fields.size()) throw DataError(name, "PCD header: FIELDS and TYPE do not match");
+  for (std::size_t i = 0; i < types.size(); ++i)
+    if (types[i] == 'F' ? sizes[i] != 4 && sizes[i] != 8 : sizes[i] != 1 && sizes[i] != 2 && sizes[i] != 4 && sizes[i] != 8)
+      throw DataError(name, "PCD header: field '" + fields[i] + "' of TYPE " + types[i] + " cannot have SIZE " + std::to_string(sizes[i]));
   std::uint64_t step = 0;
   for (std::size_t i = 0; i < fields.size(); ++i) step += sizes[i] * counts[i];
   const std::uint64_t n = have_points ? points : width * height;
