@@ -1,7 +1,7 @@
 # One static library per layer (DESIGN.md section 1); a layer links only layers below it.
 # Heavy dependencies (OctoMap, PCL; CGAL later) are PRIVATE to the one layer that uses them.
 
-add_library(mmm_core STATIC core/crc32.cpp core/file_io.cpp core/parse.cpp)
+add_library(mmm_core STATIC core/crc32.cpp core/file_io.cpp core/json_input.cpp core/parse.cpp)
 add_library(mmm::core ALIAS mmm_core)
 target_include_directories(mmm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 target_compile_definitions(mmm_core PUBLIC MMM_VERSION="${PROJECT_VERSION}")

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "cbc_reference.hpp"
+#include "plan/plan_library.hpp"
 #include "plan/routing.hpp"
 #include "support.hpp"
 
@@ -130,6 +131,27 @@ TEST(MeetingPlanner, LargeInstancesAreValidAndBeatTheConstruction) {
     EXPECT_FALSE(p.exact);
     EXPECT_GT(p.iterations, 0u);
   }
+}
+
+// JSON inputs the fuzzer (fuzz/fuzz_json.cpp) found escaping as other exceptions: a number too large
+// for any type (nlohmann's out_of_range 406) and a value of the wrong type where a default applies.
+TEST(PlanInputs, MalformedJsonIsADataErrorNamingTheFile) {
+  auto refused = [](const std::function<void()>& f, const std::string& what) {
+    try {
+      f();
+      ADD_FAILURE() << what << ": accepted";
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find(".json"), std::string::npos) << what << ": " << e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << what << ": " << typeid(e).name() << ": " << e.what();
+    }
+  };
+  const std::string huge = "5E" + std::string(80, '5') + "[o5{E,";
+  refused([&] { plan::parseRobots(huge, "robots.json"); }, "an overflowing number");
+  refused([&] { plan::parseRobots(R"({"robots": [{"id": 1, "position": [1e999, 0, 0]}]})", "robots.json"); }, "1e999");
+  refused([&] { plan::parseMatrixInstance(R"({"problem": 3, "nodes": []})", "instance.json"); }, "problem: 3");
+  refused([&] { plan::parseMatrixInstance(huge, "instance.json"); }, "an overflowing number");
+  refused([&] { plan::parseMatrixInstance("", "instance.json"); }, "empty");
 }
 
 TEST(MeetingPlanner, BadInput) {

@@ -10,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "core/file_io.hpp"
+#include "core/json_input.hpp"
 #include "core/tool.hpp"
 #include "export/mesh_export.hpp"
 #include "export/route_lines.hpp"
@@ -54,13 +55,10 @@ int main(int argc, char** argv) {
         if (first != in.end() && *first == '{') {
           if (view != "top" || !mission_path.empty() || !route_paths.empty())
             throw mmm::UsageError(name + ": a run is drawn from above, without --mission or --route");
-          nlohmann::json run;
-          try {
-            run = nlohmann::json::parse(in.begin(), in.end());
-          } catch (const nlohmann::json::parse_error& e) {
-            throw mmm::DataError(name, e.byte, std::string("not JSON: ") + e.what());
-          }
-          picture = format == "svg" ? mmm::render::renderRunSvg(run, name, o) : mmm::render::renderRunPng(run, name, o);
+          const nlohmann::json run = mmm::parseJson(std::string_view(reinterpret_cast<const char*>(in.data()), in.size()), name);
+          picture = mmm::interpretJson(name, [&] {
+            return format == "svg" ? mmm::render::renderRunSvg(run, name, o) : mmm::render::renderRunPng(run, name, o);
+          });
         } else {
           // The same mesh mmm-export writes, drawn.
           const auto containers = mmm::formats::parseStream(in, name);

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
+#include "core/json_input.hpp"
 #include "frontier/environment_library.hpp"
 #include "plan/pose_graph.hpp"
 
@@ -61,15 +62,7 @@ std::vector<double> poseLengths(const PoseGraph& graph, const std::vector<Vec3>&
   return len;
 }
 
-}  // namespace
-
-std::vector<RobotState> parseRobots(const std::string& text, const std::string& file) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw DataError(file, e.byte > 0 ? e.byte - 1 : 0, std::string("not valid JSON: ") + e.what());
-  }
+std::vector<RobotState> robotsFrom(const json& j, const std::string& file) {
   const json& list = j.is_object() && j.contains("robots") ? j["robots"] : j;
   if (!list.is_array() || list.empty()) throw DataError(file, "expected {\"robots\": [...]} with at least one robot");
   std::vector<RobotState> out;
@@ -107,13 +100,7 @@ std::vector<RobotState> parseRobots(const std::string& text, const std::string& 
   return out;
 }
 
-MatrixProblem parseMatrixInstance(const std::string& text, const std::string& file) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw DataError(file, e.byte > 0 ? e.byte - 1 : 0, std::string("not valid JSON: ") + e.what());
-  }
+MatrixProblem matrixProblemFrom(const json& j, const std::string& file) {
   if (!j.is_object()) throw DataError(file, "expected a JSON object");
   static const std::vector<std::string> known = {"problem", "robots", "nodes", "lengths", "makespan_weight", "speed", "budget", "warm_start"};
   for (const auto& [key, value] : j.items())
@@ -190,6 +177,18 @@ MatrixProblem parseMatrixInstance(const std::string& text, const std::string& fi
     p.meeting.makespan_weight = j.contains("makespan_weight") ? number(j["makespan_weight"], "makespan_weight", 0, 1e6) : 0.0;
   }
   return p;
+}
+
+}  // namespace
+
+std::vector<RobotState> parseRobots(const std::string& text, const std::string& file) {
+  const json j = parseJson(text, file);
+  return interpretJson(file, [&] { return robotsFrom(j, file); });
+}
+
+MatrixProblem parseMatrixInstance(const std::string& text, const std::string& file) {
+  const json j = parseJson(text, file);
+  return interpretJson(file, [&] { return matrixProblemFrom(j, file); });
 }
 
 std::vector<formats::SuperViewpointRecord> worthVisiting(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi,
