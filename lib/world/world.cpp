@@ -1,6 +1,7 @@
 #include "world/world.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -71,8 +72,11 @@ World generateWorld(const WorldSpec& spec) {
   const double res = spec.resolution;
   if (!(res >= 0.01 && res <= 1.0)) throw UsageError("--resolution must be between 0.01 and 1 m");
   for (int a = 0; a < 3; ++a)
-    if (!(spec.size[a] >= 10 * res && spec.size[a] <= 2000))
-      throw UsageError("--size: each side must be between " + std::to_string(10 * res) + " and 2000 m");
+    if (!(spec.size[a] >= 10 * res && spec.size[a] <= 2000)) {
+      char low[32];
+      std::snprintf(low, sizeof low, "%g", 10 * res);
+      throw UsageError(std::string("--size: each side must be between ") + low + " m (10 voxels) and 2000 m");
+    }
   if (spec.size.z() < 4 * res + 0.5) throw UsageError("--size: the height leaves no room between floor and ceiling");
   if (spec.obstacles < 0 || spec.obstacles > 100000) throw UsageError("--obstacles must be between 0 and 100000");
   const Index3 dims((spec.size / res).array().round().cast<int>());
