@@ -291,6 +291,15 @@ TEST(PointCloudInput, HugeBoundingBoxesAreRefusedNotAllocated) {
   map::MapLoadOptions o;
   o.resolution = 0.05;
   EXPECT_THROW(map::loadMapBytes(map::writePcdBinary(pts), "huge.pcd", o), DataError);
+  // A box wider than any integer count of voxels (found by fuzz/fuzz_map.cpp: the message converted
+  // 3.9e19 to an integer, undefined behaviour that UBSan reports in the sanitizer pass).
+  const std::vector<Eigen::Vector3f> far = {{0, 0, 0}, {9e6f, 9e6f, 9e6f}};  // (farther: not a point)
+  try {
+    map::loadMapBytes(map::writePcdBinary(far), "far.pcd", o);
+    ADD_FAILURE() << "accepted";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("e+"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -219,6 +219,54 @@ TEST(Tools, HugeDeclaredCountsAreRefusedWithinAFewMegabytes) {
   }
 }
 
+// The map readers: a PLY (ascii and binary), a PCD and an OctoMap tree, each a hundred-odd bytes that
+// declare a billion points or nodes, refused with exit 65 by every tool that reads maps, within a few
+// megabytes of what the same tool uses to refuse an empty file (PCL's readers would allocate what the
+// header declares: 12 GB; the headers are checked against the bytes present first).
+TEST(Tools, MapsDeclaringHugeCountsAreRefusedWithinAFewMegabytes) {
+  test::TempDir d;
+  const std::string xyz = "property float x\nproperty float y\nproperty float z\nend_header\n";
+  const std::string twelve(12, '\0');
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"huge-ascii.ply", "ply\nformat ascii 1.0\nelement vertex 1000000000\n" + xyz + "0 0 0\n"},
+      {"huge-binary.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\n" + xyz + twelve},
+      {"short-binary.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 100000000\n" + xyz + twelve},
+      {"huge.pcd", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1000000000\n"
+                   "HEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1000000000\nDATA binary\n" + twelve},
+      {"huge.bt", "# Octomap OcTree binary file\nid OcTree\nsize 1000000000\nres 0.1\ndata\n" + std::string(2, '\xff')}};
+  for (const auto& [name, text] : files) {
+    EXPECT_LE(text.size(), 250u) << name;
+    test::spit(d / name, ByteSpan(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+  }
+  auto command = [&](const std::string& tool, const std::string& file) -> std::vector<std::string> {
+    if (tool == "mmm-info") return {toolPath(tool), file};
+    if (tool == "mmm-star") return {toolPath(tool), "--map", file, "--pose", "0,0,0", "-o", d / "x.mmm"};
+    return {toolPath(tool), "--world", file, "--robots", "2", "--json", d / "x.json"};
+  };
+  for (const std::string tool : {"mmm-info", "mmm-star", "mmm-sim"}) {
+    for (const auto& [name, text] : files) {
+      // The tool's baseline: the same command on an empty file of the same kind (refused at once).
+      const std::string empty = d / ("empty" + test::fs::path(name).extension().string());
+      test::spit(empty, ByteSpan());
+      const auto [bare, baseline] = runMeasured(command(tool, empty));
+      ASSERT_EQ(bare, 65) << tool << " " << empty;
+      const auto [code, peak] = runMeasured(command(tool, d / name));
+      EXPECT_EQ(code, 65) << tool << " " << name;
+      EXPECT_LE(peak, baseline + 4096) << tool << " " << name << ": " << peak << " KiB at the peak, " << baseline
+                                       << " KiB refusing an empty file";
+    }
+  }
+  EXPECT_FALSE(test::fs::exists(d / "x.mmm"));
+  EXPECT_FALSE(test::fs::exists(d / "x.json"));
+  // The message names the file and what was wrong with it.
+  for (const auto& [name, text] : files) {
+    const auto r = run(toolPath("mmm-info") + " " + (d / name));
+    EXPECT_EQ(r.code, 65) << name;
+    EXPECT_NE(r.err.find(name), std::string::npos) << r.err;
+    EXPECT_TRUE(r.err.find("limit") != std::string::npos || r.err.find("truncated") != std::string::npos) << name << ": " << r.err;
+  }
+}
+
 TEST(Tools, ReadmeShowsEachToolsHelpVerbatim) {
   const std::string readme = test::slurp(test::fs::path(MMM_SOURCE_DIR) / "README.md");
   for (const auto& t : kTools) {

@@ -1,5 +1,6 @@
 #include "map/map_io.hpp"
 
+#include <cstdio>
 #include <cstring>
 
 #include "core/error.hpp"
@@ -18,7 +19,10 @@ namespace detail {
 void checkVoxelBudget(const std::string& name, double count, double resolution, const MapLoadOptions& o,
                       const std::string& hint) {
   if (count <= double(o.max_voxels)) return;
-  throw DataError(name, "the bounding box needs " + std::to_string(std::uint64_t(count)) + " voxels at " +
+  // (A double: the count of a box from a malformed file can exceed any integer type.)
+  char needed[32];
+  std::snprintf(needed, sizeof needed, "%.4g", count);
+  throw DataError(name, std::string("the bounding box needs ") + needed + " voxels at " +
                             std::to_string(resolution) + " m, more than the limit of " + std::to_string(o.max_voxels) +
                             hint);
 }

@@ -49,6 +49,76 @@ std::string plyFormatLine(ByteSpan b) {
   return head.substr(at + 8, end == std::string::npos ? std::string::npos : end - at - 8);
 }
 
+// PCL's PLY reader trusts each element's declared count as well (it allocates count x the vertex size
+// in its end_header callback: 48 GB for a 400-byte file). The header is read here first: every
+// element's count and properties, the least number of bytes its records can take (binary: the scalar
+// sizes and each list's count; ascii: two characters a value), against the bytes after end_header.
+void checkPlyHeader(ByteSpan b, const std::string& name) {
+  const std::string text(reinterpret_cast<const char*>(b.data()), std::min<std::size_t>(b.size(), 1 << 16));
+  auto scalarSize = [](const std::string& t) -> int {
+    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+    if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
+    if (t == "double" || t == "float64") return 8;
+    return 0;
+  };
+  std::size_t p = 0;
+  std::string format;
+  struct Element {
+    std::uint64_t count = 0, min_bytes = 0, values = 0;
+  };
+  std::vector<Element> elements;
+  for (bool end = false; !end;) {
+    const std::size_t eol = text.find('\n', p);
+    if (eol == std::string::npos) throw DataError(name, p, "truncated: PLY header has no end_header line");
+    std::istringstream line(text.substr(p, eol - p));
+    const std::size_t at = p;
+    p = eol + 1;
+    std::string key;
+    if (!(line >> key)) continue;
+    if (key == "format") {
+      line >> format;
+      if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
+        throw DataError(name, at, "PLY format '" + format.substr(0, 32) + "' is not ascii or binary");
+    } else if (key == "element") {
+      std::string element, count;
+      line >> element >> count;
+      Element e;
+      auto r = std::from_chars(count.data(), count.data() + count.size(), e.count);
+      if (r.ec != std::errc() || r.ptr != count.data() + count.size() || e.count > (std::uint64_t(1) << 28))
+        throw DataError(name, at, "PLY element '" + element.substr(0, 32) + "': count '" + count.substr(0, 32) +
+                                      "' is not a count or more than the limit of 2^28");
+      elements.push_back(e);
+    } else if (key == "property") {
+      if (elements.empty()) throw DataError(name, at, "PLY property before any element");
+      std::string type;
+      line >> type;
+      if (type == "list") {
+        std::string count_type, item_type;
+        line >> count_type >> item_type;
+        if (!scalarSize(count_type) || !scalarSize(item_type))
+          throw DataError(name, at, "PLY list property of unknown types '" + count_type.substr(0, 16) + "', '" + item_type.substr(0, 16) + "'");
+        elements.back().min_bytes += scalarSize(count_type);
+      } else {
+        if (!scalarSize(type)) throw DataError(name, at, "PLY property of unknown type '" + type.substr(0, 32) + "'");
+        elements.back().min_bytes += scalarSize(type);
+      }
+      ++elements.back().values;
+    } else if (key == "end_header") {
+      end = true;
+    } else if (key != "ply" && key != "comment" && key != "obj_info") {
+      throw DataError(name, at, "PLY header: unknown line '" + key.substr(0, 32) + "'");
+    }
+  }
+  if (format.empty()) throw DataError(name, "PLY header has no format line");
+  const std::uint64_t left = b.size() - std::min<std::uint64_t>(b.size(), p);
+  std::uint64_t need = 0;
+  for (const auto& e : elements) need += e.count * (format == "ascii" ? 2 * e.values : e.min_bytes);
+  if (need > left + 1)
+    throw DataError(name, p, "truncated: the PLY header declares records of at least " + std::to_string(need) + " bytes, " +
+                                 std::to_string(left) + " present");
+}
+
 // PCL trusts the header's point count: its readHeader already allocates what WIDTH x HEIGHT
 // declares (40 s and gigabytes for a 100-byte file). So the header is read here first and the
 // declared size checked against the bytes actually present before PCL sees the file.
@@ -168,6 +238,7 @@ std::vector<Eigen::Vector3f> readPointCloud(ByteSpan bytes, const std::string& n
       info.encoding = data_type == 0 ? "ascii" : data_type == 1 ? "binary" : "binary_compressed";
       rc = reader.read(spool.path(), cloud, origin, orientation, version);
     } else {
+      checkPlyHeader(bytes, name);
       info.encoding = plyFormatLine(bytes);
       pcl::PLYReader reader;
       rc = reader.read(spool.path(), cloud, origin, orientation, version);
