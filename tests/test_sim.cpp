@@ -46,8 +46,9 @@ bool segmentFree(const mmm::map::VoxelGrid& g, const Vec3& a, const Vec3& b) {
   return g.castRay(a, d / len, len).stop == mmm::map::Occupancy::free;
 }
 
-// Every property of a run the ground truth can check.
-void checkRun(const mmm::map::VoxelGrid& truth, const json& run, double comm_range, const std::string& what) {
+// Every property of a run the ground truth can check. `on_time`: every participant of a planned
+// meeting arrived by its time (false when a robot was held up on purpose).
+void checkRun(const mmm::map::VoxelGrid& truth, const json& run, double comm_range, const std::string& what, bool on_time = true) {
   SCOPED_TRACE(what);
   // No robot moves through an occupied or unknown voxel: every segment of every trajectory.
   std::size_t segments = 0;
@@ -78,7 +79,7 @@ void checkRun(const mmm::map::VoxelGrid& truth, const json& run, double comm_ran
             reached.insert(b), grew = true;
     }
     for (auto p : parts) EXPECT_TRUE(reached.count(p)) << "meeting " << m["id"] << ": robot " << p << " out of range or sight";
-    if (m.contains("mission_time")) {
+    if (on_time && m.contains("mission_time")) {
       for (auto p : parts) {
         EXPECT_LE(m["arrivals"][std::to_string(p)].get<double>(), m["mission_time"].get<double>() + 1e-6)
             << "meeting " << m["id"] << ": robot " << p << " late";
@@ -89,6 +90,8 @@ void checkRun(const mmm::map::VoxelGrid& truth, const json& run, double comm_ran
     EXPECT_EQ(crcs.size(), 1u) << "meeting " << m["id"] << ": the participants hold different libraries";
   }
   EXPECT_TRUE(run["plan_errors"].empty()) << run["plan_errors"].dump();
+  // Every robot's library reads back with every integrity check, its frontiers those of its polytopes.
+  for (const auto& r : run["robots"]) EXPECT_TRUE(r["library_valid"].get<bool>()) << "robot " << r["id"];
 }
 
 mmm::sim::SimOptions options(std::size_t robots, const Vec3& start, std::uint64_t seed = 1) {
@@ -227,6 +230,67 @@ TEST(Simulator, LostPacketsAreSentAgainAndCounted) {
   checkRun(w.grid, lossy, o.comm_range, "30% packet loss");
 }
 
+TEST(Simulator, DuplicatedAndOvertakenPacketsChangeNothingButTheBytes) {
+  // A duplicate repeats what the receiver has just applied; an overtaken copy arrives after its content
+  // came by the retransmission: both must be ignored as replays. So the run is the clean run, meeting
+  // for meeting and library for library, with more bytes on the air.
+  const auto w = smallWorld(16);
+  auto o = options(3, w.start, 4);
+  const json clean = mmm::sim::simulate(w.grid, "w", o);
+  o.duplicate = 0.5;
+  o.reorder = 0.5;
+  const json faulty = mmm::sim::simulate(w.grid, "w", o);
+  EXPECT_TRUE(faulty["finished"].get<bool>()) << faulty["end"];
+  const auto& b = faulty["bytes"];
+  EXPECT_GT(b["packets_duplicated"].get<std::uint64_t>(), 0u);
+  EXPECT_GT(b["packets_overtaken"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(b["packets_refused"].get<std::uint64_t>(), 0u) << faulty["packet_errors"].dump();
+  EXPECT_GE(b["packets_ignored"].get<std::uint64_t>(), b["packets_duplicated"].get<std::uint64_t>());
+  EXPECT_EQ(clean["bytes"]["packets_ignored"].get<std::uint64_t>(), 0u);
+  EXPECT_GT(b["total"].get<std::uint64_t>(), clean["bytes"]["total"].get<std::uint64_t>());
+  EXPECT_EQ(faulty["exploration_time"], clean["exploration_time"]);
+  ASSERT_EQ(faulty["meetings"].size(), clean["meetings"].size());
+  for (std::size_t i = 0; i < clean["meetings"].size(); ++i)
+    EXPECT_EQ(faulty["meetings"][i]["library_crc"], clean["meetings"][i]["library_crc"]) << "meeting " << i + 1;
+  checkRun(w.grid, faulty, o.comm_range, "duplicated and overtaken packets");
+}
+
+TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
+  const auto w = smallWorld(12, 24, 10, false);
+  auto o = options(2, w.start, 3);
+  o.meeting_timeout = 10;
+  const json clean = mmm::sim::simulate(w.grid, "w", o);
+  ASSERT_GE(clean["meetings"].size(), 2u);
+  const double due = clean["meetings"][1]["mission_time"].get<double>();  // 173.9 s (they meet early, at 115 s)
+  // Robot 2 stands still from 60 s to 160 s: it comes late, within the timeout; robot 1 waits for it.
+  o.delays.push_back({2, 60, 100});
+  const json waited = mmm::sim::simulate(w.grid, "w", o);
+  EXPECT_TRUE(waited["finished"].get<bool>()) << waited["end"];
+  ASSERT_GE(waited["meetings"].size(), 2u);
+  const json& late = waited["meetings"][1];
+  EXPECT_EQ(late["participants"], json::array({1, 2}));
+  EXPECT_GT(late["time"].get<double>(), due);
+  EXPECT_LT(late["time"].get<double>(), due + o.meeting_timeout);
+  EXPECT_TRUE(late.value("presumed_lost", json::array()).empty());
+  checkRun(w.grid, waited, o.comm_range, "held up 100 s", false);
+  // Until 190 s: past the timeout. Robot 1 gives it up at its rendezvous and explores on alone by
+  // missions to itself; robot 2, moving again, is not lost for good.
+  o.delays = {{2, 60, 130}};
+  const json given_up = mmm::sim::simulate(w.grid, "w", o);
+  EXPECT_TRUE(given_up["finished"].get<bool>()) << given_up["end"];
+  ASSERT_GE(given_up["meetings"].size(), 2u);
+  const json& timeout = given_up["meetings"][1];
+  EXPECT_EQ(timeout["kind"], "timeout");
+  EXPECT_EQ(timeout["participants"], json::array({1}));
+  EXPECT_EQ(timeout["presumed_lost"], json::array({2}));
+  EXPECT_NEAR(timeout["time"].get<double>(), due + o.meeting_timeout, o.dt + 1e-9);
+  EXPECT_EQ(given_up["robots"][0]["presumes_lost"], json::array({2}));
+  EXPECT_TRUE(given_up["robots"][1]["alive"].get<bool>());
+  const auto& tr = given_up["robots"][1]["trajectory"];
+  EXPECT_GT(tr.back()[0].get<double>(), 190.0) << "robot 2 never moved again";
+  checkRun(w.grid, given_up, o.comm_range, "held up 130 s", false);
+}
+
 TEST(Simulator, OneRobotExploresAloneByMissionsToItself) {
   const auto w = smallWorld(14);
   const auto o = options(1, w.start);
@@ -253,6 +317,15 @@ TEST(Simulator, BadOptionsAndStartsAreRefused) {
   EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::UsageError);
   o = options(2, w.start);
   o.failures.push_back({3, 1.0});
+  EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::UsageError);
+  o = options(2, w.start);
+  o.delays.push_back({1, 5.0, -1.0});
+  EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::UsageError);
+  o = options(2, w.start);
+  o.duplicate = std::nan("");
+  EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::UsageError);
+  o = options(2, w.start);
+  o.reorder = 1.0;
   EXPECT_THROW(mmm::sim::simulate(w.grid, "w", o), mmm::UsageError);
 }
 

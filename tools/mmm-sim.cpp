@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   auto& cli = tool.cli();
   mmm::sim::SimOptions o;
   std::string world, start, json_path, strategy = "furthest";
-  std::vector<std::string> failures;
+  std::vector<std::string> failures, delays;
   std::uint64_t world_seed = 0;
   double resolution = 0.1;
   std::size_t stop_after = 0;
@@ -42,6 +42,12 @@ int main(int argc, char** argv) {
   cli.add_option("--time-limit", o.time_limit, "Simulated seconds after which the run stops unfinished")->capture_default_str();
   cli.add_option("--packet-loss", o.packet_loss, "Probability that one transmission is lost (it is sent again), [0, 0.9]")->capture_default_str();
   cli.add_option("--fail-robot", failures, "Robot K stops for good at time T (repeatable)")->type_name("K@T");
+  cli.add_option("--delay-robot", delays, "Robot K stands still for D seconds from time T, radio on (repeatable): late to its meeting")
+      ->type_name("K@T+D");
+  cli.add_option("--duplicate", o.duplicate, "Probability that a packet that got through arrives a second time, [0, 0.9]")
+      ->capture_default_str();
+  cli.add_option("--reorder", o.reorder, "Probability that a copy of a packet is overtaken and arrives at its receiver's next exchange, [0, 0.9]")
+      ->capture_default_str();
   cli.add_option("--json", json_path, "Write run.json (metrics, meetings, trajectories) to PATH (- for stdout)");
   cli.add_option("--record", o.record_dir, "Keep each robot's library and the mission at each meeting, the robots.json the host used, and events.txt");
   cli.add_option("--dt", o.dt, "Time step, s")->capture_default_str();
@@ -67,6 +73,15 @@ int main(int argc, char** argv) {
           rf.robot = std::uint32_t(mmm::parseNumbers(f.substr(0, at), ',', 1, 1, "--fail-robot")[0]);
           rf.time = mmm::parseNumbers(f.substr(at + 1), ',', 1, 1, "--fail-robot")[0];
           o.failures.push_back(rf);
+        }
+        for (const auto& d : delays) {
+          const auto at = d.find('@'), plus = d.find('+', at == std::string::npos ? 0 : at);
+          if (at == std::string::npos || plus == std::string::npos) throw mmm::UsageError("--delay-robot " + d + ": expected K@T+D");
+          mmm::sim::RobotDelay rd;
+          rd.robot = std::uint32_t(mmm::parseNumbers(d.substr(0, at), ',', 1, 1, "--delay-robot")[0]);
+          rd.time = mmm::parseNumbers(d.substr(at + 1, plus - at - 1), ',', 1, 1, "--delay-robot")[0];
+          rd.duration = mmm::parseNumbers(d.substr(plus + 1), ',', 1, 1, "--delay-robot")[0];
+          o.delays.push_back(rd);
         }
         o.strategy = strategy == "nearest" ? mmm::plan::MeetingStrategy::nearest
                      : strategy == "shortest" ? mmm::plan::MeetingStrategy::shortest

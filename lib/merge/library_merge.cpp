@@ -182,6 +182,14 @@ formats::LibraryFile mergeLibraries(const std::vector<NamedLibrary>& libraries, 
   return out;
 }
 
+formats::SfiRecords mergedSfi(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi, const std::string& name) {
+  formats::LibraryFile shell;  // the library's SFI parameters, as mergeLibraries reads them from its file
+  shell.sfi = sfi;
+  SfiParameters params;
+  params.take(NamedLibrary{std::move(shell), name});
+  return freshSfi(lib, lib.frontiers(), params);
+}
+
 MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords& sfi, const std::vector<NamedPacket>& packets,
                          const std::string& name) {
   MergeReport rep;
@@ -190,10 +198,6 @@ MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords&
     if (!sameRegion(p.packet.sender, header))
       throw DataError(p.name, "its exploration region (" + describe(p.packet.sender) + ") differs from " + name + "'s (" + describe(header) +
                                   "): only libraries of one exploration merge");
-  formats::LibraryFile shell;  // the library's SFI parameters, as mergeLibraries reads them from its file
-  shell.sfi = sfi;
-  SfiParameters params;
-  params.take(NamedLibrary{std::move(shell), name});
   Offers offers(rep);
   for (std::size_t i = 0; i < lib.size(); ++i) offers.offer(lib.record(i), name);
   offers.versions = lib.versions();
@@ -206,7 +210,7 @@ MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords&
       if (!lib.holds(p.first->robot, p.first->sequence)) fresh.emplace_back(*p.first, *p.second);
     for (const auto& [p, n] : fresh) lib.add(p, n);
     lib.raiseVersions(offers.versions);
-    sfi = freshSfi(lib, lib.frontiers(), params);
+    sfi = mergedSfi(lib, sfi, name);
     rep.added = lib.size() - before;
   }
   rep.polytopes = lib.size();

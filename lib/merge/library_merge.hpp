@@ -61,6 +61,11 @@ formats::LibraryFile mergeLibraries(const std::vector<NamedLibrary>& libraries, 
 MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords& sfi, const std::vector<NamedPacket>& packets,
                          const std::string& name);
 
+// The SFI a merge leaves on `lib`: recomputed from its frontiers alone (a function of the content, not
+// of the order things were seen in), with the clustering and viewpoint parameters `sfi` records; none
+// when `sfi` has none. What applyPackets does when a packet brings something.
+formats::SfiRecords mergedSfi(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi, const std::string& name);
+
 // What the library `from` sends a peer that holds `peer` (its version vector): every polytope at or
 // above the peer's entry for its robot. `recipient`: the peer's robot id, when known.
 formats::PacketFile makePacket(const formats::LibraryFile& from, const formats::VersionVector& peer,

@@ -98,7 +98,7 @@ struct Robot {
 
 class Simulation {
  public:
-  Simulation(const map::VoxelGrid& world, std::string name, const SimOptions& o) : world_(world), name_(std::move(name)), o_(o), rng_(o.seed) {
+  Simulation(const map::VoxelGrid& world, std::string name, const SimOptions& o) : world_(world), name_(std::move(name)), o_(o), rng_(o.seed), fault_rng_(o.seed ^ 0x9e3779b97f4a7c15ull) {
     validate();
     star_ = o.star;
     const double z = o.start.z();
@@ -159,6 +159,10 @@ class Simulation {
         for (const auto& f : o_.failures)
           if (f.robot == r.id && f.time <= t1 + 1e-12) r.alive = false;
         if (!r.alive) continue;
+        if (standingStill(r, t)) {
+          r.alive_time += o_.dt;
+          continue;
+        }
         if (o_.method == "rooker") {
           if (convoy_ && r.id != anchor()) r.contracting = true;
           moveKeepingTheTeam(r, t);
@@ -176,6 +180,7 @@ class Simulation {
     if (progress) progress(Progress{t, coverage_->coverage(), meetings_.size(), o_.time_limit});
     for (auto c : {0.90, 0.95, 0.99})
       if (!reached_.count(c) && coverage_->coverage() >= c) reached_[c] = t;
+    for (auto& r : robots_) ensureSfi(r);  // what each robot holds, as it would write it
     return report(t, end);
   }
 
@@ -195,6 +200,12 @@ class Simulation {
     for (const auto& f : o_.failures)
       if (f.robot < 1 || f.robot > o_.robots || !std::isfinite(f.time) || f.time < 0)
         bad("--fail-robot: robot " + std::to_string(f.robot) + " at " + exact(f.time) + " s: no such robot or time");
+    for (const auto& d : o_.delays)
+      if (d.robot < 1 || d.robot > o_.robots || !std::isfinite(d.time) || d.time < 0 || !std::isfinite(d.duration) || d.duration <= 0)
+        bad("--delay-robot: robot " + std::to_string(d.robot) + " at " + exact(d.time) + " s for " + exact(d.duration) +
+            " s: no such robot, time or duration");
+    for (auto [v, n] : {std::pair{o_.duplicate, "--duplicate"}, {o_.reorder, "--reorder"}})
+      if (!std::isfinite(v) || v < 0 || v > 0.9) bad(std::string(n) + " must be in [0, 0.9]");
     freespace::validateOptions(o_.star);
     if (world_.state(o_.start) != map::Occupancy::free)
       throw DataError(name_, "the start " + exact(o_.start) + " is not free space in the world (" +
@@ -524,6 +535,69 @@ class Simulation {
     by_type["framing"] = by_type.value("framing", std::uint64_t(0)) + (b.size() - payload);
   }
 
+  bool standingStill(const Robot& r, double t) const {
+    return std::any_of(o_.delays.begin(), o_.delays.end(), [&](const RobotDelay& d) {
+      return d.robot == r.id && t >= d.time - 1e-12 && t < d.time + d.duration - 1e-12;
+    });
+  }
+
+  // The radio's duplicates and overtakings draw from their own generator, so that faults that change
+  // nothing a robot knows leave the rest of the run (losses, the planners' orders) exactly as it was.
+  bool coin(double p) { return p > 0 && std::uniform_real_distribution<double>(0, 1)(fault_rng_) < p; }
+
+  // A packet that got through: into the receiver's inbox, and (the radio's faults) once more right
+  // after itself, or as a copy held back for the receiver's next exchange. Copies count their bytes.
+  void deliver(const Bytes& pb, std::uint32_t to, std::vector<merge::NamedPacket>& inbox, const std::string& name,
+               json& by_type, std::uint64_t& bytes) {
+    auto p = formats::readPacketFile(formats::parseContainer(pb, "<packet>"), "<packet>");
+    const bool twice = coin(o_.duplicate), late = coin(o_.reorder);
+    if (late) {
+      late_[to].push_back({p, name + ", overtaken"});
+      ++late_packets_;
+      countBytes(pb, by_type);
+      bytes += pb.size();
+    }
+    if (twice) {
+      inbox.push_back({p, name + ", duplicate"});
+      ++duplicated_packets_;
+      countBytes(pb, by_type);
+      bytes += pb.size();
+    }
+    inbox.insert(inbox.end() - (twice ? 1 : 0), {std::move(p), name});
+  }
+
+  // What `to` receives in an exchange: the packets of this exchange, then the overtaken copies meant
+  // for it. A packet the library refuses (its base not reached) is counted and left out; the others apply.
+  // Whether the library changed.
+  bool receive(Robot& to, std::vector<merge::NamedPacket> inbox) {
+    if (auto it = late_.find(to.id); it != late_.end()) {
+      for (auto& p : it->second) inbox.push_back(std::move(p));
+      late_.erase(it);
+    }
+    if (inbox.empty()) return false;
+    const std::string name = "robot " + std::to_string(to.id) + "'s library";
+    auto apply = [&](const std::vector<merge::NamedPacket>& ps) {
+      const auto rep = merge::applyPackets(to.lib, to.sfi, ps, name);
+      packets_ignored_ += rep.packets_ignored;
+      return rep.changed;
+    };
+    try {
+      return apply(inbox);
+    } catch (const DataError&) {
+      // One at a time, so that one bad packet does not keep the good ones out.
+      bool changed = false;
+      for (const auto& p : inbox) {
+        try {
+          changed |= apply({p});
+        } catch (const DataError& e) {
+          ++packets_refused_;
+          packet_errors_.push_back({{"robot", to.id}, {"packet", p.name}, {"error", e.what()}});
+        }
+      }
+      return changed;
+    }
+  }
+
   // One transmission: lost with probability packet_loss and sent again (at most 64 tries). Every try counts.
   // `raw`: the record type of bytes that are not a container (the hello's version vector).
   bool transmit(const Bytes& b, json& by_type, std::uint64_t& bytes, const char* raw = nullptr) {
@@ -563,20 +637,30 @@ class Simulation {
       transmit(formats::encodeVersionVector(m.lib.versions()), by_type, bytes, "hello");
       const Bytes pb = formats::writePacketFile(merge::makePacket(fileOf(m), host_v, host.id));
       if (!transmit(pb, by_type, bytes)) continue;
-      in.push_back({formats::readPacketFile(formats::parseContainer(pb, "<packet>"), "<packet>"), "packet from robot " + std::to_string(m.id)});
+      deliver(pb, host.id, in, "packet from robot " + std::to_string(m.id), by_type, bytes);
     }
     std::optional<Stopwatch> w(timings_.exchange);
     // mmm-merge HOST PACKETS... -o HOST, in place (the polytopes each robot has built are kept).
-    merge::applyPackets(host.lib, host.sfi, in, "robot " + std::to_string(host.id) + "'s library");
+    std::set<std::uint32_t> changed;
+    if (receive(host, std::move(in))) changed.insert(host.id);
     if (events_.is_open()) events_ << "exchange " << exact(t) << " " << join(g) << "\n";
     const LibraryFile merged = fileOf(host);
     for (std::size_t i = 1; i < g.size(); ++i) {
       Robot& m = robot(g[i]);
       const Bytes pb = formats::writePacketFile(merge::makePacket(merged, m.lib.versions(), m.id));
       if (!transmit(pb, by_type, bytes)) continue;
-      auto back = formats::readPacketFile(formats::parseContainer(pb, "<packet>"), "<packet>");
-      merge::applyPackets(m.lib, m.sfi, {{std::move(back), "packet from the host"}}, "robot " + std::to_string(m.id) + "'s library");
+      std::vector<merge::NamedPacket> back;
+      deliver(pb, m.id, back, "packet from the host", by_type, bytes);
+      if (receive(m, std::move(back))) changed.insert(m.id);
     }
+    // A library the exchange left unchanged (it brought everything the others had, or, standing
+    // still, scanned nothing new) may hold an SFI grown scan by scan; a merge leaves a canonical one.
+    // The same content, the same SFI: everyone here holds the same bytes.
+    for (auto id : g)
+      if (!changed.count(id)) {
+        Robot& r = robot(id);
+        r.sfi = merge::mergedSfi(r.lib, r.sfi, "robot " + std::to_string(id) + "'s library");
+      }
     w.reset();
     // Mission copies: the intersection of participants; presumed losses: the union, less who is here.
     std::set<std::uint32_t> lost;
@@ -1034,6 +1118,24 @@ class Simulation {
             {"rows", rows}};
   }
 
+  // A robot's library at the end, as a reader sees it: its file reads back with every integrity check
+  // (formats::readLibraryFile: unique polytopes within the version vector, frontiers naming polytopes,
+  // the SFI consistent with the frontiers), and the frontiers computed afresh from its polytopes alone
+  // are the ones it holds.
+  bool libraryValid(const Robot& r) const {
+    try {
+      const Bytes b = formats::writeLibraryFile(fileOf(r));
+      LibraryFile f = formats::readLibraryFile(formats::parseContainer(b, "<library>"), "<library>");
+      f.has_frontiers = false;
+      f.frontiers.clear();
+      f.sfi = {};
+      const auto rebuilt = frontier::EnvironmentLibrary::fromFile(std::move(f), "<library>");
+      return rebuilt.toFile().frontiers == r.lib.toFile().frontiers;
+    } catch (const Error&) {
+      return false;
+    }
+  }
+
   json report(double t, const std::string& end) const {
     json out;
     out["tool"] = "mmm-sim";
@@ -1049,6 +1151,11 @@ class Simulation {
     json fails = json::array();
     for (const auto& f : o_.failures) fails.push_back({{"robot", f.robot}, {"time", f.time}});
     out["options"]["failures"] = fails;
+    json delays = json::array();
+    for (const auto& d : o_.delays) delays.push_back({{"robot", d.robot}, {"time", d.time}, {"duration", d.duration}});
+    out["options"]["delays"] = delays;
+    out["options"]["duplicate"] = o_.duplicate;
+    out["options"]["reorder"] = o_.reorder;
     out["finished"] = end == "coverage";
     out["end"] = end;
     out["time"] = t;
@@ -1078,6 +1185,7 @@ class Simulation {
                      {"independent_time", r.alone},
                      {"polytopes_held", r.lib.size()},
                      {"frontiers", r.lib.frontierCount()},
+                     {"library_valid", libraryValid(r)},
                      {"presumes_lost", lost},
                      {"trajectory", traj}});
     }
@@ -1089,7 +1197,12 @@ class Simulation {
     out["bytes"] = {{"total", total_bytes_},
                     {"by_record", bytes_by_type_},
                     {"per_meeting", meetings_.empty() ? 0.0 : double(meeting_bytes) / double(meetings_.size())},
-                    {"packets_lost", lost_packets_}};
+                    {"packets_lost", lost_packets_},
+                    {"packets_duplicated", duplicated_packets_},
+                    {"packets_overtaken", late_packets_},
+                    {"packets_ignored", packets_ignored_},
+                    {"packets_refused", packets_refused_}};
+    out["packet_errors"] = packet_errors_;
     out["meetings"] = meetings_;
     out["exchanges"] = exchanges_;
     out["floor_plan"] = floorPlanJson();
@@ -1104,6 +1217,7 @@ class Simulation {
   SimOptions o_;
   freespace::StarOptions star_;
   std::mt19937_64 rng_;
+  std::mt19937_64 fault_rng_;
   std::optional<CoverageGrid> coverage_;
   std::optional<Box3> region_;
   double z_min_ = 0, z_max_ = 0;
@@ -1112,6 +1226,9 @@ class Simulation {
   std::map<double, double> reached_;
   json meetings_ = json::array(), exchanges_ = json::array(), bytes_by_type_ = json::object(), plan_errors_ = json::array();
   std::uint64_t total_bytes_ = 0, lost_packets_ = 0, blocked_ = 0;
+  std::uint64_t duplicated_packets_ = 0, late_packets_ = 0, packets_ignored_ = 0, packets_refused_ = 0;
+  std::map<std::uint32_t, std::vector<merge::NamedPacket>> late_;  // overtaken copies, by receiver
+  json packet_errors_ = json::array();
   bool exchanging_ = false;
   bool convoy_ = false;  // rooker: see watchProgress
   double progress_at_ = 0, progress_time_ = 0, convoy_from_ = 0;

@@ -43,6 +43,14 @@ struct RobotFailure {
   double time = 0;          // s: from then on the robot neither moves, senses nor talks
 };
 
+// A robot that stands still for a while (a stuck wheel, a wait for a door): it neither moves nor
+// scans from `time` for `duration` s, and keeps its radio on. Longer than the meeting timeout, it
+// misses its meeting and is presumed lost until someone meets it again.
+struct RobotDelay {
+  std::uint32_t robot = 0;  // 1-based id
+  double time = 0, duration = 0;  // s
+};
+
 struct SimOptions {
   std::size_t robots = 2;
   Vec3 start = Vec3::Zero();    // robots start together around it
@@ -53,6 +61,12 @@ struct SimOptions {
   double time_limit = 3600;     // s of simulated time
   double packet_loss = 0;       // probability that one transmission is lost (it is sent again)
   std::vector<RobotFailure> failures;
+  std::vector<RobotDelay> delays;
+  // Faults of the radio beyond loss (formats/SIMULATION.md, "Faults"): a delivered packet arrives a
+  // second time right after itself, with probability `duplicate`; or, with probability `reorder`, a
+  // copy of it is overtaken and arrives only at its receiver's next exchange, after that exchange's
+  // own packets (stale by then). Both cost their bytes.
+  double duplicate = 0, reorder = 0;
   double dt = 0.5;              // s, the time step
   double sense_every = 2.0;     // m travelled between scans
   double extra_time = 10;       // T_e, s
