@@ -54,6 +54,11 @@ set(MMM_ROUND_DIR "${CMAKE_CURRENT_BINARY_DIR}/fixtures/round")
 add_test(NAME Pipelines.WorldRoundWithAMeeting
          COMMAND ${CMAKE_COMMAND} -E env MMM_BIN=$<TARGET_FILE_DIR:mmm-info> bash ${PROJECT_SOURCE_DIR}/pipelines/world-round.sh ${MMM_ROUND_DIR})
 set_tests_properties(Pipelines.WorldRoundWithAMeeting PROPERTIES LABELS pipeline FIXTURES_SETUP round)
+# Every stage's output twice, in other processes, compared byte for byte (tests/determinism.sh).
+add_test(NAME Pipelines.EveryStageGivesTheSameBytesTwice
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/determinism.sh $<TARGET_FILE_DIR:mmm-info> ${MMM_ROUND_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/determinism)
+set_tests_properties(Pipelines.EveryStageGivesTheSameBytesTwice PROPERTIES LABELS pipeline FIXTURES_REQUIRED round)
 add_executable(test_plan_tools test_plan_tools.cpp)
 target_link_libraries(test_plan_tools PRIVATE GTest::gtest_main mmm_map nlohmann_json::nlohmann_json)
 target_include_directories(test_plan_tools PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -89,5 +94,6 @@ add_dependencies(test_sim_tools mmm-info mmm-world mmm-star mmm-frontier mmm-clu
 
 # cmake --install into a fresh prefix, then a downstream project built with find_package(mmm) and run.
 add_test(NAME Install.DownstreamFindPackageBuildsAndRuns
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/downstream/check.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/downstream)
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/downstream/check.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/downstream
+                 "$<$<BOOL:${MMM_SANITIZE}>:-fsanitize=address,undefined>")
 set_tests_properties(Install.DownstreamFindPackageBuildsAndRuns PROPERTIES LABELS tool)
