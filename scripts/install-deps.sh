@@ -22,6 +22,7 @@ packages=(
   python3                # small helper scripts in pipelines and benchmarks
   python3-open3d         # a third reader of our PLY/OBJ/glb exports in tests
   groff-base             # man pages: the build writes them, tests check them with groff
+  clang libclang-rt-14-dev  # libFuzzer: the fuzz harnesses of fuzz/ (scripts/test.sh, phase 3)
 )
 
 missing=()

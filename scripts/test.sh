@@ -1,14 +1,17 @@
 #!/usr/bin/env bash
-# The test command (README "Quick start", second command; .ci/run runs exactly this).
-# Installs what is missing, builds the release preset and runs every test but the slow ones, then
-# builds the asan preset (AddressSanitizer + UndefinedBehaviorSanitizer) and runs the library's own
-# tests again under it (labels unit and format: every reader, every algorithm, the simulator, in
-# process). The tool and pipeline tests, which run the binaries as subprocesses over that same
-# library, run in the release pass only: building and running every binary under ASan too would not
-# fit the 20-minute budget. MMM_SKIP_ASAN=1 skips the sanitizer pass (for a quick local run); CI never
-# sets it. The sanitizer pass runs the heaviest randomised tests at a fifth of their size
-# (MMM_TEST_SCALE, tests/support.hpp): ASan makes them several times slower, and the release pass
-# has run them whole.
+# The test command (README "Quick start", second command; .ci/run runs exactly this). Three phases:
+#
+# 1. The default run: installs what is missing, builds the release preset and runs every test but the
+#    slow ones (ctest -LE slow). This is the 20-minute budget of a full build plus the default tests.
+# 2. Sanitizers: the asan preset (AddressSanitizer + UndefinedBehaviorSanitizer, GCC) builds everything
+#    and runs the same tests again under them, tools and pipelines included. The heaviest randomised
+#    tests run at a fifth of their size there (MMM_TEST_SCALE, tests/support.hpp): ASan makes them
+#    several times slower, and phase 1 has run them whole.
+# 3. Fuzzing: the fuzz preset (Clang, libFuzzer, ASan + UBSan) builds the harnesses of fuzz/ and runs
+#    each for MMM_FUZZ_SECONDS (60) from its seeds (ctest -L fuzz): 0 crashes, leaks or UB reports.
+#
+# Phases 2 and 3 add about 25 and 10 minutes (BENCHMARKS.md, "Build and test time"); CI has 90.
+# MMM_SKIP_ASAN=1 and MMM_SKIP_FUZZ=1 skip them for a quick local run; CI sets neither.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -20,17 +23,26 @@ cmake --preset release -DMMM_BUILD_BENCH=OFF >/dev/null
 cmake --build --preset release -j"$jobs"
 echo "test.sh: release build $((SECONDS - start)) s" >&2
 ctest --preset release -LE slow
-echo "test.sh: release build and tests $((SECONDS - start)) s" >&2
+echo "test.sh: phase 1 (release build and the default tests) $((SECONDS - start)) s" >&2
 
 if [ "${MMM_SKIP_ASAN:-0}" != "1" ]; then
+  phase=$SECONDS
   cmake --preset asan >/dev/null
-  # The test programs of the library's own tests (and what they need), not every binary: one target,
-  # so that make keeps both cores busy.
-  cmake --build --preset asan -j"$jobs" --target mmm_library_tests
-  # PCL and OctoMap hold some allocations until exit; leaks in our code are looked for in issue 11's
-  # fuzz runs. Every other sanitizer report fails the run.
-  echo "test.sh: asan build done at $((SECONDS - start)) s" >&2
+  cmake --build --preset asan -j"$jobs"
+  echo "test.sh: asan build $((SECONDS - phase)) s" >&2
+  # PCL and OctoMap hold some allocations until exit, so leak checking is off here; phase 3 looks
+  # for leaks in every reader. Every other sanitizer report fails the run.
   MMM_TEST_SCALE=0.2 ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --preset asan -L 'unit|format' 
-  echo "test.sh: everything in $((SECONDS - start)) s" >&2
+    ctest --preset asan -LE slow
+  echo "test.sh: phase 2 (sanitizers) $((SECONDS - phase)) s" >&2
 fi
+
+if [ "${MMM_SKIP_FUZZ:-0}" != "1" ]; then
+  phase=$SECONDS
+  cmake --preset fuzz >/dev/null
+  cmake --build --preset fuzz -j"$jobs"
+  echo "test.sh: fuzz build $((SECONDS - phase)) s" >&2
+  MMM_FUZZ_SECONDS=${MMM_FUZZ_SECONDS:-60} ctest --preset fuzz
+  echo "test.sh: phase 3 (fuzzing) $((SECONDS - phase)) s" >&2
+fi
+echo "test.sh: everything in $((SECONDS - start)) s" >&2

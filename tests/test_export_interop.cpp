@@ -278,7 +278,8 @@ TEST(AtomicOutput, SigkillAtRandomMomentsLeavesThePreviousOutputOrTheNewOne) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> when(0, 1.2 * whole);
   int kept = 0, replaced = 0;
-  for (int k = 0; k < 100; ++k) {
+  const int kills = test::scaled(100, 20);  // (20 in the sanitizer pass; the release pass kills 100 times)
+  for (int k = 0; k < kills; ++k) {
     test::spit(out, ByteSpan(reinterpret_cast<const std::uint8_t*>(previous.data()), previous.size()));
     const pid_t pid = start();
     std::this_thread::sleep_for(std::chrono::duration<double>(when(rng)));
@@ -296,9 +297,9 @@ TEST(AtomicOutput, SigkillAtRandomMomentsLeavesThePreviousOutputOrTheNewOne) {
   }
   RecordProperty("previous_kept", kept);
   RecordProperty("new_complete", replaced);
-  std::printf("AtomicOutput: 100 kills over %.0f ms runs: %d left the previous output, %d the new one\n", whole * 1e3, kept,
-              replaced);
-  EXPECT_EQ(kept + replaced, 100);
+  std::printf("AtomicOutput: %d kills over %.0f ms runs: %d left the previous output, %d the new one\n", kills, whole * 1e3,
+              kept, replaced);
+  EXPECT_EQ(kept + replaced, kills);
 }
 
 }  // namespace

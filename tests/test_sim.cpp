@@ -259,20 +259,20 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
   const auto w = smallWorld(12, 24, 10, false);
   auto o = options(2, w.start, 3);
   o.meeting_timeout = 10;
-  const json clean = mmm::sim::simulate(w.grid, "w", o);
-  ASSERT_GE(clean["meetings"].size(), 2u);
-  const double due = clean["meetings"][1]["mission_time"].get<double>();  // 173.9 s (they meet early, at 115 s)
-  // Robot 2 stands still from 60 s to 160 s: it comes late, within the timeout; robot 1 waits for it.
-  o.delays.push_back({2, 60, 100});
-  const json waited = mmm::sim::simulate(w.grid, "w", o);
-  EXPECT_TRUE(waited["finished"].get<bool>()) << waited["end"];
-  ASSERT_GE(waited["meetings"].size(), 2u);
-  const json& late = waited["meetings"][1];
-  EXPECT_EQ(late["participants"], json::array({1, 2}));
-  EXPECT_GT(late["time"].get<double>(), due);
-  EXPECT_LT(late["time"].get<double>(), due + o.meeting_timeout);
-  EXPECT_TRUE(late.value("presumed_lost", json::array()).empty());
-  checkRun(w.grid, waited, o.comm_range, "held up 100 s", false);
+  // (Without delays the second meeting is due at 173.9 s; the robots meet early, at 115 s.)
+  if (mmm::test::testScale() >= 1) {  // (the sanitizer pass checks the second case alone)
+    // Robot 2 stands still from 60 s to 160 s: it comes late, within the timeout; robot 1 waits for it.
+    o.delays.push_back({2, 60, 100});
+    const json waited = mmm::sim::simulate(w.grid, "w", o);
+    EXPECT_TRUE(waited["finished"].get<bool>()) << waited["end"];
+    ASSERT_GE(waited["meetings"].size(), 2u);
+    const json& late = waited["meetings"][1];
+    EXPECT_EQ(late["participants"], json::array({1, 2}));
+    EXPECT_GT(late["time"].get<double>(), late["mission_time"].get<double>());
+    EXPECT_LT(late["time"].get<double>(), late["mission_time"].get<double>() + o.meeting_timeout);
+    EXPECT_TRUE(late["presumed_lost"].empty());
+    checkRun(w.grid, waited, o.comm_range, "held up 100 s", false);
+  }
   // Until 190 s: past the timeout. Robot 1 gives it up at its rendezvous and explores on alone by
   // missions to itself; robot 2, moving again, is not lost for good.
   o.delays = {{2, 60, 130}};
@@ -283,7 +283,7 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
   EXPECT_EQ(timeout["kind"], "timeout");
   EXPECT_EQ(timeout["participants"], json::array({1}));
   EXPECT_EQ(timeout["presumed_lost"], json::array({2}));
-  EXPECT_NEAR(timeout["time"].get<double>(), due + o.meeting_timeout, o.dt + 1e-9);
+  EXPECT_NEAR(timeout["time"].get<double>(), timeout["mission_time"].get<double>() + o.meeting_timeout, o.dt + 1e-9);
   EXPECT_EQ(given_up["robots"][0]["presumes_lost"], json::array({2}));
   EXPECT_TRUE(given_up["robots"][1]["alive"].get<bool>());
   const auto& tr = given_up["robots"][1]["trajectory"];

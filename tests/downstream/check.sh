@@ -3,9 +3,10 @@
 # fresh prefix with `cmake --install`, checks what landed there (tools, man pages, headers, library,
 # package config), builds tests/downstream against it with find_package(mmm), and runs the result
 # on a sample library, whose counts must be mmm-info's.
-# Usage: check.sh BUILD_DIR WORK_DIR
+# Usage: check.sh BUILD_DIR WORK_DIR [FLAGS]; FLAGS (the sanitizer build's -fsanitize=...) compile and
+# link the downstream project too, as the libraries it links were built with them.
 set -euo pipefail
-build=$1 work=$2
+build=$1 work=$2 flags=${3:-}
 src=$(cd "$(dirname "$0")" && pwd)
 rm -rf "$work" && mkdir -p "$work"
 prefix=$work/prefix
@@ -18,7 +19,8 @@ done
 for f in libmmm_frontier.a mmmConfig.cmake mmmConfigVersion.cmake mmmTargets.cmake; do
   [ -n "$(find "$prefix" -name "$f")" ] || { echo "check.sh: $f not installed" >&2; exit 1; }
 done
-cmake -S "$src" -B "$work/build" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake -S "$src" -B "$work/build" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" >/dev/null
 cmake --build "$work/build" -j2 >/dev/null
 sample=$src/../../formats/samples/library.mmm
 got=$("$work/build/count_frontiers" "$sample")
