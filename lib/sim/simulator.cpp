@@ -567,8 +567,8 @@ class Simulation {
   }
 
   // What `to` receives in an exchange: the packets of this exchange, then the overtaken copies meant
-  // for it. A packet the library refuses (its base not reached) is counted and left out; the others apply.
-  // Whether the library changed.
+  // for it. A packet the library refuses (its base not reached) is counted and left out; the others
+  // apply. Returns whether the library changed.
   bool receive(Robot& to, std::vector<merge::NamedPacket> inbox) {
     if (auto it = late_.find(to.id); it != late_.end()) {
       for (auto& p : it->second) inbox.push_back(std::move(p));
