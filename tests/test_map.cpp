@@ -268,8 +268,11 @@ TEST(PointCloudInput, BadCloudsFailCleanly) {
   // Found by fuzz/fuzz_map.cpp: PCL's reader crashed (SEGV) on a header line it does not know
   // ("VERSIO.0N 7" for "VERSION 0.7"); and a TYPE its SIZE cannot have. Both refused before PCL reads.
   for (const auto& [line, bad] : {std::pair{"VERSION 0.7", false}, {"VERSIO.0N 7", true}, {"WIBBLE 3", true}}) {
-    for (const char* type : {"TYPE F F F", "TYPE F F D", "TYPE F F", "TYPE F F I"}) {
-      std::string pcd = std::string("# .PCD v0.7\n") + line + "\nFIELDS x y z\nSIZE 4 4 4\n" + type +
+    for (const char* type : {"TYPE F F F", "TYPE F F D", "TYPE F F", "TYPE F F I", "COMMENT"}) {
+      // (Without a TYPE line, "# COMMENT", PCL takes every field for a float: the z of SIZE 1 then
+      // lies past the end of the point; the fuzzer found the read past the last point's end.)
+      const bool no_type = std::string(type) == "COMMENT";
+      std::string pcd = std::string("# .PCD v0.7\n") + line + "\nFIELDS x y z\nSIZE 4 4 " + (no_type ? "1\n# " : "4\n") + type +
                         "\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA binary\n";
       const float xyz[6] = {0, 0, 0, 1, 1, 1};
       pcd.append(reinterpret_cast<const char*>(xyz), sizeof xyz);

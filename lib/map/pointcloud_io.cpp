@@ -22,10 +22,13 @@ struct FieldRef {
   std::uint8_t type = 0;
 };
 
+// A float field of that name that lies inside the point (PCL takes a field's type from TYPE, its
+// width from SIZE, and assumes F when TYPE is missing: a "SIZE 1" float would be read past the point).
 std::optional<FieldRef> field(const pcl::PCLPointCloud2& c, const char* name) {
   for (const auto& f : c.fields)
     if (f.name == name && f.count >= 1 &&
-        (f.datatype == pcl::PCLPointField::FLOAT32 || f.datatype == pcl::PCLPointField::FLOAT64))
+        (f.datatype == pcl::PCLPointField::FLOAT32 || f.datatype == pcl::PCLPointField::FLOAT64) &&
+        std::uint64_t(f.offset) + (f.datatype == pcl::PCLPointField::FLOAT32 ? 4 : 8) <= c.point_step)
       return FieldRef{f.offset, f.datatype};
   return std::nullopt;
 }
