@@ -265,9 +265,15 @@ TEST(PointCloudInput, BadCloudsFailCleanly) {
   EXPECT_THROW(map::loadMapBytes(ByteSpan(reinterpret_cast<const std::uint8_t*>(nanply.data()), nanply.size()), "n.ply"),
                DataError);
   EXPECT_THROW(map::loadMapBytes(ByteSpan(), "e.pcd"), DataError);
+  // Found by fuzz/fuzz_map.cpp: a header without WIDTH and POINTS (PCL read on and asked for 100 TB).
+  const std::string headless = "# .PCD v0.7\nFIELDS x y z\nSIZE 4 4 4\nDATA binary\n" + std::string(24, '\0');
+  EXPECT_THROW(map::loadMapBytes(ByteSpan(reinterpret_cast<const std::uint8_t*>(headless.data()), headless.size()), "h.pcd"),
+               DataError);
   // Found by fuzz/fuzz_map.cpp: PCL's reader crashed (SEGV) on a header line it does not know
   // ("VERSIO.0N 7" for "VERSION 0.7"); and a TYPE its SIZE cannot have. Both refused before PCL reads.
-  for (const auto& [line, bad] : {std::pair{"VERSION 0.7", false}, {"VERSIO.0N 7", true}, {"WIBBLE 3", true}}) {
+  // And a '\r' inside a line ("VERSION 0.7\rWIDTH 3": PCL then read the file otherwise), a key twice.
+  for (const auto& [line, bad] : {std::pair{"VERSION 0.7", false}, {"VERSIO.0N 7", true}, {"WIBBLE 3", true},
+                                  {"VERSION 0.7\rWIDTH 3", true}, {"VERSION 0.7\r", false}, {"WIDTH 2", true}}) {
     for (const char* type : {"TYPE F F F", "TYPE F F D", "TYPE F F", "TYPE F F I", "COMMENT"}) {
       // (Without a TYPE line, "# COMMENT", PCL takes every field for a float: the z of SIZE 1 then
       // lies past the end of the point; the fuzzer found the read past the last point's end.)

@@ -4,11 +4,13 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <sstream>
 #include <cstring>
 #include <optional>
+#include <set>
 
 #include "core/error.hpp"
 #include "core/file_io.hpp"
@@ -132,7 +134,8 @@ void checkPcdHeader(ByteSpan b, const std::string& name) {
   std::vector<std::uint64_t> sizes, counts;
   std::vector<char> types;
   std::uint64_t width = 0, height = 1, points = 0;
-  bool have_points = false;
+  bool have_points = false, have_width = false;
+  std::set<std::string> seen;
   std::string data;
   std::size_t data_at = 0;
   auto numbers = [&](std::istringstream& in, std::vector<std::uint64_t>& out, std::size_t at) {
@@ -148,11 +151,18 @@ void checkPcdHeader(ByteSpan b, const std::string& name) {
   while (data.empty()) {
     const std::size_t end = text.find('\n', p);
     if (end == std::string::npos) throw DataError(name, p, "truncated: PCD header has no DATA line");
-    std::istringstream line(text.substr(p, end - p));
+    std::string content = text.substr(p, end - p);
     const std::size_t at = p;
     p = end + 1;
+    if (!content.empty() && content.back() == '\r') content.pop_back();
+    std::istringstream line(content);
     std::string key;
     if (!(line >> key) || key[0] == '#') continue;
+    // PCL splits lines on other characters than we do (a '\r' inside a line, for one) and then reads
+    // another header than this check did: refuse control characters, and keys given twice.
+    if (std::any_of(content.begin(), content.end(), [](char c) { return (unsigned char)c < 0x20 && c != '\t'; }))
+      throw DataError(name, at, "PCD header: control character in the " + key.substr(0, 32) + " line");
+    if (!seen.insert(key).second) throw DataError(name, at, "PCD header: " + key.substr(0, 32) + " given twice");
     if (key == "FIELDS") {
       std::string f;
       while (line >> f) fields.push_back(f);
@@ -169,6 +179,7 @@ void checkPcdHeader(ByteSpan b, const std::string& name) {
       if (r.ec != std::errc() || r.ptr != tok.data() + tok.size()) throw DataError(name, at, "PCD header: bad " + key);
       (key == "WIDTH" ? width : key == "HEIGHT" ? height : points) = x;
       have_points |= key == "POINTS";
+      have_width |= key == "WIDTH";
     } else if (key == "TYPE") {
       std::string t;
       while (line >> t) {
@@ -176,13 +187,16 @@ void checkPcdHeader(ByteSpan b, const std::string& name) {
         types.push_back(t[0]);
       }
     } else if (key == "DATA") {
-      line >> data;
+      std::string extra;
+      if (!(line >> data) || line >> extra) throw DataError(name, at, "PCD header: DATA takes one word");
       data_at = p;
     } else if (key != "VERSION" && key != "VIEWPOINT") {
       // PCL's reader misreads (and has crashed on) lines it does not know: refuse them here.
       throw DataError(name, at, "PCD header: unknown line '" + key.substr(0, 32) + "'");
     }
   }
+  // (PCL reads on without them, and has asked for terabytes.)
+  if (!have_width || !have_points) throw DataError(name, "PCD header lacks WIDTH or POINTS");
   if (fields.empty() || sizes.size() != fields.size()) throw DataError(name, "PCD header: FIELDS and SIZE do not match");
   if (counts.empty()) counts.assign(fields.size(), 1);
   if (counts.size() != fields.size()) throw DataError(name, "PCD header: FIELDS and COUNT do not match");
