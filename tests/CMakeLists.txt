@@ -1,7 +1,8 @@
 include(GoogleTest)
 
-# Every program of the library's own tests (labels unit and format), to build in one go (the
-# sanitizer pass of scripts/test.sh builds only these).
+# Every program of the library's own tests (labels unit and format), to build in one go without the
+# binaries (`cmake --build --preset asan --target mmm_library_tests` for a quick sanitizer check;
+# scripts/test.sh builds everything).
 add_custom_target(mmm_library_tests)
 
 # mmm_test(NAME LABELS lib...): one GoogleTest program, its tests discovered, labelled for ctest -L.

@@ -209,6 +209,13 @@ TEST(OctomapInput, CorruptedTreesFailCleanly) {
   deep += std::string(400, '\xff');
   EXPECT_THROW(map::loadMapBytes(ByteSpan(reinterpret_cast<const std::uint8_t*>(deep.data()), deep.size()), "d.bt"),
                DataError);
+  // Describing a tree keeps to the caller's voxel budget as loading does (the fuzzer: describeMap built
+  // the grid with the default budget of 2^31 voxels, 20 s and a gigabyte for a 200-byte tree).
+  map::MapLoadOptions small;
+  small.max_voxels = 16;
+  EXPECT_THROW(map::loadMapBytes(good, "t.bt", small), DataError);
+  EXPECT_THROW(map::describeMap(good, "t.bt", small), DataError);
+  EXPECT_NO_THROW(map::describeMap(good, "t.bt"));
 }
 
 TEST(PointCloudInput, RealCloudsVoxeliseToTheirPoints) {

@@ -14,7 +14,7 @@ void checkVoxelBudget(const std::string& name, double count, double resolution, 
                       const std::string& hint = "");
 
 VoxelGrid gridFromOctomap(ByteSpan bytes, const std::string& name, bool binary, const MapLoadOptions& o);
-MapInfo describeOctomap(ByteSpan bytes, const std::string& name, bool binary);
+MapInfo describeOctomap(ByteSpan bytes, const std::string& name, bool binary, const MapLoadOptions& o);
 
 // Reads x, y, z of every point; fills `info` (encoding, fields, counts, bounds).
 std::vector<Eigen::Vector3f> readPointCloud(ByteSpan bytes, const std::string& name, MapFormat f, MapInfo& info);

@@ -77,8 +77,8 @@ MapInfo describeMap(ByteSpan bytes, const std::string& name, const MapLoadOption
   if (bytes.empty()) throw DataError(name, 0, "empty file: expected a map");
   const MapFormat f = detectFormat(bytes, name);
   switch (f) {
-    case MapFormat::octomap_binary: return detail::describeOctomap(bytes, name, true);
-    case MapFormat::octomap_full: return detail::describeOctomap(bytes, name, false);
+    case MapFormat::octomap_binary: return detail::describeOctomap(bytes, name, true, o);
+    case MapFormat::octomap_full: return detail::describeOctomap(bytes, name, false, o);
     case MapFormat::pcd:
     case MapFormat::ply: {
       MapInfo info;

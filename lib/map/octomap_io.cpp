@@ -256,7 +256,7 @@ VoxelGrid gridFromOctomap(ByteSpan bytes, const std::string& name, bool binary, 
   return g;
 }
 
-MapInfo describeOctomap(ByteSpan bytes, const std::string& name, bool binary) {
+MapInfo describeOctomap(ByteSpan bytes, const std::string& name, bool binary, const MapLoadOptions& o) {
   auto tree = readTree(bytes, name, binary);
   MapInfo info;
   info.format = binary ? MapFormat::octomap_binary : MapFormat::octomap_full;
@@ -274,7 +274,7 @@ MapInfo describeOctomap(ByteSpan bytes, const std::string& name, bool binary) {
     auto snap = [r](double v) { return std::round(std::round(v / r) * r * 1e9) / 1e9; };
     info.bounds.min = Vec3(snap(x0), snap(y0), snap(z0));
     info.bounds.max = Vec3(snap(x1), snap(y1), snap(z1));
-    const VoxelGrid g = gridFromTree(*tree, name, MapLoadOptions{});
+    const VoxelGrid g = gridFromTree(*tree, name, o);  // (the caller's voxel budget, as loadMap's)
     info.voxels_occupied = g.count(Occupancy::occupied);
     info.voxels_free = g.count(Occupancy::free);
   }
