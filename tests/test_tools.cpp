@@ -107,6 +107,16 @@ std::pair<int, long> runMeasured(const std::vector<std::string>& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, usage.ru_maxrss};
 }
 
+// The limits tests' check: `args` exits 65 with a peak memory within 4 MiB of `baseline_kib`, what the
+// same tool took to refuse an input at once (`baseline_what`).
+void expectRefusedWithinFourMiB(const std::vector<std::string>& args, long baseline_kib, const std::string& what,
+                                const std::string& baseline_what) {
+  const auto [code, peak] = runMeasured(args);
+  EXPECT_EQ(code, 65) << what;
+  EXPECT_LE(peak, baseline_kib + 4096) << what << ": " << peak << " KiB at the peak, " << baseline_kib << " KiB refusing "
+                                       << baseline_what;
+}
+
 // Files of 100 to 250 bytes that declare a billion records (or 4 GiB of payload): libraries (VVEC,
 // FRNT, CLST, VIEW, SVPT), missions (routes, visits), a route (visits), a packet (ZPOL): every tool
 // that reads them refuses them with 65 before allocating, within 4 MiB of the same tool's peak memory
@@ -200,12 +210,8 @@ TEST(Tools, HugeDeclaredCountsAreRefusedWithinAFewMegabytes) {
     const auto [bare, baseline] = runMeasured(command(tool, d / "bare.mmm"));
     ASSERT_EQ(bare, 65) << tool;
     ASSERT_GT(baseline, 0);
-    for (const auto& [name, bytes] : files) {
-      const auto [code, peak] = runMeasured(command(tool, d / name));
-      EXPECT_EQ(code, 65) << tool << " " << name;
-      EXPECT_LE(peak, baseline + 4096) << tool << " " << name << ": " << peak << " KiB at the peak, " << baseline
-                                       << " KiB refusing a bare header";
-    }
+    for (const auto& [name, bytes] : files)
+      expectRefusedWithinFourMiB(command(tool, d / name), baseline, tool + " " + name, "a bare header");
   }
   EXPECT_FALSE(test::fs::exists(d / "x.ply"));
   EXPECT_FALSE(test::fs::exists(d / "x.mmm"));
@@ -244,16 +250,18 @@ TEST(Tools, MapsDeclaringHugeCountsAreRefusedWithinAFewMegabytes) {
     return {toolPath(tool), "--world", file, "--robots", "2", "--json", d / "x.json"};
   };
   for (const std::string tool : {"mmm-info", "mmm-star", "mmm-sim"}) {
+    std::map<std::string, long> baselines;  // by extension
     for (const auto& [name, text] : files) {
       // The tool's baseline: the same command on an empty file of the same kind (refused at once).
-      const std::string empty = d / ("empty" + test::fs::path(name).extension().string());
-      test::spit(empty, ByteSpan());
-      const auto [bare, baseline] = runMeasured(command(tool, empty));
-      ASSERT_EQ(bare, 65) << tool << " " << empty;
-      const auto [code, peak] = runMeasured(command(tool, d / name));
-      EXPECT_EQ(code, 65) << tool << " " << name;
-      EXPECT_LE(peak, baseline + 4096) << tool << " " << name << ": " << peak << " KiB at the peak, " << baseline
-                                       << " KiB refusing an empty file";
+      const std::string ext = test::fs::path(name).extension().string();
+      if (!baselines.count(ext)) {
+        const std::string empty = d / ("empty" + ext);
+        test::spit(empty, ByteSpan());
+        const auto [bare, baseline] = runMeasured(command(tool, empty));
+        ASSERT_EQ(bare, 65) << tool << " " << empty;
+        baselines[ext] = baseline;
+      }
+      expectRefusedWithinFourMiB(command(tool, d / name), baselines[ext], tool + " " + name, "an empty file");
     }
   }
   EXPECT_FALSE(test::fs::exists(d / "x.mmm"));
