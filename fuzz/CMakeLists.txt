@@ -49,9 +49,4 @@ mmm_fuzzer(robots_json robots_json "${mmm_seeds}/robots/*.json")
 mmm_fuzzer(instance_json instance_json "${mmm_seeds}/instance/*.json")
 mmm_fuzzer(map_ply map_ply "${mmm_seeds}/map/*.ply")
 mmm_fuzzer(map_pcd map_pcd "${mmm_seeds}/map/*.pcd")
-# Not in the CI run (label fuzz-pcl, `ctest --preset fuzz-pcl`): within a minute it still finds inputs
-# that crash PCL's own PCD reader (PCDReader::read: a SEGV, an allocation of 100 TB) after every check
-# of ours has passed; three such findings are refused by our header check now, the rest need a PCD
-# reader of our own (fuzz/README.md, "Open").
-set_tests_properties(Fuzz.map_pcd PROPERTIES LABELS fuzz-pcl)
 mmm_fuzzer(map_octomap map_octomap "${mmm_seeds}/map/*.bt;${mmm_seeds}/map/*.ot")

@@ -1,5 +1,5 @@
 # One static library per layer (DESIGN.md section 1); a layer links only layers below it.
-# Heavy dependencies (OctoMap, PCL; CGAL later) are PRIVATE to the one layer that uses them.
+# Heavy dependencies (OctoMap, CGAL, Qhull) are PRIVATE to the one layer that uses them.
 
 add_library(mmm_core STATIC core/crc32.cpp core/file_io.cpp core/json_input.cpp core/parse.cpp)
 add_library(mmm::core ALIAS mmm_core)
@@ -18,10 +18,12 @@ add_library(mmm_formats STATIC formats/container.cpp formats/records.cpp formats
 add_library(mmm::formats ALIAS mmm_formats)
 target_link_libraries(mmm_formats PUBLIC mmm_core PRIVATE ZLIB::ZLIB)
 
-add_library(mmm_map STATIC map/voxel_grid.cpp map/map_io.cpp map/octomap_io.cpp map/pointcloud_io.cpp)
+# The point-cloud readers are our own (pcd_reader.cpp, ply_reader.cpp): PCL's trust their headers
+# and crash on inputs our fuzzers found. PCL stays in the tests, as the second reader of real clouds.
+add_library(mmm_map STATIC map/voxel_grid.cpp map/map_io.cpp map/octomap_io.cpp map/pointcloud_io.cpp map/pcd_reader.cpp map/ply_reader.cpp)
 add_library(mmm::map ALIAS mmm_map)
-target_link_libraries(mmm_map PUBLIC mmm_core PRIVATE octomap octomath pcl_common pcl_io)
-target_include_directories(mmm_map SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
+target_link_libraries(mmm_map PUBLIC mmm_core PRIVATE octomap octomath)
+target_include_directories(mmm_map SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 
 add_library(mmm_world STATIC world/world.cpp)
 add_library(mmm::world ALIAS mmm_world)

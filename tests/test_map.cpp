@@ -3,14 +3,19 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 #include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
 #include <pcl/point_types.h>
 
+#include <algorithm>
+#include <cstring>
+#include <limits>
 #include <random>
 #include <set>
 #include <sstream>
 
 #include "core/error.hpp"
 #include "core/file_io.hpp"
+#include "map/detail.hpp"
 #include "map/map_io.hpp"
 #include "support.hpp"
 #include "world/world.hpp"
@@ -236,6 +241,126 @@ TEST(PointCloudInput, RealCloudsVoxeliseToTheirPoints) {
     EXPECT_EQ(g.count(Occupancy::occupied), voxels.size()) << f;
     EXPECT_EQ(g.count(Occupancy::unknown), 0u) << f;
     EXPECT_EQ(g.count(Occupancy::free), g.voxelCount() - voxels.size()) << f;
+  }
+}
+
+// Our PCD and PLY readers against PCL's (the second reader): random clouds with NaN points and
+// fields besides x, y, z (padding included), written by PCL's own writers in every encoding they have,
+// give the same points, bit for bit and in order, minus the non-finite ones.
+TEST(PointCloudInput, EveryEncodingReadsAsPclReadsIt) {
+  test::TempDir d;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<float> u(-30.f, 30.f);
+  pcl::PointCloud<pcl::PointXYZRGBNormal> cloud;
+  for (int i = 0; i < 3000; ++i) {
+    pcl::PointXYZRGBNormal p;
+    p.x = u(rng), p.y = u(rng), p.z = u(rng) / 10;
+    p.r = std::uint8_t(i), p.g = 3, p.b = 200;
+    p.normal_x = u(rng), p.normal_y = 1, p.normal_z = 0, p.curvature = float(i);
+    if (i % 97 == 0) p.y = std::numeric_limits<float>::quiet_NaN();
+    if (i % 211 == 0) p.z = std::numeric_limits<float>::infinity();
+    cloud.push_back(p);
+  }
+  cloud.is_dense = false;
+  const auto expected = [&](const std::string& path, bool ply) {
+    pcl::PointCloud<pcl::PointXYZ> ref;
+    EXPECT_EQ(ply ? pcl::io::loadPLYFile(path, ref) : pcl::io::loadPCDFile(path, ref), 0) << path;
+    std::vector<Eigen::Vector3f> out;
+    for (const auto& p : ref)
+      if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) out.emplace_back(p.x, p.y, p.z);
+    return out;
+  };
+  pcl::PCDWriter pcd;
+  pcl::PLYWriter ply;
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"ascii.pcd", "ascii"}, {"binary.pcd", "binary"}, {"compressed.pcd", "binary_compressed"},
+      {"ascii.ply", "ascii"}, {"binary.ply", "binary_little_endian"}};
+  for (const auto& [name, encoding] : files) {
+    const std::string path = d / name;
+    const int written = name == "ascii.pcd"    ? pcd.writeASCII(path, cloud, 9)
+                        : name == "binary.pcd" ? pcd.writeBinary(path, cloud)
+                        : name == "compressed.pcd" ? pcd.writeBinaryCompressed(path, cloud)
+                                                   : ply.write(path, cloud, name == "binary.ply");
+    ASSERT_EQ(written, 0) << name;
+    const bool is_ply = name.ends_with(".ply");
+    const Bytes b = readInput(path);
+    map::MapInfo info;
+    const auto ours = map::detail::readPointCloud(b, path, is_ply ? map::MapFormat::ply : map::MapFormat::pcd, info);
+    const auto ref = expected(path, is_ply);
+    EXPECT_EQ(info.encoding, encoding) << name;
+    EXPECT_EQ(info.points, ref.size()) << name;
+    EXPECT_EQ(info.points + info.nan_points, cloud.size()) << name;
+    ASSERT_EQ(ours.size(), ref.size()) << name;
+    for (std::size_t i = 0; i < ours.size(); ++i) ASSERT_EQ(ours[i], ref[i]) << name << ", point " << i;
+    EXPECT_LT(ref.size(), cloud.size()) << name;  // (the NaN points were written, and skipped)
+    // Cut anywhere, or with one byte changed, the file is read or refused with a DataError: nothing else.
+    std::mt19937_64 cut(11);
+    for (int t = 0; t < 200; ++t) {
+      Bytes c = b;
+      if (t % 2) c.resize(cut() % b.size());
+      else c[cut() % c.size()] ^= std::uint8_t(1u << (cut() % 8));
+      map::MapInfo ignored;
+      try {
+        map::detail::readPointCloud(c, path, is_ply ? map::MapFormat::ply : map::MapFormat::pcd, ignored);
+      } catch (const DataError&) {
+      }
+    }
+  }
+}
+
+// The PLY layouts PCL does not write: big-endian data, a face element before the vertices, list and
+// integer properties inside the vertex element, double coordinates; against the points put in.
+TEST(PointCloudInput, PlyOfEveryLayoutGivesItsVertices) {
+  const std::vector<Eigen::Vector3f> pts = {{1.5f, -2.25f, 0.125f}, {3, 4, 5}, {-0.1f, 0.2f, -0.3f}};
+  auto put = [](std::string& s, auto v, bool big) {
+    char raw[sizeof v];
+    std::memcpy(raw, &v, sizeof v);
+    if (big) std::reverse(raw, raw + sizeof v);
+    s.append(raw, sizeof v);
+  };
+  for (const char* format : {"ascii", "binary_little_endian", "binary_big_endian"}) {
+    const bool ascii = std::string(format) == "ascii", big = std::string(format) == "binary_big_endian";
+    std::string s = std::string("ply\nformat ") + format +
+                    " 1.0\ncomment faces first\nelement face 2\nproperty list uchar int vertex_indices\n"
+                    "element vertex 3\nproperty uchar flags\nproperty double x\nproperty list ushort float extra\n"
+                    "property float y\nproperty double z\nend_header\n";
+    for (int f = 0; f < 2; ++f) {
+      if (ascii) s += "3 0 1 2\n";
+      else {
+        put(s, std::uint8_t(3), big);
+        for (int k = 0; k < 3; ++k) put(s, std::int32_t(k), big);
+      }
+    }
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      std::ostringstream line;
+      line.precision(9);
+      if (ascii) {
+        line << "7 " << double(pts[i].x()) << " " << i;
+        for (std::size_t k = 0; k < i; ++k) line << " 1e3";
+        line << " " << pts[i].y() << " " << double(pts[i].z()) << "\n";
+        s += line.str();
+      } else {
+        put(s, std::uint8_t(7), big);
+        put(s, double(pts[i].x()), big);
+        put(s, std::uint16_t(i), big);
+        for (std::size_t k = 0; k < i; ++k) put(s, 1e3f, big);
+        put(s, pts[i].y(), big);
+        put(s, double(pts[i].z()), big);
+      }
+    }
+    map::MapInfo info;
+    const auto got = map::detail::readPointCloud(ByteSpan(reinterpret_cast<const std::uint8_t*>(s.data()), s.size()), "l.ply",
+                                                 map::MapFormat::ply, info);
+    EXPECT_EQ(got, pts) << format;
+    EXPECT_EQ(info.encoding, format);
+    EXPECT_EQ(info.fields, (std::vector<std::string>{"flags", "x", "extra", "y", "z"})) << format;
+    // One byte short of the last vertex: refused, naming the place.
+    if (ascii) s.erase(s.rfind(' '));
+    else s.pop_back();
+    EXPECT_THROW(map::detail::readPointCloud(ByteSpan(reinterpret_cast<const std::uint8_t*>(s.data()), s.size()), "l.ply",
+                                             map::MapFormat::ply, info),
+                 DataError)
+        << format;
   }
 }
 
