@@ -14,12 +14,9 @@ for glob in "$@"; do
 done
 [ -n "$(ls -A "$run/corpus")" ] || { echo "run_fuzzer.sh: no seed files match $*" >&2; exit 1; }
 seconds=${MMM_FUZZ_SECONDS:-60}
-# PCL's readers need a file: pointcloud_io spools each input into TMPDIR; keep those inside the run.
-mkdir -p "$run/tmp"
-export TMPDIR="$run/tmp"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-# libFuzzer's own output (and PCL's complaints about each malformed input) goes to RUN_DIR/fuzz.log;
+# libFuzzer's own output goes to RUN_DIR/fuzz.log;
 # the run prints one line of figures, and on a finding the log's end (the report, the input's name).
 rc=0
 "$harness" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 -max_len=65536 \
@@ -28,7 +25,7 @@ stat() { grep -a "^stat::$1:" "$run/fuzz.log" | awk '{print $2}'; }
 echo "$(basename "$harness"): ${seconds} s, $(stat number_of_executed_units) inputs ($(stat average_exec_per_sec)/s)," \
   "$(ls "$run/corpus" | wc -l) in the corpus, peak RSS $(stat peak_rss_mb) MB, exit $rc"
 if [ "$rc" -ne 0 ]; then
-  grep -av "^\[pcl" "$run/fuzz.log" | tail -n 80 >&2
+  tail -n 80 "$run/fuzz.log" >&2
   ls "$run"/crash-* "$run"/leak-* "$run"/timeout-* "$run"/oom-* 2>/dev/null >&2 || true
 fi
 exit "$rc"

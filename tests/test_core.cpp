@@ -102,16 +102,5 @@ TEST(FileIo, MissingInputIsNoInput) {
   }
 }
 
-TEST(FileIo, TempFileKeepsSuffixAndIsRemoved) {
-  std::string path;
-  {
-    TempFile t(asBytes("abc"), ".pcd");
-    path = t.path();
-    EXPECT_EQ(extensionOf(path), ".pcd");
-    EXPECT_EQ(test::slurp(path), "abc");
-  }
-  EXPECT_FALSE(std::filesystem::exists(path));
-}
-
 }  // namespace
 }  // namespace mmm

@@ -422,6 +422,11 @@ TEST(PointCloudInput, BadCloudsFailCleanly) {
         EXPECT_NO_THROW(map::loadMapBytes(bytes, "v.pcd")) << line << ", " << type;
     }
   }
+  // Found by the CI run's fuzz phase: an obj_info line split by vertical tabs made PCL's PLY reader
+  // assert (abort). Our reader takes it for a header without a vertex element.
+  const std::string tabs("ply\n\013\013\013\013\013\n\n\n\n\n\013obj_info\013\013\013\013\013\013\013\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\013\n\n\n\n\013\013\013\013\013\013\013\013\013\013\013\013\013\013\013\013\013\013\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\013\013\013\013\013\013format ascii 1.0\377\377\377\377\377\377\377\377\077\377.\377\377\377\377\377\000\000\000\000\000\000\000\000ty flOat\177z\nend_header\n0 0 0\n0.1 1.2*\077333333333333", 210);
+  EXPECT_THROW(map::loadMapBytes(ByteSpan(reinterpret_cast<const std::uint8_t*>(tabs.data()), tabs.size()), "t.ply"),
+               DataError);
   const std::string text = "hello";
   EXPECT_THROW(map::loadMapBytes(ByteSpan(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()), "x.txt"),
                DataError);

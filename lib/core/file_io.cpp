@@ -110,24 +110,6 @@ void writeOutput(const std::string& path, ByteSpan data, bool binary) {
   }
 }
 
-TempFile::TempFile(ByteSpan data, const std::string& suffix) {
-  const char* tmpdir = std::getenv("TMPDIR");
-  std::string tmpl = std::string(tmpdir && *tmpdir ? tmpdir : "/tmp") + "/mmm-spool-XXXXXX" + suffix;
-  int fd = ::mkstemps(tmpl.data(), static_cast<int>(suffix.size()));
-  if (fd < 0) throw Error(ExitCode::cant_create, "cannot create a temporary file in " + tmpl + ": " + sysError());
-  path_ = tmpl;
-  try {
-    writeAll(fd, data, path_);
-  } catch (...) {
-    ::close(fd);
-    ::unlink(path_.c_str());
-    throw;
-  }
-  ::close(fd);
-}
-
-TempFile::~TempFile() { ::unlink(path_.c_str()); }
-
 std::string extensionOf(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });

@@ -19,20 +19,6 @@ inline bool isStdio(const std::string& path) { return path == "-"; }
 // Throws Error(cant_create) when the temporary file cannot be made, Error(io) when writing fails.
 void writeOutput(const std::string& path, ByteSpan data, bool binary = true);
 
-// A temporary file holding `data` (for libraries that cannot read a pipe, such as PCL), removed
-// when this object dies. The suffix keeps the reader's extension-based dispatch working.
-class TempFile {
- public:
-  TempFile(ByteSpan data, const std::string& suffix);
-  ~TempFile();
-  TempFile(const TempFile&) = delete;
-  TempFile& operator=(const TempFile&) = delete;
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
-
 // Lower-case extension of a path including the dot (".bt"), or "" when none.
 std::string extensionOf(const std::string& path);
 
