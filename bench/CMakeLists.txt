@@ -11,6 +11,10 @@ mmm_bench(profile_star mmm_freespace)
 mmm_bench(bench_library mmm_frontier mmm_world)
 mmm_bench(bench_sfi mmm_sfi mmm_world)
 mmm_bench(bench_merge mmm_merge mmm_world)
+if(PCL_FOUND)  # (PCL is found for the tests; without them this comparison is left out)
+  mmm_bench(bench_cloud_read mmm_map pcl_common pcl_io)
+  target_include_directories(bench_cloud_read SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+endif()
 
 # A small driver, not Google Benchmark: bytes, not time (bench/bench_bandwidth.cpp says what it compares).
 add_executable(bench_bandwidth bench_bandwidth.cpp)

@@ -7,7 +7,7 @@ packages=(
   g++ make cmake pkg-config git ca-certificates
   libeigen3-dev          # linear algebra everywhere
   liboctomap-dev         # .bt/.ot maps
-  libpcl-dev             # .pcd/.ply point clouds (pcl_common, pcl_io only)
+  libpcl-dev             # in tests: the second reader of .pcd/.ply clouds (pcl_common, pcl_io only)
   libcgal-dev            # convex hulls in mmm-star, point-in-mesh references
   libqhull-dev           # the second hull implementation in tests
   libassimp-dev assimp-utils  # OBJ/glTF export; assimp's reader in tests

@@ -30,7 +30,7 @@ if [ "${MMM_SKIP_ASAN:-0}" != "1" ]; then
   cmake --preset asan >/dev/null
   cmake --build --preset asan -j"$jobs"
   echo "test.sh: asan build $((SECONDS - phase)) s" >&2
-  # PCL and OctoMap hold some allocations until exit, so leak checking is off here; phase 3 looks
+  # OctoMap (and PCL, in the tests) hold some allocations until exit, so leak checking is off here; phase 3 looks
   # for leaks in every reader. Every other sanitizer report fails the run.
   MMM_TEST_SCALE=0.2 ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --preset asan -LE slow
