@@ -1,8 +1,10 @@
 #include "plan/routing.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 #include <random>
 
@@ -20,16 +22,26 @@ class SearchBudget {
   explicit SearchBudget(const SolveOptions& o) : o_(o), t0_(Clock::now()) {}
   // Whether another pass may start (counts it).
   bool another() {
-    if (o_.pass_limit != 0) return passes_++ < o_.pass_limit;
+    if (o_.pass_limit != 0) return passes_++ < double(o_.pass_limit);
+    return msSince(t0_) < o_.time_budget_ms;
+  }
+  // Whether another pass may start, when a pass examines only part of the moves: `part` (0..1] of a
+  // whole pass is counted, so that a pass limit still means so many passes' worth of work.
+  bool another(double part) {
+    if (o_.pass_limit != 0) {
+      const bool ok = passes_ < double(o_.pass_limit);
+      passes_ += part;
+      return ok;
+    }
     return msSince(t0_) < o_.time_budget_ms;
   }
   // Whether time (or passes) remain, without counting a pass.
-  bool left() const { return o_.pass_limit != 0 ? passes_ < o_.pass_limit : msSince(t0_) < o_.time_budget_ms; }
+  bool left() const { return o_.pass_limit != 0 ? passes_ < double(o_.pass_limit) : msSince(t0_) < o_.time_budget_ms; }
 
  private:
   const SolveOptions& o_;
   Clock::time_point t0_;
-  std::size_t passes_ = 0;
+  double passes_ = 0;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -194,6 +206,36 @@ class GuidedLocalSearch {
   GuidedLocalSearch(const Routing& R, const SolveOptions& o) : R_(R), o_(o), rng_(o.seed) {
     T_ = R.inst.terminals();
     penalty_.assign(T_ * T_, 0.0);
+    // Travel times per distinct speed, computed once as Routing::time computes them (the same
+    // values): the search reads millions of them, and a division each is most of its time.
+    for (std::size_t k = 0; k < R.inst.robots; ++k) {
+      std::size_t c = 0;
+      while (c < speeds_.size() && speeds_[c] != R.inst.speed[k]) ++c;
+      if (c == speeds_.size()) {
+        speeds_.push_back(R.inst.speed[k]);
+        times_.emplace_back(T_ * T_);
+        for (std::size_t a = 0; a < T_ * T_; ++a) times_.back()[a] = R.inst.length[a] / R.inst.speed[k];
+      }
+      class_of_.push_back(c);
+    }
+    // Each node's nearest nodes by length (either way round), for the granular or-opt.
+    constexpr std::size_t K = 10;  // (5 and 20 did no better on the benchmark)
+    near_.assign(T_, {});
+    where_.assign(T_, {SIZE_MAX, 0});
+    active_.assign(T_, 0);
+    checking_.assign(T_, 0);
+    pred_.assign(T_, 0);
+    succ_.assign(T_, 0);
+    for (const std::uint32_t a : R.todo) {
+      std::vector<std::uint32_t> others;
+      for (const std::uint32_t b : R.todo)
+        if (b != a) others.push_back(b);
+      const auto d = [&](std::uint32_t b) { return std::min(R.len(a, b), R.len(b, a)); };
+      const std::size_t keep = std::min(K, others.size());
+      std::partial_sort(others.begin(), others.begin() + std::ptrdiff_t(keep), others.end(),
+                        [&](std::uint32_t x, std::uint32_t y) { return d(x) < d(y) || (d(x) == d(y) && x < y); });
+      near_[a].assign(others.begin(), others.begin() + std::ptrdiff_t(keep));
+    }
   }
 
   // `descent_only`: stop at the first local optimum (no penalties).
@@ -204,10 +246,13 @@ class GuidedLocalSearch {
     best_cost_ = trueCost(routes_);
     lambda_ = 0;
     bool first_optimum = true;
-    while (descent_only || budget.another()) {
+    std::size_t stalled = 0;  // local optima since the best last improved
+    const std::size_t nodes = R_.todo.size();
+    activateAll();
+    while (descent_only || budget.another(double(std::max<std::size_t>(activeCount(), 1)) / double(std::max<std::size_t>(nodes, 1)))) {
       const bool improved = sweep(iterations);
       const double c = trueCost(routes_);
-      if (c < best_cost_ - 1e-12) best_cost_ = c, best_routes_ = routes_;
+      if (c < best_cost_ - 1e-12) best_cost_ = c, best_routes_ = routes_, stalled = 0;
       if (improved) continue;
       if (descent_only) break;
       // A local optimum of the augmented cost: penalise.
@@ -218,14 +263,24 @@ class GuidedLocalSearch {
         first_optimum = false;
         if (lambda_ == 0) break;
       }
+      // Penalties alone can keep the search circling one basin for the whole budget: after a tenth
+      // as many local optima as there are nodes without a new best (at least 10), start again from
+      // the best, ruined and recreated (the penalties stay).
+      if (++stalled >= std::max<std::size_t>(10, nodes / 10)) {
+        routes_ = ruinRecreate(best_routes_);
+        activateAll();
+        stalled = 0;
+        continue;
+      }
       penalise();
     }
     return best_routes_;
   }
 
  private:
+  double tt(std::size_t k, std::uint32_t a, std::uint32_t b) const { return times_[class_of_[k]][std::size_t(a) * T_ + b]; }
   double arcCost(std::size_t k, std::uint32_t a, std::uint32_t b) const {
-    return R_.time(k, a, b) + lambda_ * penalty_[std::size_t(a) * T_ + b];
+    return tt(k, a, b) + lambda_ * penalty_[std::size_t(a) * T_ + b];
   }
   // Augmented time of robot k's route (its own part: the makespan is added separately).
   double augmented(std::size_t k, const std::vector<std::uint32_t>& r) const {
@@ -253,6 +308,12 @@ class GuidedLocalSearch {
     std::vector<double> aug(robots), tru(robots);
     for (std::size_t k = 0; k < robots; ++k) aug[k] = augmented(k, routes_[k]), tru[k] = R_.routeTime(k, routes_[k]);
     double current = total(aug, tru);
+    refreshSummary(aug, tru);
+    locate();
+    checking_ = active_;
+    std::fill(active_.begin(), active_.end(), 0);
+    // A move is examined when one of its nodes was active at the start or was woken since.
+    auto live = [&](std::uint32_t t) { return isNode(t) && (checking_[t] || active_[t]); };
     bool any = false;
     std::vector<std::uint32_t> a2, b2;
     // Try replacing routes k1 (and k2) by a2 (and b2): keep it when it lowers the augmented cost.
@@ -263,9 +324,16 @@ class GuidedLocalSearch {
       if (k2 != k1) aug[k2] = augmented(k2, b2), tru[k2] = R_.routeTime(k2, b2);
       const double next = total(aug, tru);
       if (next < current - 1e-9 && tru[k1] != kUnreachable && tru[k2] != kUnreachable) {
+        rememberNeighbours(k1);
+        if (k2 != k1) rememberNeighbours(k2);
+        wakeChanged(k1, a2);
+        if (k2 != k1) wakeChanged(k2, b2);
+        // The nodes that lost a neighbour to the move are in the new routes; so are the moved ones.
         routes_[k1] = a2;
         if (k2 != k1) routes_[k2] = b2;
         current = next;
+        refreshSummary(aug, tru);
+        locate();
         any = true;
         ++iterations;
         return true;
@@ -277,63 +345,97 @@ class GuidedLocalSearch {
     std::iota(order.begin(), order.end(), 0);
     std::shuffle(order.begin(), order.end(), rng_);
     for (const std::size_t k1 : order) {
-      // Or-opt and relocate: a chain of 1..3 from k1 to any place (both orientations).
+      // Or-opt and relocate: a chain of 1..3 from k1 to another place (both orientations). Within
+      // k1, every place; in another route, the places next to one of the K terminals nearest to
+      // either end of the chain (a granular neighbourhood, Toth and Vigo 2003: the far placements
+      // are almost never better, and pricing them all is most of a sweep), and either end of it.
+      // Each placement is priced in O(1) first (the chain's own arcs once per orientation; within
+      // k1, on the route without the chain); only one that looks better is built and checked exactly.
+      std::vector<std::uint32_t> chain, rest;
       for (std::size_t len = 1; len <= 3; ++len)
-        for (std::size_t i = 0; i + len <= routes_[k1].size(); ++i)
-          for (std::size_t k2 = 0; k2 < robots; ++k2) {
-            std::vector<std::uint32_t> chain(routes_[k1].begin() + std::ptrdiff_t(i), routes_[k1].begin() + std::ptrdiff_t(i + len));
-            std::vector<std::uint32_t> rest = routes_[k1];
-            rest.erase(rest.begin() + std::ptrdiff_t(i), rest.begin() + std::ptrdiff_t(i + len));
+        for (std::size_t i = 0; i + len <= routes_[k1].size(); ++i) {
+          // (k1's route changes only by a move, after which this chain's placements end.)
+          const auto& s1 = routes_[k1];
+          bool woke = false;
+          for (std::size_t m = i; m < i + len; ++m) woke |= live(s1[m]) != 0;
+          if (!woke) continue;
+          chain.assign(s1.begin() + std::ptrdiff_t(i), s1.begin() + std::ptrdiff_t(i + len));
+          rest = s1;
+          rest.erase(rest.begin() + std::ptrdiff_t(i), rest.begin() + std::ptrdiff_t(i + len));
+          const std::uint32_t prev = i == 0 ? std::uint32_t(k1) : s1[i - 1], next = i + len == s1.size() ? R_.meet : s1[i + len];
+          double ia = 0, it = 0;
+          for (std::size_t m = i; m + 1 < i + len; ++m) ia += arcCost(k1, s1[m], s1[m + 1]), it += tt(k1, s1[m], s1[m + 1]);
+          const double rem_aug = aug[k1] - arcCost(k1, prev, chain.front()) - arcCost(k1, chain.back(), next) - ia + arcCost(k1, prev, next);
+          const double rem_tru = tru[k1] - tt(k1, prev, chain.front()) - tt(k1, chain.back(), next) - it + tt(k1, prev, next);
+          // Whether placing the chain in route k2 (k1: its rest) before position j, reversed or not,
+          // looks better; then it is built and tried.
+          auto place = [&](std::size_t k2, std::size_t j, int rev) {
             const auto& target = k2 == k1 ? rest : routes_[k2];
-            // Between routes, each placement is priced in O(1) first (the chain's own arcs once per
-            // orientation); only a placement that looks better is built and checked exactly.
-            double rem_aug = 0, rem_tru = 0, in_aug[2] = {0, 0}, in_tru[2] = {0, 0};
-            if (k2 != k1) {
-              const auto& s1 = routes_[k1];
-              const std::uint32_t prev = i == 0 ? std::uint32_t(k1) : s1[i - 1], next = i + len == s1.size() ? R_.meet : s1[i + len];
-              double ia = 0, it = 0;
-              for (std::size_t m = i; m + 1 < i + len; ++m) ia += arcCost(k1, s1[m], s1[m + 1]), it += R_.time(k1, s1[m], s1[m + 1]);
-              rem_aug = aug[k1] - arcCost(k1, prev, chain.front()) - arcCost(k1, chain.back(), next) - ia + arcCost(k1, prev, next);
-              rem_tru = tru[k1] - R_.time(k1, prev, chain.front()) - R_.time(k1, chain.back(), next) - it + R_.time(k1, prev, next);
-              for (std::size_t m = 0; m + 1 < len; ++m) {
-                in_aug[0] += arcCost(k2, chain[m], chain[m + 1]), in_tru[0] += R_.time(k2, chain[m], chain[m + 1]);
-                in_aug[1] += arcCost(k2, chain[m + 1], chain[m]), in_tru[1] += R_.time(k2, chain[m + 1], chain[m]);
-              }
+            const std::uint32_t u = j == 0 ? std::uint32_t(k2) : target[j - 1], v = j == target.size() ? R_.meet : target[j];
+            const std::uint32_t f = rev ? chain.back() : chain.front(), l = rev ? chain.front() : chain.back();
+            double in_aug = 0, in_tru = 0;
+            for (std::size_t m = 0; m + 1 < len; ++m) {
+              const std::uint32_t a = rev ? chain[m + 1] : chain[m], b = rev ? chain[m] : chain[m + 1];
+              in_aug += arcCost(k2, a, b), in_tru += tt(k2, a, b);
             }
-            auto promising = [&](std::size_t j, int rev) {
-              const std::uint32_t u = j == 0 ? std::uint32_t(k2) : target[j - 1], v = j == target.size() ? R_.meet : target[j];
-              const std::uint32_t f = rev ? chain.back() : chain.front(), l = rev ? chain.front() : chain.back();
-              const double ins_aug = aug[k2] - arcCost(k2, u, v) + arcCost(k2, u, f) + in_aug[rev] + arcCost(k2, l, v);
-              const double ins_tru = tru[k2] - R_.time(k2, u, v) + R_.time(k2, u, f) + in_tru[rev] + R_.time(k2, l, v);
-              return objectiveWith(aug, tru, k1, rem_aug, rem_tru, k2, ins_aug, ins_tru) < current - 1e-9;
-            };
-            bool moved = false;
-            for (std::size_t j = 0; j <= target.size() && !moved; ++j)
-              for (int rev = 0; rev < (len > 1 ? 2 : 1) && !moved; ++rev) {
-                if (k2 == k1 && j == i && !rev) continue;  // the same route
-                if (k2 != k1 && !promising(j, rev)) continue;
-                std::vector<std::uint32_t> c = chain;
-                if (rev) std::reverse(c.begin(), c.end());
-                std::vector<std::uint32_t> placed = target;
-                placed.insert(placed.begin() + std::ptrdiff_t(j), c.begin(), c.end());
-                if (k2 == k1) {
-                  a2 = placed;
-                  moved = tryRoutes(k1, k1);
-                } else {
-                  a2 = rest;
-                  b2 = placed;
-                  moved = tryRoutes(k1, k2);
-                }
-              }
-            if (moved) break;
+            const double base_aug = k2 == k1 ? rem_aug : aug[k2], base_tru = k2 == k1 ? rem_tru : tru[k2];
+            const double ins_aug = base_aug - arcCost(k2, u, v) + arcCost(k2, u, f) + in_aug + arcCost(k2, l, v);
+            const double ins_tru = base_tru - tt(k2, u, v) + tt(k2, u, f) + in_tru + tt(k2, l, v);
+            const double next_cost = k2 == k1 ? objectiveWith(k1, ins_aug, ins_tru, k1, ins_aug, ins_tru)
+                                              : objectiveWith(k1, rem_aug, rem_tru, k2, ins_aug, ins_tru);
+            if (!(next_cost < current - 1e-9)) return false;
+            std::vector<std::uint32_t> placed = target;
+            placed.insert(placed.begin() + std::ptrdiff_t(j), chain.begin(), chain.end());
+            if (rev) std::reverse(placed.begin() + std::ptrdiff_t(j), placed.begin() + std::ptrdiff_t(j + len));
+            if (k2 == k1) {
+              a2 = std::move(placed);
+              return tryRoutes(k1, k1);
+            }
+            a2 = rest;
+            b2 = std::move(placed);
+            return tryRoutes(k1, k2);
+          };
+          const int orientations = len > 1 ? 2 : 1;
+          bool moved = false;
+          for (std::size_t j = 0; j <= rest.size() && !moved; ++j)
+            for (int rev = 0; rev < orientations && !moved; ++rev)
+              if (!(j == i && !rev)) moved = place(k1, j, rev);  // (j == i unreversed: the same route)
+          for (std::size_t k2 = 0; k2 < robots && !moved; ++k2) {
+            if (k2 == k1) continue;
+            const std::size_t n2 = routes_[k2].size();
+            for (int rev = 0; rev < orientations && !moved; ++rev) moved = place(k2, 0, rev) || place(k2, n2, rev);
           }
+          for (int end = 0; end < 2 && !moved; ++end)
+            for (std::uint32_t g : near_[end ? chain.back() : chain.front()]) {
+              const auto [k2, at] = where_[g];
+              if (k2 == k1 || k2 == SIZE_MAX) continue;
+              // Next to g: before it (j = at) or after it (j = at + 1), either orientation.
+              for (std::size_t j = at; j <= at + 1 && !moved; ++j)
+                for (int rev = 0; rev < orientations && !moved; ++rev) moved = place(k2, j, rev);
+              if (moved) break;
+            }
+        }
       // Exchange: swap a node of k1 with one of k2 (k2 >= k1; within k1 as well).
       for (std::size_t i = 0; i < routes_[k1].size(); ++i)
         for (std::size_t k2 = 0; k2 < robots; ++k2)
           for (std::size_t j = 0; j < routes_[k2].size(); ++j) {
             if (k2 == k1 && j <= i) continue;
             if (i >= routes_[k1].size() || j >= routes_[k2].size()) break;
+            // (Between routes the pair comes up from both sides: the node of k1 decides.)
+            if (!live(routes_[k1][i]) && (k2 != k1 || !live(routes_[k1][j]))) continue;
             if (k2 == k1) {
+              // Priced in O(1) first: the arcs around both positions (one shared when adjacent).
+              const auto& s1 = routes_[k1];
+              const std::uint32_t x = s1[i], y = s1[j];
+              const std::uint32_t p1 = i == 0 ? std::uint32_t(k1) : s1[i - 1], n2 = j + 1 == s1.size() ? R_.meet : s1[j + 1];
+              auto both = [&](auto&& arc) {
+                if (j == i + 1) return -arc(p1, x) - arc(x, y) - arc(y, n2) + arc(p1, y) + arc(y, x) + arc(x, n2);
+                const std::uint32_t n1 = s1[i + 1], p2 = s1[j - 1];
+                return -arc(p1, x) - arc(x, n1) - arc(p2, y) - arc(y, n2) + arc(p1, y) + arc(y, n1) + arc(p2, x) + arc(x, n2);
+              };
+              const double da = both([&](std::uint32_t a, std::uint32_t b) { return arcCost(k1, a, b); });
+              const double dt = both([&](std::uint32_t a, std::uint32_t b) { return tt(k1, a, b); });
+              if (!(objectiveWith(k1, aug[k1] + da, tru[k1] + dt, k1, aug[k1] + da, tru[k1] + dt) < current - 1e-9)) continue;
               a2 = routes_[k1];
               std::swap(a2[i], a2[j]);
               tryRoutes(k1, k1);
@@ -345,23 +447,47 @@ class GuidedLocalSearch {
               const std::uint32_t p1 = i == 0 ? std::uint32_t(k1) : s1[i - 1], n1 = i + 1 == s1.size() ? R_.meet : s1[i + 1];
               const std::uint32_t p2 = j == 0 ? std::uint32_t(k2) : s2[j - 1], n2 = j + 1 == s2.size() ? R_.meet : s2[j + 1];
               const double a1 = aug[k1] - arcCost(k1, p1, x) - arcCost(k1, x, n1) + arcCost(k1, p1, y) + arcCost(k1, y, n1);
-              const double t1 = tru[k1] - R_.time(k1, p1, x) - R_.time(k1, x, n1) + R_.time(k1, p1, y) + R_.time(k1, y, n1);
+              const double t1 = tru[k1] - tt(k1, p1, x) - tt(k1, x, n1) + tt(k1, p1, y) + tt(k1, y, n1);
               const double a2v = aug[k2] - arcCost(k2, p2, y) - arcCost(k2, y, n2) + arcCost(k2, p2, x) + arcCost(k2, x, n2);
-              const double t2 = tru[k2] - R_.time(k2, p2, y) - R_.time(k2, y, n2) + R_.time(k2, p2, x) + R_.time(k2, x, n2);
-              if (!(objectiveWith(aug, tru, k1, a1, t1, k2, a2v, t2) < current - 1e-9)) continue;
+              const double t2 = tru[k2] - tt(k2, p2, y) - tt(k2, y, n2) + tt(k2, p2, x) + tt(k2, x, n2);
+              if (!(objectiveWith(k1, a1, t1, k2, a2v, t2) < current - 1e-9)) continue;
               a2 = routes_[k1];
               b2 = routes_[k2];
               std::swap(a2[i], b2[j]);
               tryRoutes(k1, k2);
             }
           }
-      // 2-opt: reverse a chain of k1.
-      for (std::size_t i = 0; i + 1 < routes_[k1].size(); ++i)
-        for (std::size_t j = i + 1; j < routes_[k1].size(); ++j) {
-          a2 = routes_[k1];
-          std::reverse(a2.begin() + std::ptrdiff_t(i), a2.begin() + std::ptrdiff_t(j + 1));
-          tryRoutes(k1, k1);
-        }
+      // 2-opt: reverse a chain of k1. Priced in O(1) first from prefix sums of the path's arcs taken
+      // forwards and backwards (augmented and true: penalties are per direction, lengths may be too).
+      {
+        std::vector<std::uint32_t> P;
+        std::vector<double> FA, BA, FT, BT;
+        auto prefix = [&] {
+          P.assign(1, std::uint32_t(k1));
+          P.insert(P.end(), routes_[k1].begin(), routes_[k1].end());
+          P.push_back(R_.meet);
+          FA.assign(P.size(), 0), BA.assign(P.size(), 0), FT.assign(P.size(), 0), BT.assign(P.size(), 0);
+          for (std::size_t m = 1; m < P.size(); ++m) {
+            FA[m] = FA[m - 1] + arcCost(k1, P[m - 1], P[m]), BA[m] = BA[m - 1] + arcCost(k1, P[m], P[m - 1]);
+            FT[m] = FT[m - 1] + tt(k1, P[m - 1], P[m]), BT[m] = BT[m - 1] + tt(k1, P[m], P[m - 1]);
+          }
+        };
+        prefix();
+        for (std::size_t i = 0; i + 1 < routes_[k1].size(); ++i)
+          for (std::size_t j = i + 1; j < routes_[k1].size(); ++j) {
+            // Route positions i..j are path positions a = i + 1 .. b = j + 1.
+            const std::size_t a = i + 1, b = j + 1;
+            if (!live(P[a - 1]) && !live(P[a]) && !live(P[b]) && !live(P[b + 1])) continue;
+            const double na = aug[k1] - arcCost(k1, P[a - 1], P[a]) - arcCost(k1, P[b], P[b + 1]) - (FA[b] - FA[a]) +
+                              arcCost(k1, P[a - 1], P[b]) + arcCost(k1, P[a], P[b + 1]) + (BA[b] - BA[a]);
+            const double nt = tru[k1] - tt(k1, P[a - 1], P[a]) - tt(k1, P[b], P[b + 1]) - (FT[b] - FT[a]) +
+                              tt(k1, P[a - 1], P[b]) + tt(k1, P[a], P[b + 1]) + (BT[b] - BT[a]);
+            if (!(objectiveWith(k1, na, nt, k1, na, nt) < current - 1e-9)) continue;
+            a2 = routes_[k1];
+            std::reverse(a2.begin() + std::ptrdiff_t(i), a2.begin() + std::ptrdiff_t(j + 1));
+            if (tryRoutes(k1, k1)) prefix();
+          }
+      }
       // Cross-exchange: swap the tails of k1 and k2 after positions i and j. Priced in O(1) first
       // from prefix sums of each route's arc lengths and penalties (path start, nodes, meeting).
       for (std::size_t k2 = k1 + 1; k2 < robots; ++k2) {
@@ -383,12 +509,13 @@ class GuidedLocalSearch {
             if (i > routes_[k1].size() || j > routes_[k2].size()) break;
             if (i == routes_[k1].size() && j == routes_[k2].size()) continue;
             // New k1: P1[0..i] then P2[j+1..]; new k2: P2[0..j] then P1[i+1..].
+            if (!live(P1[i]) && !live(P1[i + 1]) && !live(P2[j]) && !live(P2[j + 1])) continue;
             const double l1 = L1[i] + R_.len(P1[i], P2[j + 1]) + (L2.back() - L2[j + 1]);
             const double q1 = Q1[i] + penalty_[std::size_t(P1[i]) * T_ + P2[j + 1]] + (Q2.back() - Q2[j + 1]);
             const double l2 = L2[j] + R_.len(P2[j], P1[i + 1]) + (L1.back() - L1[i + 1]);
             const double q2 = Q2[j] + penalty_[std::size_t(P2[j]) * T_ + P1[i + 1]] + (Q1.back() - Q1[i + 1]);
             const double t1 = l1 / R_.inst.speed[k1], t2 = l2 / R_.inst.speed[k2];
-            if (!(objectiveWith(aug, tru, k1, t1 + lambda_ * q1, t1, k2, t2 + lambda_ * q2, t2) < current - 1e-9)) continue;
+            if (!(objectiveWith(k1, t1 + lambda_ * q1, t1, k2, t2 + lambda_ * q2, t2) < current - 1e-9)) continue;
             a2.assign(routes_[k1].begin(), routes_[k1].begin() + std::ptrdiff_t(i));
             a2.insert(a2.end(), routes_[k2].begin() + std::ptrdiff_t(j), routes_[k2].end());
             b2.assign(routes_[k2].begin(), routes_[k2].begin() + std::ptrdiff_t(j));
@@ -400,15 +527,116 @@ class GuidedLocalSearch {
     return any;
   }
 
-  // The augmented objective with robots k1 and k2's (augmented, true) times replaced.
-  double objectiveWith(const std::vector<double>& aug, const std::vector<double>& tru, std::size_t k1, double a1, double t1,
-                       std::size_t k2, double a2, double t2) const {
-    double sum = 0, mx = 0;
-    for (std::size_t k = 0; k < aug.size(); ++k) {
-      sum += k == k1 ? a1 : k == k2 ? a2 : aug[k];
-      mx = std::max(mx, k == k1 ? t1 : k == k2 ? t2 : tru[k]);
+  // Fast local search (Voudouris and Tsang's companion of GLS): a sweep examines only the moves that
+  // involve an active node. Every node starts active; a node whose moves all fail goes quiet; a move
+  // wakes the nodes whose neighbours it changed, a penalty the ends of the penalised arc.
+  bool isNode(std::uint32_t t) const { return t >= R_.inst.robots && t != R_.meet; }
+  void activateAll() {
+    std::fill(active_.begin(), active_.end(), 0);
+    for (auto t : R_.todo) active_[t] = 1;
+  }
+  std::size_t activeCount() const { return std::size_t(std::count(active_.begin(), active_.end(), 1)); }
+  void wake(std::uint32_t t) {
+    if (isNode(t)) active_[t] = 1;
+  }
+  // Wakes the nodes of `now` (robot k's new route) whose predecessor or successor differs from
+  // what the old routes gave them (pred_, succ_, filled from the routes before the move).
+  void wakeChanged(std::size_t k, const std::vector<std::uint32_t>& now) {
+    for (std::size_t p = 0; p < now.size(); ++p) {
+      const std::uint32_t before = p == 0 ? std::uint32_t(k) : now[p - 1], after = p + 1 == now.size() ? R_.meet : now[p + 1];
+      if (pred_[now[p]] != before || succ_[now[p]] != after) active_[now[p]] = 1;
     }
+  }
+  void rememberNeighbours(std::size_t k) {
+    const auto& r = routes_[k];
+    for (std::size_t p = 0; p < r.size(); ++p)
+      pred_[r[p]] = p == 0 ? std::uint32_t(k) : r[p - 1], succ_[r[p]] = p + 1 == r.size() ? R_.meet : r[p + 1];
+  }
+
+  // where_[terminal]: its route and position in the current routes (route SIZE_MAX: not routed).
+  void locate() {
+    std::fill(where_.begin(), where_.end(), std::pair<std::size_t, std::size_t>{SIZE_MAX, 0});
+    for (std::size_t k = 0; k < routes_.size(); ++k)
+      for (std::size_t p = 0; p < routes_[k].size(); ++p) where_[routes_[k][p]] = {k, p};
+  }
+
+  // What objectiveWith needs of the current routes: the sum of their augmented times, and the three
+  // longest true times with their robots (the longest of the others when one or two routes change).
+  void refreshSummary(const std::vector<double>& aug, const std::vector<double>& tru) {
+    sum_aug_ = 0;
+    for (double x : aug) sum_aug_ += x;
+    top_.fill({-1.0, SIZE_MAX});
+    for (std::size_t k = 0; k < tru.size(); ++k) {
+      std::pair<double, std::size_t> e{tru[k], k};
+      for (auto& t : top_)
+        if (e.first > t.first) std::swap(e, t);
+    }
+    aug_ = &aug;
+  }
+
+  // The augmented objective with robots k1 and k2's (augmented, true) times replaced (k2 may equal
+  // k1), in O(1) from refreshSummary's figures.
+  double objectiveWith(std::size_t k1, double a1, double t1, std::size_t k2, double a2, double t2) const {
+    const auto& aug = *aug_;
+    double sum = sum_aug_ - aug[k1] + a1;
+    double mx = t1;
+    if (k2 != k1) sum += a2 - aug[k2], mx = std::max(mx, t2);
+    for (const auto& t : top_)
+      if (t.second != k1 && t.second != k2) {
+        if (t.second != SIZE_MAX) mx = std::max(mx, t.first);
+        break;
+      }
     return sum + R_.inst.makespan_weight * mx;
+  }
+
+  // Ruin and recreate (Schrimpf et al. 2000; removal of nearby nodes as in Christiaens and Vanden
+  // Berghe 2020): from the best solution, a random node and up to half of the others nearest to it
+  // are taken out, then put back one by one in random order, each where it raises the true cost least.
+  // GLS can circle one basin for its whole budget; this moves it to a neighbouring one. Returns `from`
+  // unchanged when a node has no place with paths to and from it.
+  std::vector<std::vector<std::uint32_t>> ruinRecreate(const std::vector<std::vector<std::uint32_t>>& from) {
+    std::vector<std::uint32_t> all;
+    for (const auto& r : from) all.insert(all.end(), r.begin(), r.end());
+    if (all.size() < 2) return from;
+    // (Up to a sixth or a third gave worst cases of 2.2-2.8% on the benchmark's 10-robot case at
+    // 100 ms; up to half, 1.9%.)
+    const std::size_t most = std::max<std::size_t>(2, all.size() / 2);
+    const std::size_t q = 2 + rng_() % (most - 1);
+    const std::uint32_t seed = all[rng_() % all.size()];
+    std::sort(all.begin(), all.end(), [&](std::uint32_t a, std::uint32_t b) {
+      const double da = R_.len(seed, a), db = R_.len(seed, b);
+      return da < db || (da == db && a < b);
+    });
+    std::vector<std::uint32_t> out(all.begin(), all.begin() + std::ptrdiff_t(std::min(q, all.size())));
+    std::vector<bool> removed(R_.inst.terminals(), false);
+    for (auto v : out) removed[v] = true;
+    auto routes = from;
+    for (auto& r : routes) std::erase_if(r, [&](std::uint32_t v) { return removed[v]; });
+    std::shuffle(out.begin(), out.end(), rng_);
+    std::vector<double> t(routes.size());
+    for (std::size_t k = 0; k < routes.size(); ++k) t[k] = R_.routeTime(k, routes[k]);
+    const double w = R_.inst.makespan_weight;
+    for (auto x : out) {
+      const double longest = *std::max_element(t.begin(), t.end());
+      double best = kUnreachable;
+      std::size_t bk = 0, bj = 0;
+      for (std::size_t k = 0; k < routes.size(); ++k) {
+        const auto& r = routes[k];
+        for (std::size_t j = 0; j <= r.size(); ++j) {
+          const std::uint32_t u = j == 0 ? std::uint32_t(k) : r[j - 1], v = j == r.size() ? R_.meet : r[j];
+          const double d = tt(k, u, x) + tt(k, x, v) - tt(k, u, v);
+          if (!std::isfinite(d)) continue;
+          const double cost = d + w * std::max(0.0, t[k] + d - longest);
+          if (cost < best) best = cost, bk = k, bj = j;
+        }
+      }
+      if (best == kUnreachable) return from;
+      const auto& r = routes[bk];
+      const std::uint32_t u = bj == 0 ? std::uint32_t(bk) : r[bj - 1], v = bj == r.size() ? R_.meet : r[bj];
+      t[bk] += tt(bk, u, x) + tt(bk, x, v) - tt(bk, u, v);
+      routes[bk].insert(routes[bk].begin() + std::ptrdiff_t(bj), x);
+    }
+    return routes;
   }
 
   void penalise() {
@@ -424,7 +652,7 @@ class GuidedLocalSearch {
       for (auto v : routes_[k]) consider(at, v), at = v;
       consider(at, R_.meet);
     }
-    for (const auto& [a, b] : arcs) penalty_[std::size_t(a) * T_ + b] += 1;
+    for (const auto& [a, b] : arcs) penalty_[std::size_t(a) * T_ + b] += 1, wake(a), wake(b);
   }
 
   const Routing& R_;
@@ -432,7 +660,17 @@ class GuidedLocalSearch {
   std::mt19937_64 rng_;
   std::size_t T_ = 0;
   std::vector<double> penalty_;
+  std::vector<double> speeds_;
+  std::vector<std::vector<double>> times_;  // per distinct speed: T x T travel times
+  std::vector<std::size_t> class_of_;       // per robot: its speed's index
+  std::vector<std::vector<std::uint32_t>> near_;                 // per terminal: the nearest nodes
+  std::vector<std::pair<std::size_t, std::size_t>> where_;       // per terminal: route, position
+  std::vector<char> active_, checking_;                          // per terminal: fast local search's bits
+  std::vector<std::uint32_t> pred_, succ_;                       // per terminal: neighbours before a move
   double lambda_ = 0;
+  double sum_aug_ = 0;
+  std::array<std::pair<double, std::size_t>, 3> top_{};
+  const std::vector<double>* aug_ = nullptr;
   std::vector<std::vector<std::uint32_t>> routes_, best_routes_;
   double best_cost_ = 0;
 };
