@@ -26,6 +26,8 @@ std::vector<Eigen::Vector3f> readPly(ByteSpan bytes, const std::string& name, Ma
 // double otherwise (nan and inf included; false when the token is not all of one number), and a
 // point kept (finite, within 1e7 m: then counted in info.points and bounds) or counted as nan.
 bool parseCloudNumber(std::string_view token, int size, double& value);
+// The next whitespace-separated token of a text cloud at or after `at` (moved past it); empty at the end.
+std::string_view nextCloudToken(ByteSpan text, std::size_t& at);
 void keepPoint(const Vec3& point, std::vector<Eigen::Vector3f>& points, MapInfo& info);
 
 VoxelGrid gridFromPoints(const std::vector<Eigen::Vector3f>& pts, const std::string& name, const MapLoadOptions& o);

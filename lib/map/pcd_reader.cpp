@@ -232,20 +232,15 @@ std::vector<Eigen::Vector3f> readPcd(ByteSpan b, const std::string& name, MapInf
   } else {
     // ascii: whitespace-separated values, the point's values in field order (one point a line in
     // files PCL writes; line breaks are not required here). nan and inf read as such.
-    const char* p = reinterpret_cast<const char*>(data.data());
-    const char* end = p + data.size();
+    std::size_t at = std::min(b.size(), l.data_at);  // (offsets into the whole file, for messages)
     std::uint64_t values = 0;
     for (const auto& f : l.fields) values += f.count;
     std::vector<std::string_view> tok(values);
     for (std::uint64_t k = 0; k < l.points; ++k) {
       for (auto& t : tok) {
-        while (p < end && (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')) ++p;
-        const char* s = p;
-        while (p < end && !(*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')) ++p;
-        if (s == p)
-          throw DataError(name, std::size_t(s - reinterpret_cast<const char*>(b.data())),
-                          "truncated: PCD text ends at point " + std::to_string(k) + " of " + std::to_string(l.points));
-        t = std::string_view(s, std::size_t(p - s));
+        t = nextCloudToken(b, at);
+        if (t.empty())
+          throw DataError(name, at, "truncated: PCD text ends at point " + std::to_string(k) + " of " + std::to_string(l.points));
       }
       Vec3 v;
       for (int a = 0; a < 3; ++a) {

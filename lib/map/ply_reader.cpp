@@ -159,15 +159,11 @@ class PlyCursor {
     return double(v);
   }
   double text(int size) {
-    const char* s = reinterpret_cast<const char*>(all_.data());
-    const std::size_t n = all_.size();
-    while (at_ < n && (s[at_] == ' ' || s[at_] == '\t' || s[at_] == '\n' || s[at_] == '\r')) ++at_;
-    const std::size_t start = at_;
-    while (at_ < n && !(s[at_] == ' ' || s[at_] == '\t' || s[at_] == '\n' || s[at_] == '\r')) ++at_;
-    if (start == at_) throw DataError(name_, start, "truncated: the PLY text ends inside a record");
+    const std::string_view t = nextCloudToken(all_, at_);
+    const std::size_t start = at_ - t.size();
+    if (t.empty()) throw DataError(name_, start, "truncated: the PLY text ends inside a record");
     double v = 0;
-    if (!parseCloudNumber(std::string_view(s + start, at_ - start), size, v))
-      throw DataError(name_, start, "PLY value '" + std::string(s + start, std::min<std::size_t>(at_ - start, 32)) + "' is not a number");
+    if (!parseCloudNumber(t, size, v)) throw DataError(name_, start, "PLY value '" + std::string(t.substr(0, 32)) + "' is not a number");
     return v;
   }
 

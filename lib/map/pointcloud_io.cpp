@@ -25,6 +25,15 @@ bool parseCloudNumber(std::string_view t, int size, double& v) {
   return r.ec == std::errc() && r.ptr == t.data() + t.size();
 }
 
+std::string_view nextCloudToken(ByteSpan text, std::size_t& at) {
+  const char* s = reinterpret_cast<const char*>(text.data());
+  auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  while (at < text.size() && space(s[at])) ++at;
+  const std::size_t start = at;
+  while (at < text.size() && !space(s[at])) ++at;
+  return std::string_view(s + start, at - start);
+}
+
 void keepPoint(const Vec3& v, std::vector<Eigen::Vector3f>& pts, MapInfo& info) {
   if (!v.allFinite() || v.cwiseAbs().maxCoeff() > 1e7) {
     ++info.nan_points;

@@ -20,14 +20,9 @@ double msSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 class SearchBudget {
  public:
   explicit SearchBudget(const SolveOptions& o) : o_(o), t0_(Clock::now()) {}
-  // Whether another pass may start (counts it).
-  bool another() {
-    if (o_.pass_limit != 0) return passes_++ < double(o_.pass_limit);
-    return msSince(t0_) < o_.time_budget_ms;
-  }
   // Whether another pass may start, when a pass examines only part of the moves: `part` (0..1] of a
   // whole pass is counted, so that a pass limit still means so many passes' worth of work.
-  bool another(double part) {
+  bool another(double part = 1.0) {
     if (o_.pass_limit != 0) {
       const bool ok = passes_ < double(o_.pass_limit);
       passes_ += part;
@@ -208,11 +203,12 @@ class GuidedLocalSearch {
     penalty_.assign(T_ * T_, 0.0);
     // Travel times per distinct speed, computed once as Routing::time computes them (the same
     // values): the search reads millions of them, and a division each is most of its time.
+    std::vector<double> speeds;
     for (std::size_t k = 0; k < R.inst.robots; ++k) {
       std::size_t c = 0;
-      while (c < speeds_.size() && speeds_[c] != R.inst.speed[k]) ++c;
-      if (c == speeds_.size()) {
-        speeds_.push_back(R.inst.speed[k]);
+      while (c < speeds.size() && speeds[c] != R.inst.speed[k]) ++c;
+      if (c == speeds.size()) {
+        speeds.push_back(R.inst.speed[k]);
         times_.emplace_back(T_ * T_);
         for (std::size_t a = 0; a < T_ * T_; ++a) times_.back()[a] = R.inst.length[a] / R.inst.speed[k];
       }
@@ -660,7 +656,6 @@ class GuidedLocalSearch {
   std::mt19937_64 rng_;
   std::size_t T_ = 0;
   std::vector<double> penalty_;
-  std::vector<double> speeds_;
   std::vector<std::vector<double>> times_;  // per distinct speed: T x T travel times
   std::vector<std::size_t> class_of_;       // per robot: its speed's index
   std::vector<std::vector<std::uint32_t>> near_;                 // per terminal: the nearest nodes
