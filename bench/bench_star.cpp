@@ -88,8 +88,9 @@ void BM_Hull(benchmark::State& st, const std::string& name) {
   st.counters["facets"] = double(facets) / double(st.iterations());
 }
 
-// The hull alone on the flipped points, CGAL against Qhull, side by side.
-void BM_HullOnly(benchmark::State& st, const std::string& name, bool qhull, double jitter) {
+// The hull alone on the flipped points: ours, CGAL's and Qhull, side by side.
+enum class Backend { ours, cgal, qhull };
+void BM_HullOnly(benchmark::State& st, const std::string& name, Backend backend, double jitter) {
   const Scene* s = scene(name);
   if (!s || s->poses.empty()) return st.SkipWithError("missing map or free pose");
   const auto o = optionsFor(int(st.range(0)));
@@ -101,16 +102,20 @@ void BM_HullOnly(benchmark::State& st, const std::string& name, bool qhull, doub
                       (2 * 100.0 * o.range - rec.range[i] * rec.quantum - jitter * double((i * 2654435761u) % 1000) / 1000));
   flipped.push_back(Vec3::Zero());
   for (auto _ : st) {
-    auto f = qhull ? freespace::convexHullFacetsQhull(flipped) : freespace::convexHullFacets(flipped);
+    auto f = backend == Backend::qhull  ? freespace::convexHullFacetsQhull(flipped)
+             : backend == Backend::cgal ? freespace::convexHullFacetsCgal(flipped)
+                                        : freespace::convexHullFacets(flipped);
     benchmark::DoNotOptimize(f.data());
   }
   st.counters["points"] = double(flipped.size());
 }
-BENCHMARK_CAPTURE(BM_HullOnly, cgal_fr078, std::string("fr_078_tidyup.bt"), false, 0.0) SIZES;
-BENCHMARK_CAPTURE(BM_HullOnly, qhull_fr078, std::string("fr_078_tidyup.bt"), true, 0.0) SIZES;
-BENCHMARK_CAPTURE(BM_HullOnly, cgal_jitter_fr078, std::string("fr_078_tidyup.bt"), false, 1e-4) SIZES;
-BENCHMARK_CAPTURE(BM_HullOnly, cgal_jitter1mm_fr078, std::string("fr_078_tidyup.bt"), false, 1e-3) SIZES;
-BENCHMARK_CAPTURE(BM_HullOnly, qhull_jitter_fr078, std::string("fr_078_tidyup.bt"), true, 1e-4) SIZES;
+const std::string kFr078 = "fr_078_tidyup.bt";
+BENCHMARK_CAPTURE(BM_HullOnly, ours_fr078, kFr078, Backend::ours, 0.0) SIZES;
+BENCHMARK_CAPTURE(BM_HullOnly, cgal_fr078, kFr078, Backend::cgal, 0.0) SIZES;
+BENCHMARK_CAPTURE(BM_HullOnly, qhull_fr078, kFr078, Backend::qhull, 0.0) SIZES;
+BENCHMARK_CAPTURE(BM_HullOnly, ours_jitter_fr078, kFr078, Backend::ours, 1e-4) SIZES;
+BENCHMARK_CAPTURE(BM_HullOnly, cgal_jitter_fr078, kFr078, Backend::cgal, 1e-4) SIZES;
+BENCHMARK_CAPTURE(BM_HullOnly, qhull_jitter_fr078, kFr078, Backend::qhull, 1e-4) SIZES;
 
 void BM_Total(benchmark::State& st, const std::string& name) {
   const Scene* s = scene(name);

@@ -32,7 +32,7 @@ target_link_libraries(mmm_world PUBLIC mmm_map)
 
 # Star-convex free space (paper III-A). CGAL is PRIVATE to convex_hull.cpp's target: it exports
 # -frounding-math, which nothing else should inherit.
-add_library(mmm_freespace STATIC freespace/cast_polytope.cpp freespace/star_convex_polytope.cpp freespace/convex_hull.cpp freespace/convex_hull_qhull.cpp)
+add_library(mmm_freespace STATIC freespace/cast_polytope.cpp freespace/star_convex_polytope.cpp freespace/convex_hull.cpp freespace/convex_hull_quickhull.cpp freespace/convex_hull_qhull.cpp)
 add_library(mmm::freespace ALIAS mmm_freespace)
 target_link_libraries(mmm_freespace PUBLIC mmm_formats mmm_map PRIVATE CGAL::CGAL Qhull::qhull_r)
 

@@ -5,6 +5,8 @@
 
 #include <map>
 #include <random>
+#include <set>
+#include <tuple>
 
 #include "core/error.hpp"
 #include "freespace/cast_polytope.hpp"
@@ -261,15 +263,114 @@ TEST(ConvexHull, FlatInputGivesNoFacetsInBothBackends) {
   }
   for (const auto* pts : {&plane, &line, &spot}) {
     EXPECT_TRUE(freespace::convexHullFacets(*pts).empty());
+    EXPECT_TRUE(freespace::convexHullFacetsCgal(*pts).empty());
     EXPECT_TRUE(freespace::convexHullFacetsQhull(*pts).empty());
   }
-  // A tetrahedron: four facets, outward, the same volume from both.
+  // A tetrahedron: four facets, outward, the same volume from all three.
   const std::vector<Vec3> tet = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1), Vec3(0.1, 0.1, 0.1)};
-  for (const auto& facets : {freespace::convexHullFacets(tet), freespace::convexHullFacetsQhull(tet)}) {
+  for (const auto& facets : {freespace::convexHullFacets(tet), freespace::convexHullFacetsCgal(tet),
+                             freespace::convexHullFacetsQhull(tet)}) {
     ASSERT_EQ(facets.size(), 4u);
     double v = 0;
     for (const auto& f : facets) v += tet[f[0]].dot(tet[f[1]].cross(tet[f[2]]));
     EXPECT_NEAR(v / 6, 1.0 / 6, 1e-12);
+  }
+}
+
+// Facets with each triangle rotated to start at its smallest index, sorted: one hull, one list.
+std::vector<std::array<std::uint32_t, 3>> canonical(std::vector<std::array<std::uint32_t, 3>> facets) {
+  for (auto& f : facets) std::rotate(f.begin(), std::min_element(f.begin(), f.end()), f.end());
+  std::sort(facets.begin(), facets.end());
+  return facets;
+}
+
+// A closed, consistently oriented triangle mesh with Euler characteristic 2, every point inside or
+// on every facet's plane, and the enclosed volume; fails the test where one of these does not hold.
+double checkHull(const std::vector<Vec3>& pts, const std::vector<std::array<std::uint32_t, 3>>& facets,
+                 const std::string& what) {
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
+  std::vector<std::uint8_t> used(pts.size(), 0);
+  double scale = 0;
+  for (const auto& q : pts) scale = std::max(scale, q.lpNorm<Eigen::Infinity>());
+  double volume = 0;
+  for (const auto& f : facets) {
+    for (int k = 0; k < 3; ++k) {
+      directed[{f[k], f[(k + 1) % 3]}]++;
+      used[f[k]] = 1;
+    }
+    volume += pts[f[0]].dot(pts[f[1]].cross(pts[f[2]])) / 6;
+    const Vec3 n = (pts[f[1]] - pts[f[0]]).cross(pts[f[2]] - pts[f[0]]);
+    if (n.norm() == 0) continue;
+    for (const auto& q : pts) EXPECT_LE(n.normalized().dot(q - pts[f[0]]), 1e-9 * scale) << what << ": a point outside a facet";
+  }
+  std::size_t edges = 0;
+  for (const auto& [e, n] : directed) {
+    EXPECT_EQ(n, 1) << what << ": directed edge used twice";
+    EXPECT_EQ(directed.count({e.second, e.first}), 1u) << what << ": open edge";
+    edges += e.first < e.second;
+  }
+  const long vertices = long(std::count(used.begin(), used.end(), 1));
+  EXPECT_EQ(vertices - long(edges) + long(facets.size()), 2) << what;
+  return volume;
+}
+
+// Our quickhull against CGAL's convex_hull_3 on the flipped points of every test polytope: points in
+// general position (the jitter) have one hull, so the two facet lists must be the same list.
+TEST(ConvexHull, OursEqualsCgalOnEveryPolytopesFlippedPoints) {
+  for (const auto& [sc, b] : polytopes()) {
+    const auto flipped = freespace::flippedPoints(b.rec);
+    const auto ours = canonical(freespace::convexHullFacets(flipped));
+    EXPECT_EQ(ours, canonical(freespace::convexHullFacetsCgal(flipped))) << sc->name;
+    EXPECT_EQ(ours, b.poly.facets) << sc->name << ": buildPolytope's facets are ours, canonical";
+  }
+}
+
+// Random clouds (uniform in a cube: few hull points; on a sphere: all of them; a slab so thin that
+// the exact predicate decides most signs), and degenerate ones
+// where a hull has many triangulations: integer grids (coplanar and collinear points), duplicates,
+// a flat cloud with one point off it. Against CGAL: the same vertices and volume, and wherever the
+// points are in general position, the same facets.
+TEST(ConvexHull, RandomAndDegenerateCloudsMatchCgal) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> g;
+  // The hull's corners as positions: of two equal points, either index may be the one kept.
+  auto vertexSet = [](const std::vector<Vec3>& pts, const std::vector<std::array<std::uint32_t, 3>>& facets) {
+    std::set<std::array<double, 3>> v;
+    for (const auto& f : facets)
+      for (auto i : f) v.insert({pts[i].x(), pts[i].y(), pts[i].z()});
+    return v;
+  };
+  const int rounds = test::scaled(40, 8);
+  for (int round = 0; round < rounds; ++round) {
+    const std::size_t n = 4 + rng() % 3000;
+    std::vector<Vec3> cube, sphere, grid, dup, flat, thin;
+    for (std::size_t i = 0; i < n; ++i) {
+      cube.emplace_back(u(rng), u(rng), u(rng));
+      // Nearly flat: heights of 1e-13, so that the doubles' error bound leaves signs to CGAL.
+      thin.emplace_back(1000 + u(rng), 1000 + u(rng), 1e-13 * u(rng));
+      sphere.push_back(Vec3(g(rng), g(rng), g(rng)).normalized() * 1000);
+      grid.emplace_back(double(rng() % 5), double(rng() % 4), double(rng() % 3));
+      flat.emplace_back(u(rng), u(rng), 0.0);
+    }
+    flat.emplace_back(0.1, 0.2, 0.5);
+    dup = cube;
+    for (std::size_t i = 0; i < n; ++i) dup.push_back(cube[rng() % n]);
+    const std::string at = " (round " + std::to_string(round) + ", " + std::to_string(n) + " points)";
+    for (const auto& [name, pts, general] : {std::tuple{"cube", &cube, true}, std::tuple{"sphere", &sphere, true},
+                                             std::tuple{"thin", &thin, true},
+                                             std::tuple{"grid", &grid, false}, std::tuple{"duplicates", &dup, false},
+                                             std::tuple{"flat", &flat, false}}) {
+      const auto ours = freespace::convexHullFacets(*pts), cgal = freespace::convexHullFacetsCgal(*pts);
+      const std::string what = name + at;
+      const double v = checkHull(*pts, ours, what);
+      EXPECT_NEAR(v, checkHull(*pts, cgal, what + " (CGAL)"), 1e-9 * std::max(1.0, std::abs(v))) << what;
+      if (general) {
+        EXPECT_EQ(canonical(ours), canonical(cgal)) << what;
+      } else if (std::string(name) != "grid") {
+        EXPECT_EQ(vertexSet(*pts, ours), vertexSet(*pts, cgal)) << what;  // a grid's face points may go either way
+      }
+    }
   }
 }
 

@@ -9,7 +9,7 @@
 
 namespace mmm::freespace {
 
-std::vector<std::array<std::uint32_t, 3>> convexHullFacets(const std::vector<Vec3>& points) {
+std::vector<std::array<std::uint32_t, 3>> convexHullFacetsCgal(const std::vector<Vec3>& points) {
   using K = CGAL::Exact_predicates_inexact_constructions_kernel;
   std::vector<K::Point_3> pts;
   pts.reserve(points.size());
