@@ -1,5 +1,6 @@
 #include "map/voxel_grid.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -68,19 +69,29 @@ RayHit VoxelGrid::castRay(const Vec3& from, const Vec3& dir, double max_length) 
                                     step[2] * std::ptrdiff_t(dims_.x()) * dims_.y()};
   std::ptrdiff_t lin = std::ptrdiff_t(linear(idx));
   const std::uint8_t* cells = cells_.data();
+  // Which axis comes next is close to random, so the step is chosen without branches: a
+  // mispredicted branch per voxel cost more than the rest of the step. The choice is the nearest
+  // boundary, ties to the higher axis (t is their minimum either way).
+  double tx = t_max[0], ty = t_max[1], tz = t_max[2];
+  int ix = idx[0], iy = idx[1], iz = idx[2];
+  const unsigned nx = unsigned(dims_.x()), ny = unsigned(dims_.y()), nz = unsigned(dims_.z());
   for (;;) {
-    const int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
-    const double t = t_max[a];
+    const bool x_first = tx < ty, cx = x_first && tx < tz, cy = !x_first && ty < tz, cz = !cx && !cy;
+    const double t = std::min(tx, std::min(ty, tz));
     if (t >= max_length) {
       hit.stop = Occupancy::free;
       hit.distance = max_length;
       return hit;
     }
-    idx[a] += step[a];
-    lin += stride[a];
-    t_max[a] += t_delta[a];
+    tx += cx ? t_delta[0] : 0.0;
+    ty += cy ? t_delta[1] : 0.0;
+    tz += cz ? t_delta[2] : 0.0;
+    ix += cx ? step[0] : 0;
+    iy += cy ? step[1] : 0;
+    iz += cz ? step[2] : 0;
+    lin += cx ? stride[0] : cy ? stride[1] : stride[2];
     ++hit.steps;
-    if (idx[a] < 0 || idx[a] >= dims_[a]) {
+    if ((unsigned(ix) >= nx) | (unsigned(iy) >= ny) | (unsigned(iz) >= nz)) {
       hit.stop = Occupancy::unknown;
       hit.distance = t;
       return hit;
