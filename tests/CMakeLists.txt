@@ -46,7 +46,7 @@ mmm_test(test_merge unit mmm_merge mmm_world)
 mmm_test(test_merge_tools tool mmm_core nlohmann_json::nlohmann_json)
 add_dependencies(test_merge_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-export)
 # Planners against CBC's exact optimum (coinor-cbc) and brute force.
-mmm_test(test_plan unit mmm_plan)
+mmm_test(test_plan unit mmm_plan mmm_world)
 # The README round (pipelines/world-round.sh) once per test run, as a ctest fixture: it is the pipeline
 # test itself (the script checks the meeting with cmp), and the mmm-plan tool tests read its outputs
 # (every gtest case is its own process: a fixture inside the test program would run the round each time).

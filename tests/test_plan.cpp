@@ -9,9 +9,15 @@
 #include <fstream>
 #include <functional>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "cbc_reference.hpp"
+#include "freespace/cast_polytope.hpp"
+#include "frontier/environment_library.hpp"
+#include "frontier/mesh_table.hpp"
+#include "plan/pose_graph.hpp"
+#include "world/world.hpp"
 #include "plan/plan_library.hpp"
 #include "plan/routing.hpp"
 #include "support.hpp"
@@ -272,6 +278,74 @@ TEST(LonelyPlanner, NoPathToTheMeetingIsAnError) {
   inst.time = {0, kUnreachable, kUnreachable, 0};
   inst.budget = 10;
   EXPECT_THROW(plan::planLonely(inst), Error);
+}
+
+
+// The pose graph a robot keeps between plans (PoseGraphCache, a build reusing the last one's edges)
+// is the fresh build's, neighbour for neighbour and in the same order, as its library grows scan by
+// scan; so is a build from a graph of the same polytopes in another order or of a larger library.
+// And the fresh build's edges are brute force's: i and j joined when either origin lies in the
+// other's polytope (every tetrahedron asked).
+TEST(PoseGraph, ReusedGraphEqualsAFreshBuildAndBruteForce) {
+  world::WorldSpec spec;
+  spec.size = Vec3(30, 20, 3);
+  spec.obstacles = 14;
+  spec.seed = 4;
+  const auto w = world::generateWorld(spec);
+  freespace::StarOptions o;
+  o.rays_h = 48;
+  o.rays_v = 6;
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> u(0, 1);
+  frontier::EnvironmentLibrary lib(1);
+  plan::PoseGraphCache cache;
+  std::uint32_t seq[3] = {0, 0, 0};
+  Vec3 at[3] = {w.start, w.start, w.start};
+  const int scans = test::scaled(36, 12);
+  auto same = [](const plan::PoseGraph& a, const plan::PoseGraph& b, const std::string& what) {
+    ASSERT_EQ(a.polytopes(), b.polytopes()) << what;
+    for (std::size_t i = 0; i < a.polytopes(); ++i) ASSERT_EQ(a.neighbours(i), b.neighbours(i)) << what << ", polytope " << i;
+  };
+  for (int k = 0; k < scans; ++k) {
+    const std::uint32_t robot = 1 + std::uint32_t(k % 2);
+    // The next pose: a free point 1-4 m from the robot's last one, inside the library (so the graph is joined).
+    for (int tries = 0; tries < 200 && lib.size(); ++tries) {
+      const double a = 2 * M_PI * u(rng), r = 1 + 3 * u(rng);
+      const Vec3 p = at[robot] + Vec3(r * std::cos(a), r * std::sin(a), 0);
+      if (w.grid.state(p) == map::Occupancy::free && lib.contains(p)) {
+        at[robot] = p;
+        break;
+      }
+    }
+    lib.add(freespace::castPolytope(w.grid, "world", at[robot], 0, o, {robot, seq[robot]++, double(k)}));
+    const plan::PoseGraph& kept = cache.update(lib);
+    same(kept, plan::PoseGraph(lib), "after scan " + std::to_string(k));
+  }
+  const plan::PoseGraph fresh(lib);
+  std::size_t edges = 0;
+  for (std::size_t i = 0; i < lib.size(); ++i) {
+    std::set<std::uint32_t> want;
+    for (std::size_t j = 0; j < lib.size(); ++j)
+      if (j != i && (frontier::insideByBruteForce(lib.polytope(i), lib.record(j).origin) ||
+                     frontier::insideByBruteForce(lib.polytope(j), lib.record(i).origin)))
+        want.insert(std::uint32_t(j));
+    std::set<std::uint32_t> got;
+    for (const auto& [j, d] : fresh.neighbours(i)) {
+      got.insert(j);
+      EXPECT_DOUBLE_EQ(d, (lib.record(i).origin - lib.record(j).origin).norm());
+    }
+    EXPECT_EQ(got, want) << "polytope " << i;
+    edges += got.size();
+  }
+  EXPECT_GT(edges, 2 * lib.size()) << "too few edges to test anything";
+  // The same polytopes in canonical order (robot 1's first), from a graph in the order they were added.
+  const auto reread = frontier::EnvironmentLibrary::fromFile(lib.toFile(), "reread");
+  same(plan::PoseGraph(reread, &fresh), plan::PoseGraph(reread), "canonical order");
+  // A smaller library (robot 1's polytopes only) from the whole one's graph.
+  frontier::EnvironmentLibrary one(1);
+  for (std::size_t i = 0; i < lib.size(); ++i)
+    if (lib.record(i).robot == 1) one.add(lib.record(i));
+  same(plan::PoseGraph(one, &fresh), plan::PoseGraph(one), "robot 1's polytopes");
 }
 
 }  // namespace

@@ -309,7 +309,8 @@ RouteFile planLonelyRoute(const frontier::EnvironmentLibrary& lib, const formats
     if (!found) throw DataError(name, "robot " + std::to_string(request.robot) + " has no polytope in the library: give its position");
   }
   auto t0 = Clock::now();
-  const PoseGraph graph(lib);
+  std::optional<PoseGraph> own_graph;
+  const PoseGraph& graph = request.graphs ? request.graphs->update(lib) : own_graph.emplace(lib);
   requireInside(graph, position, request.robot, name);
   const auto svps = worthVisiting(lib, sfi, request.looked_radius);
   std::vector<Vec3> points = {position, mission.meeting_position};

@@ -10,6 +10,7 @@
 #include "core/geometry.hpp"
 #include "formats/records.hpp"
 #include "plan/mission.hpp"
+#include "plan/pose_graph.hpp"
 #include "plan/routing.hpp"
 
 namespace mmm::frontier { class EnvironmentLibrary; }
@@ -69,6 +70,9 @@ struct LonelyRequest {
   double search_radius = 30.0;
   std::string mission_name = "<mission>";  // for messages
   SolveOptions solve;
+  // The caller's pose graph of this library, kept between plans (the simulator keeps one a robot):
+  // updated, not rebuilt. None: built afresh. The route is the same either way.
+  PoseGraphCache* graphs = nullptr;
 };
 
 // A robot's own route to the mission's rendezvous by its time, visiting the super viewpoints of its

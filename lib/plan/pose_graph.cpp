@@ -2,34 +2,79 @@
 
 #include <algorithm>
 #include <queue>
+#include <unordered_map>
 
 #include "frontier/environment_library.hpp"
 #include "plan/routing.hpp"
 
 namespace mmm::plan {
 
-PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib) : lib_(lib) {
+PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib) : PoseGraph(lib, nullptr) {}
+
+bool PoseGraph::joined(std::size_t lo, std::size_t hi, double& d) const {
+  d = (origins_[lo] - origins_[hi]).norm();
+  return (d <= radius_[lo] && lib_.polytopeContains(lo, origins_[hi])) || (d <= radius_[hi] && lib_.polytopeContains(hi, origins_[lo]));
+}
+
+PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* previous) : lib_(lib) {
   const std::size_t n = lib.size();
   origins_.reserve(n);
   radius_.reserve(n);
+  keys_.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
     const auto& r = lib.record(i);
     origins_.push_back(r.origin);
     double reach = 0;
     for (auto q : r.range) reach = std::max(reach, double(q) * r.quantum);
     radius_.push_back(reach);
+    keys_.push_back(std::uint64_t(r.robot) << 32 | r.sequence);
   }
   adjacent_.assign(n, {});
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = i + 1; j < n; ++j) {
-      const double d = (origins_[i] - origins_[j]).norm();
-      const bool ij = d <= radius_[i] && lib.polytopeContains(i, origins_[j]);
-      const bool ji = !ij && d <= radius_[j] && lib.polytopeContains(j, origins_[i]);
-      if (ij || ji) {
-        adjacent_[i].push_back({std::uint32_t(j), d});
-        adjacent_[j].push_back({std::uint32_t(i), d});
-      }
+  // old[i]: polytope i's index in `previous`, or -1 when it is new (or not the same polytope).
+  std::vector<std::int64_t> old(n, -1);
+  if (previous) {
+    std::unordered_map<std::uint64_t, std::uint32_t> at;
+    at.reserve(previous->keys_.size());
+    for (std::uint32_t k = 0; k < previous->keys_.size(); ++k) at.emplace(previous->keys_[k], k);
+    std::vector<std::int64_t> now(previous->keys_.size(), -1);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto it = at.find(keys_[i]);
+      if (it == at.end() || previous->origins_[it->second] != origins_[i] || previous->radius_[it->second] != radius_[i]) continue;
+      old[i] = it->second;
+      now[it->second] = std::int64_t(i);
     }
+    for (std::size_t i = 0; i < n; ++i) {
+      if (old[i] < 0) continue;
+      for (const auto& [k, d] : previous->adjacent_[std::size_t(old[i])])
+        if (now[k] >= 0) adjacent_[i].push_back({std::uint32_t(now[k]), d});
+    }
+  }
+  // The pairs with a new polytope (all pairs without `previous`).
+  // Each new polytope against every old one and the new ones after it, in ascending order: without
+  // `previous`, the plain i < j loop.
+  std::vector<std::uint8_t> touched(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (old[i] >= 0) continue;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (j == i || (j < i && old[j] < 0)) continue;
+      const std::size_t lo = std::min(i, j), hi = std::max(i, j);
+      double d;
+      if (!joined(lo, hi, d)) continue;
+      adjacent_[lo].push_back({std::uint32_t(hi), d});
+      adjacent_[hi].push_back({std::uint32_t(lo), d});
+      touched[lo] = touched[hi] = 1;
+    }
+  }
+  // A fresh build lists each polytope's neighbours in ascending order; so must this one (Dijkstra's
+  // ties, and so the paths, depend on it).
+  for (std::size_t i = 0; i < n; ++i)
+    if (previous && (touched[i] || !std::is_sorted(adjacent_[i].begin(), adjacent_[i].end())))
+      std::sort(adjacent_[i].begin(), adjacent_[i].end());
+}
+
+const PoseGraph& PoseGraphCache::update(const frontier::EnvironmentLibrary& lib) {
+  graph_ = std::make_unique<PoseGraph>(lib, graph_.get());
+  return *graph_;
 }
 
 std::size_t PoseGraph::edges() const {

@@ -6,6 +6,7 @@
 // Shortest paths (Dijkstra) give lengths in metres and polylines through known free space.
 #include <cstdint>
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 #include "core/geometry.hpp"
@@ -24,6 +25,11 @@ class PoseGraph {
   // Builds the edges between polytopes (each polytope's origin tested against the polytopes whose
   // reach includes it).
   explicit PoseGraph(const frontier::EnvironmentLibrary& lib);
+  // The same graph, edge for edge and in the same order, reusing the edges of `previous`: a graph
+  // of an earlier state of a library with many of the same polytopes (told apart by robot and
+  // sequence, and checked by origin and reach). Only the pairs with a polytope new since are tested,
+  // so a robot replanning after each scan pays for its new polytope, not for the whole library again.
+  PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* previous);
 
   // The polytopes containing `p` (indices in the library's order), nearest origin first.
   std::vector<std::size_t> containing(const Vec3& p) const;
@@ -45,6 +51,8 @@ class PoseGraph {
 
   std::size_t polytopes() const { return origins_.size(); }
   std::size_t edges() const;
+  // Polytope i's neighbours (library indices, ascending) and the distances to their origins.
+  const std::vector<std::pair<std::uint32_t, double>>& neighbours(std::size_t i) const { return adjacent_[i]; }
 
  private:
   // Dijkstra from `p` (joined to the polytopes `attach`) over the origins, stopping `reach` metres out;
@@ -54,10 +62,24 @@ class PoseGraph {
   double reach(const Vec3& from, const Vec3& to, const std::vector<std::size_t>& attach, const std::vector<double>& dist,
                const std::vector<std::int64_t>& prev, std::vector<Vec3>* line) const;
 
+  // Whether polytopes lo < hi are joined; (lo, hi) in this order keeps the arithmetic of every build the same.
+  bool joined(std::size_t lo, std::size_t hi, double& d) const;
+
   const frontier::EnvironmentLibrary& lib_;
   std::vector<Vec3> origins_;
   std::vector<double> radius_;
+  std::vector<std::uint64_t> keys_;  // robot << 32 | sequence
   std::vector<std::vector<std::pair<std::uint32_t, double>>> adjacent_;
+};
+
+// The pose graph of a library kept between plans (a robot's own, which grows by a polytope a scan):
+// update() rebuilds it from the last one, testing only the pairs with a new polytope.
+class PoseGraphCache {
+ public:
+  const PoseGraph& update(const frontier::EnvironmentLibrary& lib);
+
+ private:
+  std::unique_ptr<PoseGraph> graph_;
 };
 
 }  // namespace mmm::plan

@@ -76,6 +76,7 @@ struct Robot {
   std::deque<Mission> missions;         // in the order they are due
   std::optional<plan::RouteFile> route;
   std::optional<plan::RouteFile> previous;  // the last route planned: the next plan's warm start
+  plan::PoseGraphCache graphs;          // the pose graph of `lib`, updated by each lonely plan
   std::size_t next = 1;                 // the next polyline vertex to head for
   std::optional<double> arrived;        // when it reached the end of its route (the rendezvous)
   double since_sense = 0;
@@ -274,7 +275,7 @@ class Simulation {
       // again on the grown library.
       const auto goal = goalOf(r);
       if (goal && !r.closing_up && (r.position - *goal).norm() > 1e-6 && stillATarget(r, *goal)) {
-        const auto path = plan::PoseGraph(r.lib).pathsFrom(r.position, {*goal});
+        const auto path = r.graphs.update(r.lib).pathsFrom(r.position, {*goal});
         if (path[0].length != plan::kUnreachable) {
           setRoute(r, path[0], t, r.route ? r.route->visits.front().super_viewpoint : 0, r.route ? float(r.route->value) : 0.f);
           return;
@@ -296,6 +297,7 @@ class Simulation {
     req.position = r.position;
     req.now = t;
     req.solve.pass_limit = o_.passes;
+    req.graphs = &r.graphs;
     req.mission_name = "mission " + std::to_string(m.id);
     if (events_.is_open()) events_ << "plan " << r.id << " " << exact(t) << " " << exact(r.position) << " " << m.id << "\n";
     try {
@@ -908,7 +910,7 @@ class Simulation {
     p.range = o_.star.range;
     for (auto id : base.group)
       if (!std::count(choosing.begin(), choosing.end(), id) && robot(id).alive && goalOf(robot(id))) p.held.push_back(*goalOf(robot(id)));
-    const plan::PoseGraph graph(base.lib);
+    const plan::PoseGraph& graph = base.graphs.update(base.lib);
     std::vector<std::vector<plan::PosePath>> paths;
     for (auto id : choosing) {
       paths.push_back(graph.pathsFrom(robot(id).position, p.targets));
@@ -956,7 +958,7 @@ class Simulation {
       r.closing_up = false;
       return false;
     }
-    const auto path = plan::PoseGraph(r.lib).pathsFrom(r.position, {to});
+    const auto path = r.graphs.update(r.lib).pathsFrom(r.position, {to});
     if (path[0].length == plan::kUnreachable) {
       r.closing_up = false;
       return false;
