@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include <set>
+#include <unordered_set>
 
 #include "core/error.hpp"
 #include "freespace/star_convex_polytope.hpp"
@@ -17,6 +17,15 @@ constexpr double kPi = 3.14159265358979323846;
 void check(bool ok, const std::string& what) {
   if (!ok) throw UsageError(what);
 }
+
+// A facet's three rays and their ranges, mixed (FNV-1a over the six words) for the probed set.
+struct FacetKeyHash {
+  std::size_t operator()(const std::array<std::uint32_t, 6>& k) const {
+    std::uint64_t h = 1469598103934665603ull;
+    for (auto v : k) h = (h ^ v) * 1099511628211ull;
+    return std::size_t(h);
+  }
+};
 
 std::string posText(const Vec3& p) {
   char b[96];
@@ -165,8 +174,12 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   // ones that fall short as refinement rays; probe facet centres and pull in the facets that fall
   // short; rebuild; a few rounds at most.
   const double tol = 0.5 * grid.resolution();
-  std::set<std::pair<std::uint32_t, std::uint32_t>> probed;
-  std::set<std::array<std::uint32_t, 6>> probed_facets;
+  // Membership only (the probes run in facet order), so hash sets: the ordered sets' nodes and
+  // rebalancing were about 5% of the stage.
+  std::unordered_set<std::uint64_t> probed;
+  std::unordered_set<std::array<std::uint32_t, 6>, FacetKeyHash> probed_facets;
+  probed.reserve(8 * base);
+  probed_facets.reserve(4 * base);
   StarConvexPolytope poly = buildPolytope(rec, map_name);
   for (int round = 0; round < o.safety_rounds; ++round) {
     std::vector<std::pair<std::uint32_t, std::uint32_t>> add;
@@ -174,7 +187,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       for (int k = 0; k < 3; ++k) {
         std::uint32_t a = f[k], b = f[(k + 1) % 3];
         if (a > b) std::swap(a, b);
-        if (b == poly.originIndex() || !probed.insert({a, b}).second) continue;
+        if (b == poly.originIndex() || !probed.insert(std::uint64_t(a) << 32 | b).second) continue;
         if (!obstacle[a] && !obstacle[b] && std::abs(dist[a] - dist[b]) <= tol) continue;
         const Vec3 d = (0.5 * (offsets[a] + offsets[b])).normalized();
         // Where the chord Pa-Pb meets the ray of direction d (d lies in the plane of the two rays):
