@@ -3,9 +3,9 @@
 // consistent however thin the facets) and doubles only choosing which point goes next.
 //
 // Why not CGAL's convex_hull_3, which it replaces: the flipped points of a polytope lie in a thin
-// shell, so nearly every point is a hull vertex, and CGAL builds a half-edge polyhedron with a
-// conflict structure for each; these arrays are 4-6x faster on them (BENCHMARKS.md, "Hull backends").
-// CGAL's hull stays as the reference the tests compare against.
+// shell, so nearly every point is a hull vertex and the hull's bookkeeping is the whole cost; flat
+// arrays and a cached-minor filter are 4-5x faster on them (BENCHMARKS.md, "Hull backends"). CGAL's
+// hull stays as the reference the tests compare against.
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
 #include <algorithm>
