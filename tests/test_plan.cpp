@@ -281,8 +281,8 @@ TEST(LonelyPlanner, NoPathToTheMeetingIsAnError) {
 }
 
 
-// The pose graph a robot keeps between plans (PoseGraphCache, a build reusing the last one's edges)
-// is the fresh build's, neighbour for neighbour and in the same order, as its library grows scan by
+// The pose graph a robot keeps between plans (PoseGraphCache: the last graph extended in place while
+// the library only grows, a build reusing its edges otherwise) is the fresh build's, neighbour for neighbour and in the same order, as its library grows scan by
 // scan; so is a build from a graph of the same polytopes in another order or of a larger library.
 // And the fresh build's edges are brute force's: i and j joined when either origin lies in the
 // other's polytope (every tetrahedron asked).
@@ -346,6 +346,10 @@ TEST(PoseGraph, ReusedGraphEqualsAFreshBuildAndBruteForce) {
   for (std::size_t i = 0; i < lib.size(); ++i)
     if (lib.record(i).robot == 1) one.add(lib.record(i));
   same(plan::PoseGraph(one, &fresh), plan::PoseGraph(one), "robot 1's polytopes");
+  // The cache's library object replaced in place by one in another order (as a merge may): the cache
+  // must notice that its polytopes moved rather than extend the old graph.
+  lib = frontier::EnvironmentLibrary::fromFile(lib.toFile(), "reread");
+  same(cache.update(lib), plan::PoseGraph(lib), "library replaced in place");
 }
 
 }  // namespace

@@ -72,8 +72,35 @@ PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* p
       std::sort(adjacent_[i].begin(), adjacent_[i].end());
 }
 
+bool PoseGraph::extend(const frontier::EnvironmentLibrary& lib) {
+  const std::size_t old = origins_.size(), n = lib.size();
+  if (&lib != &lib_ || n < old) return false;
+  for (std::size_t i = 0; i < old; ++i) {
+    const auto& r = lib.record(i);
+    if (keys_[i] != (std::uint64_t(r.robot) << 32 | r.sequence) || r.origin != origins_[i]) return false;
+  }
+  for (std::size_t i = old; i < n; ++i) {
+    const auto& r = lib.record(i);
+    origins_.push_back(r.origin);
+    double reach = 0;
+    for (auto q : r.range) reach = std::max(reach, double(q) * r.quantum);
+    radius_.push_back(reach);
+    keys_.push_back(std::uint64_t(r.robot) << 32 | r.sequence);
+  }
+  adjacent_.resize(n);
+  // Pair (j, i) for each new i and every j before it: i is the largest index in j's list so far.
+  for (std::size_t i = old; i < n; ++i)
+    for (std::size_t j = 0; j < i; ++j) {
+      double d;
+      if (!joined(j, i, d)) continue;
+      adjacent_[j].push_back({std::uint32_t(i), d});
+      adjacent_[i].push_back({std::uint32_t(j), d});
+    }
+  return true;
+}
+
 const PoseGraph& PoseGraphCache::update(const frontier::EnvironmentLibrary& lib) {
-  graph_ = std::make_unique<PoseGraph>(lib, graph_.get());
+  if (!graph_ || !graph_->extend(lib)) graph_ = std::make_unique<PoseGraph>(lib, graph_.get());
   return *graph_;
 }
 

@@ -64,6 +64,11 @@ class PoseGraph {
 
   // Whether polytopes lo < hi are joined; (lo, hi) in this order keeps the arithmetic of every build the same.
   bool joined(std::size_t lo, std::size_t hi, double& d) const;
+  // The same library object, grown at its end since this graph was built: takes the new polytopes
+  // in place (the new ones' neighbours come last in every list, as in a fresh build). False, and
+  // nothing changed, when `lib` is another object or its first polytopes are not this graph's.
+  bool extend(const frontier::EnvironmentLibrary& lib);
+  friend class PoseGraphCache;
 
   const frontier::EnvironmentLibrary& lib_;
   std::vector<Vec3> origins_;
