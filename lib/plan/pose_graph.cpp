@@ -8,8 +8,19 @@
 #include "plan/routing.hpp"
 
 namespace mmm::plan {
+namespace {
+std::uint64_t keyOf(const formats::PolytopeRecord& r) { return std::uint64_t(r.robot) << 32 | r.sequence; }
+}  // namespace
 
 PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib) : PoseGraph(lib, nullptr) {}
+
+void PoseGraph::addNode(const formats::PolytopeRecord& r) {
+  origins_.push_back(r.origin);
+  double reach = 0;
+  for (auto q : r.range) reach = std::max(reach, double(q) * r.quantum);
+  radius_.push_back(reach);
+  keys_.push_back(keyOf(r));
+}
 
 bool PoseGraph::joined(std::size_t lo, std::size_t hi, double& d) const {
   d = (origins_[lo] - origins_[hi]).norm();
@@ -21,14 +32,7 @@ PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* p
   origins_.reserve(n);
   radius_.reserve(n);
   keys_.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto& r = lib.record(i);
-    origins_.push_back(r.origin);
-    double reach = 0;
-    for (auto q : r.range) reach = std::max(reach, double(q) * r.quantum);
-    radius_.push_back(reach);
-    keys_.push_back(std::uint64_t(r.robot) << 32 | r.sequence);
-  }
+  for (std::size_t i = 0; i < n; ++i) addNode(lib.record(i));
   adjacent_.assign(n, {});
   // old[i]: polytope i's index in `previous`, or -1 when it is new (or not the same polytope).
   std::vector<std::int64_t> old(n, -1);
@@ -49,9 +53,8 @@ PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* p
         if (now[k] >= 0) adjacent_[i].push_back({std::uint32_t(now[k]), d});
     }
   }
-  // The pairs with a new polytope (all pairs without `previous`).
-  // Each new polytope against every old one and the new ones after it, in ascending order: without
-  // `previous`, the plain i < j loop.
+  // The pairs with a new polytope: each new one against every old one and the new ones after it,
+  // in ascending order (without `previous`, the plain i < j loop).
   std::vector<std::uint8_t> touched(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
     if (old[i] >= 0) continue;
@@ -77,16 +80,9 @@ bool PoseGraph::extend(const frontier::EnvironmentLibrary& lib) {
   if (&lib != &lib_ || n < old) return false;
   for (std::size_t i = 0; i < old; ++i) {
     const auto& r = lib.record(i);
-    if (keys_[i] != (std::uint64_t(r.robot) << 32 | r.sequence) || r.origin != origins_[i]) return false;
+    if (keys_[i] != keyOf(r) || r.origin != origins_[i]) return false;
   }
-  for (std::size_t i = old; i < n; ++i) {
-    const auto& r = lib.record(i);
-    origins_.push_back(r.origin);
-    double reach = 0;
-    for (auto q : r.range) reach = std::max(reach, double(q) * r.quantum);
-    radius_.push_back(reach);
-    keys_.push_back(std::uint64_t(r.robot) << 32 | r.sequence);
-  }
+  for (std::size_t i = old; i < n; ++i) addNode(lib.record(i));
   adjacent_.resize(n);
   // Pair (j, i) for each new i and every j before it: i is the largest index in j's list so far.
   for (std::size_t i = old; i < n; ++i)

@@ -12,6 +12,7 @@
 #include "core/geometry.hpp"
 
 namespace mmm::frontier { class EnvironmentLibrary; }
+namespace mmm::formats { struct PolytopeRecord; }
 
 namespace mmm::plan {
 
@@ -62,6 +63,7 @@ class PoseGraph {
   double reach(const Vec3& from, const Vec3& to, const std::vector<std::size_t>& attach, const std::vector<double>& dist,
                const std::vector<std::int64_t>& prev, std::vector<Vec3>* line) const;
 
+  void addNode(const formats::PolytopeRecord& r);
   // Whether polytopes lo < hi are joined; (lo, hi) in this order keeps the arithmetic of every build the same.
   bool joined(std::size_t lo, std::size_t hi, double& d) const;
   // The same library object, grown at its end since this graph was built: takes the new polytopes
