@@ -602,7 +602,7 @@ LibraryFile readLibraryFile(const Container& c, const std::string& file) {
   std::vector<std::pair<std::uint64_t, std::size_t>> keys;  // (robot << 32 | sequence, polytope)
   keys.reserve(out.polytopes.size());
   for (std::size_t i = 0; i < out.polytopes.size(); ++i)
-    keys.emplace_back(std::uint64_t(out.polytopes[i].robot) << 32 | out.polytopes[i].sequence, i);
+    keys.emplace_back(polytopeKey(out.polytopes[i].robot, out.polytopes[i].sequence), i);
   std::sort(keys.begin(), keys.end());
   for (std::size_t i = 1; i < keys.size(); ++i)
     if (keys[i].first == keys[i - 1].first) {
@@ -619,7 +619,7 @@ LibraryFile readLibraryFile(const Container& c, const std::string& file) {
                                             std::to_string(p.sequence) + ") is beyond the library's version vector");
   }
   for (const auto& f : out.frontiers) {
-    const std::uint64_t key = std::uint64_t(f.robot) << 32 | f.sequence;
+    const std::uint64_t key = polytopeKey(f.robot, f.sequence);
     const auto it = std::lower_bound(keys.begin(), keys.end(), std::make_pair(key, std::size_t(0)));
     if (it == keys.end() || it->first != key)
       throw DataError(file, frontier_at, "a frontier names polytope (robot " + std::to_string(f.robot) + ", sequence " +

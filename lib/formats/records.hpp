@@ -49,6 +49,9 @@ struct SamplingPattern {
   std::uint32_t baseRays() const { return std::uint32_t(rings) * rays_h * rays_v; }
 };
 
+// A polytope's identity, (robot, sequence), as one sortable number: robot << 32 | sequence.
+inline std::uint64_t polytopeKey(std::uint32_t robot, std::uint32_t sequence) { return std::uint64_t(robot) << 32 | sequence; }
+
 struct PolytopeRecord {
   std::uint32_t robot = 0;
   std::uint32_t sequence = 0;

@@ -38,6 +38,7 @@ class Quickhull {
     p_.reserve(points.size());
     for (const auto& q : points) p_.emplace_back(q.x(), q.y(), q.z());
     next_.assign(points.size(), kNone);
+    start_at_.assign(points.size(), kNone);
     faces_.reserve(8 * points.size() + 8);
   }
 
@@ -181,7 +182,6 @@ class Quickhull {
     // horizon is one simple cycle (what a convex hull seen from outside has), which the linking
     // below relies on: each of its vertices starts exactly one horizon edge.
     const std::uint32_t first = std::uint32_t(faces_.size());
-    if (start_at_.size() < x_.size()) start_at_.assign(x_.size(), kNone);
     for (const auto& h : horizon_) {
       const std::uint32_t a = faces_[h[0]].v[h[1]], b = faces_[h[0]].v[(h[1] + 1) % 3];
       const std::uint32_t nf = addFace(a, b, eye);

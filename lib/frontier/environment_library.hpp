@@ -91,7 +91,7 @@ class EnvironmentLibrary {
   struct Entry;
   class OriginIndex;
   class CellCache;
-  static std::uint64_t key(std::uint32_t robot, std::uint32_t sequence) { return std::uint64_t(robot) << 32 | sequence; }
+  static std::uint64_t key(std::uint32_t robot, std::uint32_t sequence) { return formats::polytopeKey(robot, sequence); }
   const Entry& built(std::size_t i) const;
   // Polytopes whose own radius reaches x; calls visit(i) nearest-first until it returns true.
   template <class Visit>

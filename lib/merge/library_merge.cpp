@@ -21,7 +21,7 @@ bool sameRegion(const LibraryHeader& a, const LibraryHeader& b) {
 }
 // Every field, as on the wire (the same key with other refinement parameters is another polytope too).
 bool samePolytope(const PolytopeRecord& a, const PolytopeRecord& b) { return formats::encodePolytope(a) == formats::encodePolytope(b); }
-std::uint64_t key(const PolytopeRecord& p) { return std::uint64_t(p.robot) << 32 | p.sequence; }
+std::uint64_t key(const PolytopeRecord& p) { return formats::polytopeKey(p.robot, p.sequence); }
 
 // A packet applies when the library holds, from every robot, at least what the packet's peer held
 // (or what the sender holds, when that is less): then nothing is missing below what it brings.

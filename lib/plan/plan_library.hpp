@@ -10,10 +10,10 @@
 #include "core/geometry.hpp"
 #include "formats/records.hpp"
 #include "plan/mission.hpp"
-#include "plan/pose_graph.hpp"
 #include "plan/routing.hpp"
 
 namespace mmm::frontier { class EnvironmentLibrary; }
+namespace mmm::plan { class PoseGraphCache; }
 
 namespace mmm::plan {
 

@@ -8,9 +8,6 @@
 #include "plan/routing.hpp"
 
 namespace mmm::plan {
-namespace {
-std::uint64_t keyOf(const formats::PolytopeRecord& r) { return std::uint64_t(r.robot) << 32 | r.sequence; }
-}  // namespace
 
 PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib) : PoseGraph(lib, nullptr) {}
 
@@ -19,7 +16,7 @@ void PoseGraph::addNode(const formats::PolytopeRecord& r) {
   double reach = 0;
   for (auto q : r.range) reach = std::max(reach, double(q) * r.quantum);
   radius_.push_back(reach);
-  keys_.push_back(keyOf(r));
+  keys_.push_back(formats::polytopeKey(r.robot, r.sequence));
 }
 
 bool PoseGraph::joined(std::size_t lo, std::size_t hi, double& d) const {
@@ -80,7 +77,7 @@ bool PoseGraph::extend(const frontier::EnvironmentLibrary& lib) {
   if (&lib != &lib_ || n < old) return false;
   for (std::size_t i = 0; i < old; ++i) {
     const auto& r = lib.record(i);
-    if (keys_[i] != keyOf(r) || r.origin != origins_[i]) return false;
+    if (keys_[i] != formats::polytopeKey(r.robot, r.sequence) || r.origin != origins_[i]) return false;
   }
   for (std::size_t i = old; i < n; ++i) addNode(lib.record(i));
   adjacent_.resize(n);
