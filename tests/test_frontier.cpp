@@ -252,16 +252,86 @@ TEST(Library, ContainsMatchesBruteForce) {
   EnvironmentLibrary lib(0);
   for (const auto& r : trajectory(sc, 5, 6, 0)) lib.add(r);
   std::mt19937_64 rng(8);
-  std::size_t inside = 0, n = 0;
+  std::size_t inside = 0, n = 0, differs = 0;
   for (std::size_t i = 0; i < lib.size(); ++i)
     for (const auto& x : probePoints(lib.polytope(i), rng, std::size_t(test::scaled(500, 50)))) {
       const bool want = lib.containsByBruteForce(x);
       ASSERT_EQ(lib.contains(x), want) << x.transpose();
       inside += want;
       ++n;
+      // Leaving out the polytope probed, or another (what recomputing a file's frontiers asks).
+      for (const std::size_t j : {i, (i + 1) % lib.size()}) {
+        const auto except = std::make_pair(lib.record(j).robot, lib.record(j).sequence);
+        const bool want_except = lib.containsByBruteForce(x, except);
+        ASSERT_EQ(lib.contains(x, except), want_except) << x.transpose() << " without polytope " << j;
+        differs += want_except != want;
+      }
     }
   EXPECT_GT(inside, 0u);
   EXPECT_LT(inside, n);
+  EXPECT_GT(differs, n / 20) << "leaving a polytope out rarely changed the answer: the probes miss that case";
+}
+
+// The query cache refines a 1 m cell into 12.5 cm sub-cells once it has been asked often: every
+// point of a refined cell, sub-cell centres and corners included (and 1e-9 m either side of the
+// sub-cell faces), still gets the brute-force answer; so does it after a new polytope reaches the
+// cell (which undoes the refinement until the cell is asked often again).
+TEST(Library, RefinedCellsMatchBruteForce) {
+  const auto& sc = test::scenes()[1];
+  const auto recs = trajectory(sc, 5, 6, 0);
+  EnvironmentLibrary lib(0);
+  for (std::size_t i = 0; i + 1 < recs.size(); ++i) lib.add(recs[i]);
+  // Cells on the surfaces: those of every 97th facet centre of each polytope.
+  std::vector<Vec3> corners;
+  for (std::size_t i = 0; i < lib.size(); ++i) {
+    const auto& p = lib.polytope(i);
+    for (std::size_t f = 0; f < p.facets.size(); f += 97) {
+      const Vec3 c = (p.vertices[p.facets[f][0]] + p.vertices[p.facets[f][1]] + p.vertices[p.facets[f][2]]) / 3.0;
+      corners.push_back(c.array().floor().matrix());
+    }
+  }
+  std::sort(corners.begin(), corners.end(), [](const Vec3& a, const Vec3& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  });
+  corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
+  std::mt19937_64 rng(3);
+  std::shuffle(corners.begin(), corners.end(), rng);
+  corners.resize(std::min<std::size_t>(corners.size(), std::size_t(test::scaled(12, 3))));
+  // Per cell: a grid of 17^3 points on the sub-cells' corners and centres, then random points.
+  auto cellPoints = [&](const Vec3& lo) {
+    std::vector<Vec3> out;
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int k = 0; k <= 16; ++k)
+      for (int j = 0; j <= 16; ++j)
+        for (int i = 0; i <= 16; i += (k % 2 || j % 2) ? 1 : 2) out.push_back(lo + Vec3(i, j, k) / 16.0);
+    for (int n = 0; n < 300; ++n) {
+      Vec3 x = lo + Vec3(u(rng), u(rng), u(rng));
+      out.push_back(x);
+      // Just either side of a sub-cell face.
+      const double face = std::round(x.x() * 8) / 8;
+      out.push_back(Vec3(face - 1e-9, x.y(), x.z()));
+      out.push_back(Vec3(face + 1e-9, x.y(), x.z()));
+    }
+    return out;
+  };
+  std::size_t inside = 0, n = 0;
+  auto check = [&](const char* when) {
+    for (const Vec3& lo : corners)
+      for (const Vec3& x : cellPoints(lo)) {
+        const bool want = lib.containsByBruteForce(x);
+        ASSERT_EQ(lib.contains(x), want) << when << " at " << x.transpose();
+        inside += want;
+        ++n;
+      }
+  };
+  check("before the last polytope");
+  const std::size_t refined = lib.refinedCells();
+  EXPECT_GE(refined, corners.size() / 2) << "the cells asked thousands of times were not refined";
+  lib.add(recs.back());
+  EXPECT_LT(lib.refinedCells(), refined) << "the last polytope changed no refined cell: the test misses the undoing";
+  check("after the last polytope");
+  EXPECT_GT(inside, n / 10);
+  EXPECT_LT(inside, n - n / 10);
 }
 
 // A pillar in front of a wall: the first polytope's facets from the pillar's edges to the wall

@@ -1,7 +1,9 @@
 #include "frontier/environment_library.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <stdexcept>
 #include <unordered_map>
 // nanoflann 1.4 trips GCC 12's -Wmaybe-uninitialized in its own bounding-box code.
 #pragma GCC diagnostic push
@@ -12,6 +14,10 @@
 #include "core/error.hpp"
 
 namespace mmm::frontier {
+
+namespace {
+constexpr std::uint32_t kNoPolytope = 0xFFFFFFFFu;
+}  // namespace
 
 struct EnvironmentLibrary::Entry {
   formats::PolytopeRecord record;
@@ -26,82 +32,255 @@ struct EnvironmentLibrary::Entry {
 
 // A cache over MeshTable for point queries: a grid of 1 m cells, each either certainly inside some
 // polytope (none of that polytope's facets comes near the cell, and the cell's centre is inside)
-// or listing the polytopes whose surface passes through it. A query looks up its cell, answers at
-// once when the cell is certain, and otherwise asks only the listed polytopes' MeshTables; a cell
-// that is not stored lies outside every polytope. Same answers as the MeshTables, exactly.
+// or listing the polytopes whose surface passes through it, nearest origin first, each with the
+// mask of the cell's 8 x 8 x 8 sub-cells (12.5 cm) its facets' bounding boxes meet. A cell that is
+// not stored lies outside every polytope. A query looks up its cell and answers at once when the
+// cell is certain; otherwise it asks the listed polytopes' MeshTables. A cell asked often enough
+// (kRefineAfter queries since a polytope last changed it) is refined: within each listed
+// polytope's untouched sub-cells, every connected region is wholly inside or wholly outside that
+// polytope (its surface would touch the region otherwise), so one MeshTable query a region
+// classifies it; a sub-cell some polytope holds whole is inside, one no polytope touches or holds
+// is outside, and a query in any other sub-cell asks only the polytopes that touch it. Same answers
+// as the MeshTables, exactly.
+//
+// The grid is dense in blocks of 16 x 16 x 4 cells (a 4 KB array of cell numbers each, allocated
+// where a polytope reaches), found by a hash of block coordinates: a building-sized library has a
+// few hundred blocks, which stay in cache, and a certain cell answers from its block alone.
 class EnvironmentLibrary::CellCache {
  public:
-  static constexpr double kCell = 1.0, kCellZ = 1.0;  // metres (0.5 m in z measured no faster: BENCHMARKS.md)
-  struct Cell {
-    std::int32_t inside = -1;                 // a polytope containing the whole cell, or -1
-    std::vector<const MeshTable*> boundary;   // tables of the polytopes whose facets touch the cell (when inside < 0), nearest origin first
-  };
-  const Cell* find(const Vec3& x) const {
-    const auto it = index_.find(keyOf(x));
-    return it == index_.end() ? nullptr : &cells_[it->second];
+  static constexpr int kSub = 8;                    // sub-cells per cell side (cells of 1 m: 0.5 m in z measured no faster, BENCHMARKS.md)
+  static constexpr double kPerMetre = 8.0;          // sub-cells per metre
+  static constexpr std::uint32_t kRefineAfter = 8;  // about where unrefined queries have cost one refinement
+
+  std::size_t refinedCells() const { return refined_; }
+
+  // Whether x is inside some polytope entered (a point in no stored cell is outside every one).
+  // `learn`: count the query toward refining its cell (add() does not: its own polytope is about to
+  // change the cells it asks about).
+  bool contains(const Vec3& x, bool learn = true) const {
+    Sub s{};
+    if (!subOf(x, s)) return false;
+    const std::uint32_t v = lookup(Key{s.x >> 3, s.y >> 3, s.z >> 3});
+    if (v == kNone) return false;
+    if (v & kInside) return true;
+    Cell& c = cells_[v];
+    const int sx = s.x & 7, sy = s.y & 7, sz = s.z & 7;
+    if (!c.refined && learn && ++c.queries >= kRefineAfter) refine(v, Key{s.x >> 3, s.y >> 3, s.z >> 3});
+    if (!c.refined) {
+      for (const Boundary& b : c.boundary)
+        if (b.table->contains(x)) return true;
+      return false;
+    }
+    const InOut& m = masks_[std::size_t(v) * kSub + std::size_t(sz)];
+    const std::uint64_t bit = std::uint64_t(1) << (sy * kSub + sx);
+    if (m.in & bit) return true;
+    if (m.out & bit) return false;
+    for (const Boundary& b : c.boundary)
+      if ((b.touched.layer[std::size_t(sz)] & bit) && b.table->contains(x)) return true;
+    return false;
   }
-  // Enters polytope `idx` (mesh `p`, table `t`).
-  void add(std::uint32_t idx, const freespace::StarConvexPolytope& p, const MeshTable& t) {
+
+  // Whether x is inside some polytope entered other than polytope `skip_index` (table `skip`), or
+  // nullopt when x's cell is certain only by that polytope. The polytopes holding a point of a cell
+  // that is not certain are all in its list: one that holds a point without touching the cell holds
+  // all of it and would have made it certain.
+  std::optional<bool> containsExcept(const Vec3& x, const MeshTable* skip, std::uint32_t skip_index) const {
+    Sub s{};
+    if (!subOf(x, s)) return false;
+    const std::uint32_t v = lookup(Key{s.x >> 3, s.y >> 3, s.z >> 3});
+    if (v == kNone) return false;
+    if (v & kInside) return (v & ~kInside) == skip_index ? std::nullopt : std::optional<bool>(true);
+    for (const Boundary& b : cells_[v].boundary)
+      if (b.table != skip && b.table->contains(x)) return true;
+    return false;
+  }
+
+  // Enters polytope `index` (mesh `p`, table `t`).
+  void add(std::uint32_t index, const freespace::StarConvexPolytope& p, const MeshTable& t) {
+    if (index & kInside) throw std::length_error("a library holds at most 2^31 polytopes");
     Box3 box;
     for (const auto& f : p.facets)
       for (auto v : f) box.extend(p.vertices[v]);
-    const Key lo = keyOf(box.min - Vec3::Constant(1e-6)), hi = keyOf(box.max + Vec3::Constant(1e-6));
+    Sub lo_s{}, hi_s{};
+    if (!subOf(box.min - Vec3::Constant(1e-6), lo_s) || !subOf(box.max + Vec3::Constant(1e-6), hi_s)) return;  // beyond any map
+    const Key lo{lo_s.x >> 3, lo_s.y >> 3, lo_s.z >> 3}, hi{hi_s.x >> 3, hi_s.y >> 3, hi_s.z >> 3};
     const int nx = hi.x - lo.x + 1, ny = hi.y - lo.y + 1, nz = hi.z - lo.z + 1;
-    std::vector<std::uint8_t> touched(std::size_t(nx) * ny * nz, 0);
-    auto at = [&](int x, int y, int z) -> std::uint8_t& { return touched[(std::size_t(z - lo.z) * ny + (y - lo.y)) * nx + (x - lo.x)]; };
-    // Cells a facet's bounding box (grown by 1 micrometre) meets: a superset of those its surface meets.
+    touched_.assign(std::size_t(nx) * ny * nz, SubMask{});
+    auto at = [&](int x, int y, int z) -> SubMask& { return touched_[(std::size_t(z - lo.z) * ny + (y - lo.y)) * nx + (x - lo.x)]; };
+    // Sub-cells a facet's bounding box (grown by 1 micrometre) meets: a superset of those its surface meets.
     for (const auto& f : p.facets) {
       Box3 fb;
       for (auto v : f) fb.extend(p.vertices[v]);
-      const Key a = keyOf(fb.min - Vec3::Constant(1e-6)), b = keyOf(fb.max + Vec3::Constant(1e-6));
+      Sub a{}, b{};
+      if (!subOf(fb.min - Vec3::Constant(1e-6), a) || !subOf(fb.max + Vec3::Constant(1e-6), b)) continue;  // within the box: never
       for (int z = a.z; z <= b.z; ++z)
         for (int y = a.y; y <= b.y; ++y)
-          for (int x = a.x; x <= b.x; ++x) at(x, y, z) = 1;
+          for (int cx = a.x >> 3; cx <= b.x >> 3; ++cx) {
+            const int x0 = std::max(a.x, cx * kSub) & 7, x1 = std::min(b.x, cx * kSub + 7) & 7;
+            const std::uint64_t row = ((std::uint64_t(2) << (x1 - x0)) - 1) << x0;
+            at(cx, y >> 3, z >> 3).layer[std::size_t(z & 7)] |= row << ((y & 7) * kSub);
+          }
     }
     for (int z = lo.z; z <= hi.z; ++z)
       for (int y = lo.y; y <= hi.y; ++y)
         for (int x = lo.x; x <= hi.x; ++x) {
-          const Key k{x, y, z};
-          if (at(x, y, z)) {
-            Cell& c = cell(k);
-            if (c.inside >= 0) continue;
+          std::uint32_t& v = slot(Key{x, y, z});
+          if (v != kNone && (v & kInside)) continue;
+          const SubMask& m = at(x, y, z);
+          const Vec3 centre = (Vec3(x, y, z).array() + 0.5).matrix() * (kSub / kPerMetre);
+          if (any(m)) {
+            if (v == kNone) {
+              v = std::uint32_t(cells_.size());
+              cells_.emplace_back();
+              masks_.resize(masks_.size() + kSub);
+            }
+            Cell& c = cells_[v];
             // Nearest origin first: the polytope most likely to hold a point of the cell is asked first.
-            const Vec3 centre((x + 0.5) * kCell, (y + 0.5) * kCell, (z + 0.5) * kCellZ);
             const double d = (p.origin - centre).squaredNorm();
             auto pos = c.boundary.end();
-            while (pos != c.boundary.begin() && ((*(pos - 1))->origin() - centre).squaredNorm() > d) --pos;
-            c.boundary.insert(pos, &t);
-          } else if (t.contains(Vec3((x + 0.5) * kCell, (y + 0.5) * kCell, (z + 0.5) * kCellZ))) {
+            while (pos != c.boundary.begin() && ((pos - 1)->table->origin() - centre).squaredNorm() > d) --pos;
+            c.boundary.insert(pos, Boundary{&t, m});
+            unrefine(c);
+          } else if (t.contains(centre)) {
             // No facet near the cell and its centre inside: all of it is inside.
-            Cell& c = cell(k);
-            if (c.inside < 0) {
-              c.inside = std::int32_t(idx);
-              std::vector<const MeshTable*>().swap(c.boundary);
+            if (v != kNone) {
+              unrefine(cells_[v]);
+              std::vector<Boundary>().swap(cells_[v].boundary);
             }
+            v = kInside | index;
           }
         }
   }
 
  private:
+  // Bit (y * 8 + x) of layer z: sub-cell (x, y, z) of a cell.
+  struct SubMask {
+    std::array<std::uint64_t, kSub> layer{};
+  };
+  struct InOut {
+    std::uint64_t in = 0, out = 0;  // one layer of a refined cell: sub-cells certainly inside / outside
+  };
+  struct Boundary {
+    const MeshTable* table;
+    SubMask touched;
+  };
+  struct Cell {
+    std::vector<Boundary> boundary;  // the polytopes whose facets touch the cell, nearest origin first
+    std::uint32_t queries = 0;       // since the boundary last changed
+    bool refined = false;            // masks_ hold its layers
+  };
   struct Key {
-    int x, y, z;
+    int x, y, z;  // a cell, or a block of cells
     bool operator==(const Key&) const = default;
   };
-  struct Hash {
+  struct KeyHash {
     std::size_t operator()(const Key& k) const {
       return std::size_t(k.x) * 73856093u ^ std::size_t(k.y) * 19349663u ^ std::size_t(k.z) * 83492791u;
     }
   };
-  static Key keyOf(const Vec3& x) {
-    return Key{int(std::floor(x.x() / kCell)), int(std::floor(x.y() / kCell)), int(std::floor(x.z() / kCellZ))};
+  struct Sub {
+    int x, y, z;  // global sub-cell coordinates: floor(coordinate * 8), exact (a power of two)
+  };
+  // A cell's number in its block: kNone (outside every polytope), kInside | p (certainly inside
+  // polytope p), or the index of its Cell.
+  static constexpr std::uint32_t kNone = 0xFFFFFFFFu, kInside = 0x80000000u;
+  static constexpr int kBlockX = 16, kBlockY = 16, kBlockZ = 4;               // cells per block side
+  using Block = std::array<std::uint32_t, std::size_t(kBlockX) * kBlockY * kBlockZ>;
+
+  // False for coordinates beyond 10^8 m or not finite: no polytope reaches there.
+  static bool subOf(const Vec3& x, Sub& s) {
+    constexpr double kFar = 1e8;
+    if (!(std::abs(x.x()) < kFar && std::abs(x.y()) < kFar && std::abs(x.z()) < kFar)) return false;
+    s = Sub{int(std::floor(x.x() * kPerMetre)), int(std::floor(x.y() * kPerMetre)), int(std::floor(x.z() * kPerMetre))};
+    return true;
   }
-  Cell& cell(const Key& k) {
-    const auto [it, fresh] = index_.try_emplace(k, std::uint32_t(cells_.size()));
-    if (fresh) cells_.emplace_back();
-    return cells_[it->second];
+  static int floorDiv(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+  static bool any(const SubMask& m) {
+    std::uint64_t a = 0;
+    for (auto l : m.layer) a |= l;
+    return a != 0;
   }
-  std::unordered_map<Key, std::uint32_t, Hash> index_;
-  std::vector<Cell> cells_;
+  static Key blockOf(const Key& k) { return Key{floorDiv(k.x, kBlockX), floorDiv(k.y, kBlockY), floorDiv(k.z, kBlockZ)}; }
+  static std::size_t inBlock(const Key& k, const Key& b) {
+    return std::size_t(((k.z - b.z * kBlockZ) * kBlockY + (k.y - b.y * kBlockY)) * kBlockX + (k.x - b.x * kBlockX));
+  }
+  std::uint32_t lookup(const Key& k) const {
+    const Key b = blockOf(k);
+    const auto it = blocks_.find(b);
+    return it == blocks_.end() ? kNone : (*it->second)[inBlock(k, b)];
+  }
+  // The cell number of k, allocating its block.
+  std::uint32_t& slot(const Key& k) {
+    const Key b = blockOf(k);
+    auto& block = blocks_[b];
+    if (!block) {
+      block = std::make_unique<Block>();
+      block->fill(kNone);
+    }
+    return (*block)[inBlock(k, b)];
+  }
+  void unrefine(Cell& c) {
+    if (c.refined) --refined_;
+    c.refined = false;
+    c.queries = 0;
+  }
+  // The sub-cells of `within` connected (through faces) to the lowest one: a flood fill over bits.
+  static SubMask region(const SubMask& within) {
+    constexpr std::uint64_t kNotX0 = ~0x0101010101010101ull, kNotX7 = ~0x8080808080808080ull;
+    SubMask r;
+    for (std::size_t z = 0; z < kSub; ++z)
+      if (within.layer[z]) {
+        r.layer[z] = within.layer[z] & (~within.layer[z] + 1);  // the lowest bit
+        break;
+      }
+    for (bool grew = true; grew;) {
+      grew = false;
+      SubMask n;
+      for (std::size_t z = 0; z < kSub; ++z) {
+        const std::uint64_t l = r.layer[z];
+        std::uint64_t g = l | ((l << 1) & kNotX0) | ((l >> 1) & kNotX7) | (l << kSub) | (l >> kSub);
+        if (z > 0) g |= r.layer[z - 1];
+        if (z + 1 < kSub) g |= r.layer[z + 1];
+        n.layer[z] = g & within.layer[z];
+        grew = grew || n.layer[z] != l;
+      }
+      r = n;
+    }
+    return r;
+  }
+  void refine(std::uint32_t v, const Key& k) const {
+    Cell& c = cells_[v];
+    SubMask in, touched_any;
+    for (const Boundary& b : c.boundary) {
+      SubMask open;
+      for (std::size_t z = 0; z < kSub; ++z) {
+        touched_any.layer[z] |= b.touched.layer[z];
+        open.layer[z] = ~b.touched.layer[z] & ~in.layer[z];
+      }
+      while (any(open)) {
+        const SubMask r = region(open);
+        int rz = 0;
+        while (!r.layer[std::size_t(rz)]) ++rz;
+        const int bit = __builtin_ctzll(r.layer[std::size_t(rz)]);
+        const Vec3 probe = (Vec3(k.x * kSub + (bit & 7), k.y * kSub + (bit >> 3), k.z * kSub + rz).array() + 0.5).matrix() / kPerMetre;
+        const bool inside = b.table->contains(probe);
+        for (std::size_t z = 0; z < kSub; ++z) {
+          open.layer[z] &= ~r.layer[z];
+          if (inside) in.layer[z] |= r.layer[z];
+        }
+      }
+    }
+    for (std::size_t z = 0; z < kSub; ++z) masks_[std::size_t(v) * kSub + z] = InOut{in.layer[z], ~in.layer[z] & ~touched_any.layer[z]};
+    c.refined = true;
+    ++refined_;
+  }
+
+  std::unordered_map<Key, std::unique_ptr<Block>, KeyHash> blocks_;  // absent: every cell of it outside every polytope
+  // Queries count and refine (the answers never change), hence mutable.
+  mutable std::vector<Cell> cells_;             // the cells that are neither outside nor certainly inside
+  mutable std::vector<InOut> masks_;            // kSub layers a cell
+  mutable std::size_t refined_ = 0;
+  std::vector<SubMask> touched_;  // add()'s scratch, kept to reuse its allocation
 };
 
 // A k-d tree over polytope origins (nanoflann's dynamic index: points are only ever added).
@@ -194,6 +373,8 @@ const EnvironmentLibrary::Entry& EnvironmentLibrary::built(std::size_t i) const 
   return e;
 }
 
+std::size_t EnvironmentLibrary::refinedCells() const { return cells_->refinedCells(); }
+
 const freespace::StarConvexPolytope& EnvironmentLibrary::polytope(std::size_t i) const { return *built(i).polytope; }
 const formats::PolytopeRecord& EnvironmentLibrary::record(std::size_t i) const { return entries_[i]->record; }
 bool EnvironmentLibrary::polytopeContains(std::size_t i, const Vec3& x) const { return built(i).table->contains(x); }
@@ -220,22 +401,29 @@ std::vector<FrontierFacet> EnvironmentLibrary::frontiers() const {
 
 bool EnvironmentLibrary::contains(const Vec3& x, std::optional<std::pair<std::uint32_t, std::uint32_t>> except) const {
   if (except) {
-    // Rare (recomputing a file's frontiers): straight through the k-d tree and the MeshTables.
     const std::uint64_t skip = key(except->first, except->second);
+    // Every polytope built (as when a file's frontiers are recomputed): the cell cache, unless the
+    // query's cell is certain only by the polytope left out.
+    if (uncached_ == 0) {
+      const auto it = index_.find(skip);
+      const std::uint32_t i = it == index_.end() ? kNoPolytope : std::uint32_t(it->second);
+      const auto r = cells_->containsExcept(x, i == kNoPolytope ? nullptr : entries_[i]->table.get(), i);
+      if (r) return *r;
+    }
+    // Otherwise straight through the k-d tree and the MeshTables.
     return anyNear(x, 1e-6, [&](std::size_t i) {
       const Entry& e = *entries_[i];
       return key(e.record.robot, e.record.sequence) != skip && built(i).table->contains(x);
     });
   }
+  return inAny(x, true);
+}
+
+bool EnvironmentLibrary::inAny(const Vec3& x, bool learn) const {
   // Polytopes read from a file and not rebuilt yet: those within reach are rebuilt (and cached) now.
   if (uncached_ > 0 && anyNear(x, 1e-6, [&](std::size_t i) { return !entries_[i]->polytope && built(i).table->contains(x); }))
     return true;
-  const CellCache::Cell* c = cells_->find(x);
-  if (!c) return false;
-  if (c->inside >= 0) return true;
-  for (const MeshTable* t : c->boundary)
-    if (t->contains(x)) return true;
-  return false;
+  return cells_->contains(x, learn);
 }
 
 bool EnvironmentLibrary::containsByBruteForce(const Vec3& x,
@@ -301,7 +489,7 @@ AddResult EnvironmentLibrary::add(freespace::StarConvexPolytope polytope, const 
   auto candidates = candidatesOf(P, rule_);
   result.candidates = candidates.size();
   for (auto& f : candidates)
-    if (!contains(f.centre)) e->frontiers.push_back(f);
+    if (!inAny(f.centre, false)) e->frontiers.push_back(f);
   result.added = e->frontiers.size();
 
   // Old frontiers inside the new polytope are deleted: only polytopes whose reach overlaps it can own one.
@@ -356,7 +544,9 @@ EnvironmentLibrary EnvironmentLibrary::fromFile(formats::LibraryFile file, const
     // Sorted (a file read is already), so each polytope's frontiers arrive in facet order.
     for (const auto& f : file.frontiers) lib.entries_[lib.index_.at(key(f.robot, f.sequence))]->frontiers.push_back(f);
   } else {
-    // Format 1.0 kept no frontiers: the live set by its definition.
+    // Format 1.0 kept no frontiers: the live set by its definition (every polytope built first, so
+    // that the queries go through the cell cache).
+    for (std::size_t i = 0; i < lib.entries_.size(); ++i) lib.built(i);
     std::vector<std::vector<FrontierFacet>> live(lib.entries_.size());
     for (std::size_t i = 0; i < lib.entries_.size(); ++i) {
       const auto& rec = lib.entries_[i]->record;

@@ -8,7 +8,8 @@
 //
 // Point queries go through each polytope's MeshTable: the polytopes tried are those whose surface
 // passes through the query's cell of a 1 m grid (a cell inside a polytope, away from its surface,
-// answers at once), or, for polytopes not yet in the grid, those found by a k-d tree over polytope
+// answers at once; a cell asked often is refined into 12.5 cm sub-cells, most of which then answer
+// at once too), or, for polytopes not yet in the grid, those found by a k-d tree over polytope
 // origins within their own maximum radius. Polytopes read from a file are rebuilt (hull, MeshTable,
 // grid) only when a query first needs them; deletion finds the polytopes whose frontiers a new
 // polytope can reach by the same k-d tree.
@@ -79,6 +80,9 @@ class EnvironmentLibrary {
   std::vector<FrontierFacet> frontiers() const;
   bool holds(std::uint32_t robot, std::uint32_t sequence) const { return index_.count(key(robot, sequence)) != 0; }
 
+  // Cells of the query cache refined into sub-cells so far (for tests and benchmarks).
+  std::size_t refinedCells() const;
+
   // Whether x lies inside polytope i (its MeshTable: the deletion test).
   bool polytopeContains(std::size_t i, const Vec3& x) const;
   // Polytope i in the order added (or read); rebuilt on first use.
@@ -93,6 +97,8 @@ class EnvironmentLibrary {
   class CellCache;
   static std::uint64_t key(std::uint32_t robot, std::uint32_t sequence) { return formats::polytopeKey(robot, sequence); }
   const Entry& built(std::size_t i) const;
+  // contains(x) without `except`; `learn`: let the query count toward refining its cell.
+  bool inAny(const Vec3& x, bool learn) const;
   // Polytopes whose own radius reaches x; calls visit(i) nearest-first until it returns true.
   template <class Visit>
   bool anyNear(const Vec3& x, double extra, Visit&& visit) const;
