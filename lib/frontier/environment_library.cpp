@@ -105,8 +105,18 @@ class EnvironmentLibrary::CellCache {
     if (!subOf(box.min - Vec3::Constant(1e-6), lo_s) || !subOf(box.max + Vec3::Constant(1e-6), hi_s)) return;  // beyond any map
     const Key lo{lo_s.x >> 3, lo_s.y >> 3, lo_s.z >> 3}, hi{hi_s.x >> 3, hi_s.y >> 3, hi_s.z >> 3};
     const int nx = hi.x - lo.x + 1, ny = hi.y - lo.y + 1, nz = hi.z - lo.z + 1;
-    touched_.assign(std::size_t(nx) * ny * nz, SubMask{});
-    auto at = [&](int x, int y, int z) -> SubMask& { return touched_[(std::size_t(z - lo.z) * ny + (y - lo.y)) * nx + (x - lo.x)]; };
+    // Per cell of the box, 1 + its mask's place in touched_masks_, or 0 (4 bytes a cell of the box:
+    // a mask for each would be 64).
+    touched_at_.assign(std::size_t(nx) * ny * nz, 0);
+    touched_masks_.clear();
+    auto at = [&](int x, int y, int z) -> SubMask& {
+      std::uint32_t& i = touched_at_[(std::size_t(z - lo.z) * ny + (y - lo.y)) * nx + (x - lo.x)];
+      if (i == 0) {
+        touched_masks_.emplace_back();
+        i = std::uint32_t(touched_masks_.size());
+      }
+      return touched_masks_[i - 1];
+    };
     // Sub-cells a facet's bounding box (grown by 1 micrometre) meets: a superset of those its surface meets.
     for (const auto& f : p.facets) {
       Box3 fb;
@@ -121,14 +131,35 @@ class EnvironmentLibrary::CellCache {
             at(cx, y >> 3, z >> 3).layer[std::size_t(z & 7)] |= row << ((y & 7) * kSub);
           }
     }
+    // The cell number of k, or null when its block does not exist and `create` is false; the last
+    // block found is kept, since neighbouring cells share it.
+    Key last{0, 0, 0};
+    Block* last_block = nullptr;
+    bool have_last = false;
+    auto cellNumber = [&](const Key& k, bool create) -> std::uint32_t* {
+      const Key b = blockOf(k);
+      if (!have_last || !(b == last) || (!last_block && create)) {
+        auto it = blocks_.find(b);
+        if (it == blocks_.end() && create) {
+          it = blocks_.emplace(b, std::make_unique<Block>()).first;
+          it->second->fill(kNone);
+        }
+        last = b;
+        last_block = it == blocks_.end() ? nullptr : it->second.get();
+        have_last = true;
+      }
+      return last_block ? &(*last_block)[inBlock(k, b)] : nullptr;
+    };
     for (int z = lo.z; z <= hi.z; ++z)
       for (int y = lo.y; y <= hi.y; ++y)
         for (int x = lo.x; x <= hi.x; ++x) {
-          std::uint32_t& v = slot(Key{x, y, z});
-          if (v != kNone && (v & kInside)) continue;
-          const SubMask& m = at(x, y, z);
+          const std::uint32_t* was = cellNumber(Key{x, y, z}, false);
+          if (was && *was != kNone && (*was & kInside)) continue;
+          const std::uint32_t touched = touched_at_[(std::size_t(z - lo.z) * ny + (y - lo.y)) * nx + (x - lo.x)];
           const Vec3 centre = (Vec3(x, y, z).array() + 0.5).matrix() * (kSub / kPerMetre);
-          if (any(m)) {
+          if (touched) {
+            const SubMask& m = touched_masks_[touched - 1];
+            std::uint32_t& v = *cellNumber(Key{x, y, z}, true);
             if (v == kNone) {
               v = std::uint32_t(cells_.size());
               cells_.emplace_back();
@@ -143,6 +174,7 @@ class EnvironmentLibrary::CellCache {
             unrefine(c);
           } else if (t.contains(centre)) {
             // No facet near the cell and its centre inside: all of it is inside.
+            std::uint32_t& v = *cellNumber(Key{x, y, z}, true);
             if (v != kNone) {
               unrefine(cells_[v]);
               std::vector<Boundary>().swap(cells_[v].boundary);
@@ -209,16 +241,6 @@ class EnvironmentLibrary::CellCache {
     const auto it = blocks_.find(b);
     return it == blocks_.end() ? kNone : (*it->second)[inBlock(k, b)];
   }
-  // The cell number of k, allocating its block.
-  std::uint32_t& slot(const Key& k) {
-    const Key b = blockOf(k);
-    auto& block = blocks_[b];
-    if (!block) {
-      block = std::make_unique<Block>();
-      block->fill(kNone);
-    }
-    return (*block)[inBlock(k, b)];
-  }
   void unrefine(Cell& c) {
     if (c.refined) --refined_;
     c.refined = false;
@@ -280,7 +302,9 @@ class EnvironmentLibrary::CellCache {
   mutable std::vector<Cell> cells_;             // the cells that are neither outside nor certainly inside
   mutable std::vector<InOut> masks_;            // kSub layers a cell
   mutable std::size_t refined_ = 0;
-  std::vector<SubMask> touched_;  // add()'s scratch, kept to reuse its allocation
+  // add()'s scratch, kept to reuse its allocation.
+  std::vector<std::uint32_t> touched_at_;
+  std::vector<SubMask> touched_masks_;
 };
 
 // A k-d tree over polytope origins (nanoflann's dynamic index: points are only ever added).
