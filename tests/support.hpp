@@ -35,6 +35,11 @@ inline double testScale() {
   const double v = std::atof(s);
   return v > 0 ? std::min(1.0, std::max(0.05, v)) : 1.0;
 }
+#ifdef MMM_ROUND_DIR
+// A file of the round that tests/CMakeLists.txt runs once for the tools' tests (pipelines/world-round.sh).
+inline std::string roundFile(const std::string& f) { return std::string(MMM_ROUND_DIR) + "/" + f; }
+#endif
+
 // `n` scaled, at least `least`.
 inline int scaled(int n, int least = 1) { return std::max(least, int(std::lround(n * testScale()))); }
 

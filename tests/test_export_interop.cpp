@@ -28,10 +28,10 @@
 
 namespace mmm {
 namespace {
+using test::roundFile;
 using test::run;
 using test::toolPath;
 
-std::string round(const std::string& f) { return std::string(MMM_ROUND_DIR) + "/" + f; }
 
 nlohmann::json exportTo(const std::string& args, const std::string& out, const test::fs::path& dir) {
   const std::string summary = (dir / "summary.json").string();
@@ -141,8 +141,8 @@ TEST(ExportInterop, PlyObjGlbReadBackByAssimpPclAndOpen3dWithOurCountsAndCoordin
   test::TempDir d;
   // Meshes only (viewpoint arrows would add vertices our PLY keeps as elements): a library with its
   // SFI, and a stream of polytopes.
-  const std::vector<std::pair<std::string, std::string>> inputs = {{"library", round("host.mmm") + " --include polytopes,frontiers"},
-                                                                   {"stream", round("polytopes.mmm")}};
+  const std::vector<std::pair<std::string, std::string>> inputs = {{"library", roundFile("host.mmm") + " --include polytopes,frontiers"},
+                                                                   {"stream", roundFile("polytopes.mmm")}};
   std::vector<std::string> files;
   for (const auto& [tag, args] : inputs)
     for (const char* ext : {"ply", "obj", "glb"}) {
@@ -162,7 +162,7 @@ TEST(ExportInterop, PlyObjGlbReadBackByAssimpPclAndOpen3dWithOurCountsAndCoordin
 
 TEST(ExportInterop, IncludeColourMissionAndRouteChooseWhatGoesIn) {
   test::TempDir d;
-  const std::string lib = round("host.mmm"), out = d / "x.ply";
+  const std::string lib = roundFile("host.mmm"), out = d / "x.ply";
   const auto info = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + lib).out)["counts"];
   const std::size_t facets = info["facets"], frontiers = info["frontiers"];
   ASSERT_GT(frontiers, 10u);
@@ -214,8 +214,8 @@ TEST(ExportInterop, IncludeColourMissionAndRouteChooseWhatGoesIn) {
   for (const auto& [id, colours] : colour_of_cluster) EXPECT_EQ(colours.size(), 1u) << id;
   // A mission and a route: their polylines as edges with the robot's id, the rendezvous a marker
   // where mmm-info says it is.
-  const auto mission = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + round("mission.mmm")).out);
-  const auto route = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + round("route1.mmm")).out);
+  const auto mission = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + roundFile("mission.mmm")).out);
+  const auto route = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + roundFile("route1.mmm")).out);
   std::size_t segments = 0;
   std::multiset<double> robots;
   for (const auto& r : mission["routes"]) {
@@ -223,7 +223,7 @@ TEST(ExportInterop, IncludeColourMissionAndRouteChooseWhatGoesIn) {
     for (std::size_t k = 1; k < r["polyline_points"].get<std::size_t>(); ++k) robots.insert(r["robot"].get<double>());
   }
   ASSERT_GT(segments, 2u);
-  const auto lines = exportTo(lib + " --include mission --mission " + round("mission.mmm"), out, d.path);
+  const auto lines = exportTo(lib + " --include mission --mission " + roundFile("mission.mmm"), out, d.path);
   EXPECT_EQ(lines["edges"].get<std::size_t>(), segments);
   ply = test::readPlyData(out);
   EXPECT_EQ(ply.order, (std::vector<std::string>{"vertex", "face", "edge", "rendezvous"}));
@@ -233,21 +233,21 @@ TEST(ExportInterop, IncludeColourMissionAndRouteChooseWhatGoesIn) {
   for (std::size_t k = 0; k < 3; ++k)
     EXPECT_NEAR(rv.at(std::string(1, char('x' + k)))[0], mission["meeting"]["position"][k].get<double>(), 1e-4);
   EXPECT_EQ(rv.at("id")[0], mission["meeting"]["super_viewpoint"].get<double>());
-  const auto with_route = exportTo(lib + " --include routes,polytopes --route " + round("route1.mmm"), out, d.path);
+  const auto with_route = exportTo(lib + " --include routes,polytopes --route " + roundFile("route1.mmm"), out, d.path);
   EXPECT_EQ(with_route["edges"].get<std::size_t>(), route["route"]["polyline_points"].get<std::size_t>() - 1);
   EXPECT_EQ(faces(with_route), facets - frontiers);
   // OBJ carries the lines too (assimp counts them as faces).
-  const auto obj = exportTo(lib + " --include mission --mission " + round("mission.mmm"), d / "m.obj", d.path);
+  const auto obj = exportTo(lib + " --include mission --mission " + roundFile("mission.mmm"), d / "m.obj", d.path);
   const AssimpInfo a = assimpInfo(d / "m.obj");
   EXPECT_EQ(a.faces, obj["faces"].get<std::size_t>() + obj["edges"].get<std::size_t>());
   // Bad requests: exit 64 (usage) or 65 (the input lacks it), and no output file.
   const std::string never = d / "never.ply";
   EXPECT_EQ(run(toolPath("mmm-export") + " " + lib + " --include routes -o " + never).code, 64);
-  EXPECT_EQ(run(toolPath("mmm-export") + " " + round("polytopes.mmm") + " --include viewpoints -o " + never).code, 64);
-  EXPECT_EQ(run(toolPath("mmm-export") + " " + round("polytopes.mmm") + " --colour cluster -o " + never).code, 64);
+  EXPECT_EQ(run(toolPath("mmm-export") + " " + roundFile("polytopes.mmm") + " --include viewpoints -o " + never).code, 64);
+  EXPECT_EQ(run(toolPath("mmm-export") + " " + roundFile("polytopes.mmm") + " --colour cluster -o " + never).code, 64);
   EXPECT_EQ(run(toolPath("mmm-export") + " " + lib + " --include bogus -o " + never).code, 64);
   const auto bare = d / "bare.mmm";
-  ASSERT_EQ(run(toolPath("mmm-frontier") + " --library " + bare + " " + round("polytopes.mmm") + " -o " + bare).code, 0);
+  ASSERT_EQ(run(toolPath("mmm-frontier") + " --library " + bare + " " + roundFile("polytopes.mmm") + " -o " + bare).code, 0);
   const auto r = run(toolPath("mmm-export") + " " + bare + " --include viewpoints -o " + never);
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("bare.mmm"), std::string::npos) << r.err;
@@ -261,7 +261,7 @@ TEST(ExportInterop, IncludeColourMissionAndRouteChooseWhatGoesIn) {
 TEST(AtomicOutput, SigkillAtRandomMomentsLeavesThePreviousOutputOrTheNewOne) {
   test::TempDir d;
   const std::string out = d / "out.ply";
-  const std::vector<std::string> args = {toolPath("mmm-export"), round("host.mmm"), "-o", out};
+  const std::vector<std::string> args = {toolPath("mmm-export"), roundFile("host.mmm"), "-o", out};
   auto start = [&] { return test::spawn(args); };
   // The new output, and how long a whole run takes (the slowest of three).
   double whole = 0;

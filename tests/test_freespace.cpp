@@ -94,20 +94,28 @@ TEST(StarPolytope, StarConvexSegmentsToTheOriginStayInside) {
   }
 }
 
+// A closed, consistently oriented triangle mesh with Euler characteristic 2: each directed edge in
+// one facet, its reverse in another. `vertices`: the vertices the facets use. Fails the test where
+// one of these does not hold (the first broken edge only).
+void expectClosedOrientedMesh(const std::vector<std::array<std::uint32_t, 3>>& facets, std::size_t vertices, const std::string& what) {
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
+  for (const auto& f : facets)
+    for (int k = 0; k < 3; ++k) directed[{f[k], f[(k + 1) % 3]}]++;
+  std::size_t edges = 0;
+  for (const auto& [e, n] : directed) {
+    if (n != 1 || directed.count({e.second, e.first}) != 1) {
+      ADD_FAILURE() << what << ": edge " << e.first << "-" << e.second << (n != 1 ? " used twice in one direction (inconsistent orientation)" : " in one facet only (open mesh)");
+      return;
+    }
+    edges += e.first < e.second;
+  }
+  EXPECT_EQ(long(vertices) - long(edges) + long(facets.size()), 2) << what << ": Euler characteristic";
+}
+
 TEST(StarPolytope, ClosedConsistentlyOrientedOutwardMesh) {
   for (const auto& [sc, b] : polytopes()) {
     const auto& P = b.poly;
-    std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
-    for (const auto& f : P.facets)
-      for (int k = 0; k < 3; ++k) directed[{f[k], f[(k + 1) % 3]}]++;
-    std::size_t edges = 0;
-    for (const auto& [e, n] : directed) {
-      ASSERT_EQ(n, 1) << sc->name << ": directed edge used twice (inconsistent orientation)";
-      ASSERT_EQ(directed.count({e.second, e.first}), 1u) << sc->name << ": edge in one facet only (open mesh)";
-      edges += e.first < e.second;
-    }
-    const long euler = long(P.usedVertices().size()) - long(edges) + long(P.facets.size());
-    EXPECT_EQ(euler, 2) << sc->name;
+    expectClosedOrientedMesh(P.facets, P.usedVertices().size(), sc->name);
     // Outward: every facet not through the origin faces away from it (slivers whose three rays lie
     // in one plane with the origin have no orientation beyond rounding).
     for (const auto& f : P.facets) {
@@ -288,29 +296,18 @@ std::vector<std::array<std::uint32_t, 3>> canonical(std::vector<std::array<std::
 // on every facet's plane, and the enclosed volume; fails the test where one of these does not hold.
 double checkHull(const std::vector<Vec3>& pts, const std::vector<std::array<std::uint32_t, 3>>& facets,
                  const std::string& what) {
-  std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
   std::vector<std::uint8_t> used(pts.size(), 0);
   double scale = 0;
   for (const auto& q : pts) scale = std::max(scale, q.lpNorm<Eigen::Infinity>());
   double volume = 0;
   for (const auto& f : facets) {
-    for (int k = 0; k < 3; ++k) {
-      directed[{f[k], f[(k + 1) % 3]}]++;
-      used[f[k]] = 1;
-    }
+    for (auto v : f) used[v] = 1;
     volume += pts[f[0]].dot(pts[f[1]].cross(pts[f[2]])) / 6;
     const Vec3 n = (pts[f[1]] - pts[f[0]]).cross(pts[f[2]] - pts[f[0]]);
     if (n.norm() == 0) continue;
     for (const auto& q : pts) EXPECT_LE(n.normalized().dot(q - pts[f[0]]), 1e-9 * scale) << what << ": a point outside a facet";
   }
-  std::size_t edges = 0;
-  for (const auto& [e, n] : directed) {
-    EXPECT_EQ(n, 1) << what << ": directed edge used twice";
-    EXPECT_EQ(directed.count({e.second, e.first}), 1u) << what << ": open edge";
-    edges += e.first < e.second;
-  }
-  const long vertices = long(std::count(used.begin(), used.end(), 1));
-  EXPECT_EQ(vertices - long(edges) + long(facets.size()), 2) << what;
+  expectClosedOrientedMesh(facets, std::size_t(std::count(used.begin(), used.end(), 1)), what);
   return volume;
 }
 

@@ -17,10 +17,10 @@
 
 namespace mmm {
 namespace {
+using test::roundFile;
 using test::run;
 using test::toolPath;
 
-std::string round(const std::string& f) { return std::string(MMM_ROUND_DIR) + "/" + f; }
 using Rgb = std::array<std::uint8_t, 3>;
 
 // The extent of what a picture of `args` draws, from mmm-export's PLY of the same (a second path
@@ -63,10 +63,10 @@ std::map<std::string, std::size_t> svgCounts(const std::string& svg) {
 
 TEST(MmmRender, LibraryWithMissionFromAboveAndTheSideAtTheRequestedSizeShowingWhatItHolds) {
   test::TempDir d;
-  const std::string args = round("host.mmm") + " --mission " + round("mission.mmm");
+  const std::string args = roundFile("host.mmm") + " --mission " + roundFile("mission.mmm");
   const Extent e = extentOf(args, d.path);
-  const auto info = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + round("host.mmm")).out)["counts"];
-  const auto mission = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + round("mission.mmm")).out);
+  const auto info = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + roundFile("host.mmm")).out)["counts"];
+  const auto mission = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + roundFile("mission.mmm")).out);
   std::map<std::string, test::Decoded> pictures;
   for (const std::string view : {"top", "side"}) {
     const std::string png = d / (view + ".png");
@@ -127,7 +127,7 @@ TEST(MmmRender, PolytopesMissionsAndRoutesAloneAndBadInput) {
   // A stream of polytopes, a mission alone, a route alone: each a picture.
   for (const std::string in : {"polytopes.mmm", "mission.mmm", "route1.mmm"}) {
     const std::string png = d / (in + ".png");
-    const auto r = run(toolPath("mmm-render") + " " + round(in) + " -o " + png);
+    const auto r = run(toolPath("mmm-render") + " " + roundFile(in) + " -o " + png);
     ASSERT_EQ(r.code, 0) << in << ": " << r.err;
     const auto p = test::decodePng(png);
     EXPECT_GT(p.width, 400) << in;
@@ -137,8 +137,8 @@ TEST(MmmRender, PolytopesMissionsAndRoutesAloneAndBadInput) {
   }
   // From the side: a polygon a facet, and again for each frontier or obstacle facet outlined; the
   // facets counted in mmm-export's PLY of the same polytopes.
-  ASSERT_EQ(run(toolPath("mmm-render") + " " + round("polytopes.mmm") + " --view side -o " + (d / "p.svg")).code, 0);
-  ASSERT_EQ(run(toolPath("mmm-export") + " " + round("polytopes.mmm") + " -o " + (d / "p.ply")).code, 0);
+  ASSERT_EQ(run(toolPath("mmm-render") + " " + roundFile("polytopes.mmm") + " --view side -o " + (d / "p.svg")).code, 0);
+  ASSERT_EQ(run(toolPath("mmm-export") + " " + roundFile("polytopes.mmm") + " -o " + (d / "p.ply")).code, 0);
   const auto ply = test::readPlyData(d / "p.ply");
   const auto& face = ply.elements.at("face");
   const auto& fr = face.values.at("scalar_frontier");
@@ -151,7 +151,7 @@ TEST(MmmRender, PolytopesMissionsAndRoutesAloneAndBadInput) {
   EXPECT_LE(polygons, face.count + redrawn);
   // Bad input: a truncated library (65, naming it), a run drawn from the side (64), a missing
   // mission (66); nothing written.
-  const auto bytes = test::slurpBytes(round("host.mmm"));
+  const auto bytes = test::slurpBytes(roundFile("host.mmm"));
   test::spit(d / "cut.mmm", ByteSpan(bytes).subspan(0, bytes.size() / 2));
   const std::string out = d / "never.png";
   auto r = run(toolPath("mmm-render") + " " + (d / "cut.mmm") + " -o " + out);
@@ -159,7 +159,7 @@ TEST(MmmRender, PolytopesMissionsAndRoutesAloneAndBadInput) {
   EXPECT_NE(r.err.find("cut.mmm"), std::string::npos) << r.err;
   test::spit(d / "run.json", ByteSpan(reinterpret_cast<const std::uint8_t*>("{}"), 2));
   EXPECT_EQ(run(toolPath("mmm-render") + " " + (d / "run.json") + " --view side -o " + out).code, 64);
-  EXPECT_EQ(run(toolPath("mmm-render") + " " + round("host.mmm") + " --mission " + (d / "absent.mmm") + " -o " + out).code, 66);
+  EXPECT_EQ(run(toolPath("mmm-render") + " " + roundFile("host.mmm") + " --mission " + (d / "absent.mmm") + " -o " + out).code, 66);
   EXPECT_FALSE(test::fs::exists(out));
 }
 
