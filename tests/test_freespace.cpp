@@ -104,7 +104,8 @@ void expectClosedOrientedMesh(const std::vector<std::array<std::uint32_t, 3>>& f
   std::size_t edges = 0;
   for (const auto& [e, n] : directed) {
     if (n != 1 || directed.count({e.second, e.first}) != 1) {
-      ADD_FAILURE() << what << ": edge " << e.first << "-" << e.second << (n != 1 ? " used twice in one direction (inconsistent orientation)" : " in one facet only (open mesh)");
+      ADD_FAILURE() << what << ": edge " << e.first << "-" << e.second
+                    << (n != 1 ? " used twice in one direction (inconsistent orientation)" : " in one facet only (open mesh)");
       return;
     }
     edges += e.first < e.second;
