@@ -65,7 +65,8 @@ class EnvironmentLibrary {
   void raiseVersions(const formats::VersionVector& v);
 
   // Whether x lies inside any polytope of the library (by the MeshTable test), ignoring the
-  // polytope (robot, sequence) `except` when given.
+  // polytope (robot, sequence) `except` when given. Const but not safe to call from two threads at
+  // once: a query may rebuild a polytope read from a file or refine a cell of the cache.
   bool contains(const Vec3& x, std::optional<std::pair<std::uint32_t, std::uint32_t>> except = std::nullopt) const;
   // The same by brute force: every tetrahedron of every polytope (the reference for tests).
   bool containsByBruteForce(const Vec3& x, std::optional<std::pair<std::uint32_t, std::uint32_t>> except = std::nullopt) const;
