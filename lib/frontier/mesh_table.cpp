@@ -182,6 +182,7 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
   // 0.01 (a smaller, safer radius) so that "nearer" is nearer by a margin; 1 micrometre of slack,
   // then rounded outward to float.
   radii_.assign(cells, Radii{0.f, 0.f});
+  std::vector<Vec3> corner(std::size_t(res_ + 1) * (res_ + 1));  // one face's cell corners, shared by neighbouring cells
   for (int f = 0; f < 6; ++f) {
     const Face F = faceInfo(f);
     auto dir = [&](double u, double v) {
@@ -191,6 +192,8 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
       q[F.a2] = v;
       return q.normalized();
     };
+    for (int r = 0; r <= res_; ++r)
+      for (int col = 0; col <= res_; ++col) corner[std::size_t(r * (res_ + 1) + col)] = dir(-1 + col * h, -1 + r * h);
     for (int r = 0; r < res_; ++r)
       for (int col = 0; col < res_; ++col) {
         const std::size_t c = std::size_t((f * res_ + r) * res_ + col);
@@ -198,7 +201,8 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
         const double u0 = -1 + col * h, v0 = -1 + r * h;
         const Vec3 k = dir(u0 + h / 2, v0 + h / 2);
         double cos_rho = 1;
-        for (const Vec3& q : {dir(u0, v0), dir(u0 + h, v0), dir(u0, v0 + h), dir(u0 + h, v0 + h)}) cos_rho = std::min(cos_rho, k.dot(q));
+        const std::size_t c00 = std::size_t(r * (res_ + 1) + col), c10 = c00 + std::size_t(res_ + 1);
+        for (const std::size_t q : {c00, c00 + 1, c10, c10 + 1}) cos_rho = std::min(cos_rho, k.dot(corner[q]));
         const double sin_rho = std::sqrt(std::max(0.0, 1 - cos_rho * cos_rho));
         double near = std::numeric_limits<double>::infinity(), far = 0;
         for (std::uint32_t e = start_[c]; e < start_[c + 1]; ++e) {
