@@ -49,6 +49,7 @@ struct EnvironmentLibrary::Entry {
 class EnvironmentLibrary::CellCache {
  public:
   static constexpr int kSub = 8;                    // sub-cells per cell side (cells of 1 m: 0.5 m in z measured no faster, BENCHMARKS.md)
+  static_assert(kSub == 8, "shifts by 3, masks by 7 and one 64-bit word a layer assume 8 sub-cells a side");
   static constexpr double kPerMetre = 8.0;          // sub-cells per metre
   static constexpr std::uint32_t kRefineAfter = 8;  // about where unrefined queries have cost one refinement
 
@@ -60,12 +61,12 @@ class EnvironmentLibrary::CellCache {
   bool contains(const Vec3& x, bool learn = true) const {
     Sub s{};
     if (!subOf(x, s)) return false;
-    const std::uint32_t v = lookup(Key{s.x >> 3, s.y >> 3, s.z >> 3});
+    const std::uint32_t v = lookup(cellOf(s));
     if (v == kNone) return false;
     if (v & kInside) return true;
     Cell& c = cells_[v];
     const int sx = s.x & 7, sy = s.y & 7, sz = s.z & 7;
-    if (!c.refined && learn && ++c.queries >= kRefineAfter) refine(v, Key{s.x >> 3, s.y >> 3, s.z >> 3});
+    if (!c.refined && learn && ++c.queries >= kRefineAfter) refine(v, cellOf(s));
     if (!c.refined) {
       for (const Boundary& b : c.boundary)
         if (b.table->contains(x)) return true;
@@ -87,7 +88,7 @@ class EnvironmentLibrary::CellCache {
   std::optional<bool> containsExcept(const Vec3& x, const MeshTable* skip, std::uint32_t skip_index) const {
     Sub s{};
     if (!subOf(x, s)) return false;
-    const std::uint32_t v = lookup(Key{s.x >> 3, s.y >> 3, s.z >> 3});
+    const std::uint32_t v = lookup(cellOf(s));
     if (v == kNone) return false;
     if (v & kInside) return (v & ~kInside) == skip_index ? std::nullopt : std::optional<bool>(true);
     for (const Boundary& b : cells_[v].boundary)
@@ -103,14 +104,15 @@ class EnvironmentLibrary::CellCache {
       for (auto v : f) box.extend(p.vertices[v]);
     Sub lo_s{}, hi_s{};
     if (!subOf(box.min - Vec3::Constant(1e-6), lo_s) || !subOf(box.max + Vec3::Constant(1e-6), hi_s)) return;  // beyond any map
-    const Key lo{lo_s.x >> 3, lo_s.y >> 3, lo_s.z >> 3}, hi{hi_s.x >> 3, hi_s.y >> 3, hi_s.z >> 3};
+    const Key lo = cellOf(lo_s), hi = cellOf(hi_s);
     const int nx = hi.x - lo.x + 1, ny = hi.y - lo.y + 1, nz = hi.z - lo.z + 1;
+    auto boxIndex = [&](int x, int y, int z) { return (std::size_t(z - lo.z) * ny + (y - lo.y)) * nx + (x - lo.x); };
     // Per cell of the box, 1 + its mask's place in touched_masks_, or 0 (4 bytes a cell of the box:
     // a mask for each would be 64).
     touched_at_.assign(std::size_t(nx) * ny * nz, 0);
     touched_masks_.clear();
     auto at = [&](int x, int y, int z) -> SubMask& {
-      std::uint32_t& i = touched_at_[(std::size_t(z - lo.z) * ny + (y - lo.y)) * nx + (x - lo.x)];
+      std::uint32_t& i = touched_at_[boxIndex(x, y, z)];
       if (i == 0) {
         touched_masks_.emplace_back();
         i = std::uint32_t(touched_masks_.size());
@@ -155,7 +157,7 @@ class EnvironmentLibrary::CellCache {
         for (int x = lo.x; x <= hi.x; ++x) {
           const std::uint32_t* was = cellNumber(Key{x, y, z}, false);
           if (was && *was != kNone && (*was & kInside)) continue;
-          const std::uint32_t touched = touched_at_[(std::size_t(z - lo.z) * ny + (y - lo.y)) * nx + (x - lo.x)];
+          const std::uint32_t touched = touched_at_[boxIndex(x, y, z)];
           const Vec3 centre = (Vec3(x, y, z).array() + 0.5).matrix() * (kSub / kPerMetre);
           if (touched) {
             const SubMask& m = touched_masks_[touched - 1];
@@ -226,6 +228,7 @@ class EnvironmentLibrary::CellCache {
     s = Sub{int(std::floor(x.x() * kPerMetre)), int(std::floor(x.y() * kPerMetre)), int(std::floor(x.z() * kPerMetre))};
     return true;
   }
+  static Key cellOf(const Sub& s) { return Key{s.x >> 3, s.y >> 3, s.z >> 3}; }  // floor(s / kSub)
   static int floorDiv(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
   static bool any(const SubMask& m) {
     std::uint64_t a = 0;
