@@ -183,10 +183,18 @@ TEST(StarPolytope, CoversMostOfTheVisibleVolume) {
 }
 
 TEST(StarPolytope, DeterministicAndRebuiltBitForBitFromTheRecord) {
+  std::size_t grown = 0, built = 0;
   for (const auto& [sc, b] : polytopes()) {
+    freespace::CastStats stats;
+    StarConvexPolytope cast;
     const auto again = freespace::castPolytope(sc->grid, sc->name, b.rec.origin, 0.3, freespace::StarOptions{},
-                                               {b.rec.robot, b.rec.sequence, b.rec.stamp});
+                                               {b.rec.robot, b.rec.sequence, b.rec.stamp}, &stats, &cast);
     ASSERT_EQ(formats::encodePolytope(again), formats::encodePolytope(b.rec)) << sc->name;
+    // The mesh castPolytope grew across its safety rounds is the one every reader builds.
+    EXPECT_EQ(cast.facets, b.poly.facets) << sc->name;
+    EXPECT_EQ(cast.vertices, b.poly.vertices) << sc->name;
+    grown += stats.hull_growths;
+    built += stats.hull_builds;
     const Bytes file = formats::writePolytopeFile(b.rec);
     const auto read = formats::readPolytopeFile(formats::parseContainer(file, "p.mmm"), "p.mmm").polytope;
     const auto rebuilt = freespace::buildPolytope(read);
@@ -194,6 +202,9 @@ TEST(StarPolytope, DeterministicAndRebuiltBitForBitFromTheRecord) {
     ASSERT_EQ(rebuilt.vertices.size(), b.poly.vertices.size());
     for (std::size_t i = 0; i < rebuilt.vertices.size(); ++i) ASSERT_EQ(rebuilt.vertices[i], b.poly.vertices[i]);
   }
+  // Most safety rounds grow the hull rather than build it again (so the check above is of growth).
+  std::cout << "hulls grown " << grown << ", built " << built << " (the first build of each polytope included)\n";
+  EXPECT_GT(grown, built);
 }
 
 TEST(StarPolytope, BadPosesAndOptionsAreRefused) {
@@ -321,6 +332,46 @@ TEST(ConvexHull, OursEqualsCgalOnEveryPolytopesFlippedPoints) {
     EXPECT_EQ(ours, canonical(freespace::convexHullFacetsCgal(flipped))) << sc->name;
     EXPECT_EQ(ours, b.poly.facets) << sc->name << ": buildPolytope's facets are ours, canonical";
   }
+}
+
+// GrowingHull against a fresh build of the same points, on shells like the flipped points (nearly
+// every point a vertex, the origin inside): new points and points moved outward, step by step.
+// Wherever it answers, it answers the fresh build's facets; on a shell it answers nearly always. On
+// an integer grid (flat faces, many triangulations) it must decline.
+TEST(ConvexHull, GrowingHullEqualsAFreshBuild) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g;
+  std::uniform_real_distribution<double> u(0, 1);
+  std::size_t answered = 0, steps = 0;
+  for (int round = 0; round < test::scaled(12, 3); ++round) {
+    std::vector<Vec3> pts;
+    const std::size_t n = 200 + rng() % 2000;
+    for (std::size_t i = 0; i < n; ++i) pts.push_back(Vec3(g(rng), g(rng), 0.3 * g(rng)).normalized() * (2000 - 10 * u(rng)));
+    pts.push_back(Vec3::Zero());
+    freespace::GrowingHull hull(pts);
+    for (int step = 0; step < 4; ++step) {
+      for (int k = 0; k < 40; ++k) {  // new points
+        pts.push_back(Vec3(g(rng), g(rng), 0.3 * g(rng)).normalized() * (2000 - 10 * u(rng)));
+        hull.add(pts.back(), std::uint32_t(pts.size() - 1));
+      }
+      for (int k = 0; k < 40; ++k) {  // points moved outward along their direction
+        const std::uint32_t i = std::uint32_t(rng() % n);
+        pts[i] *= 1 + 1e-3 * u(rng);
+        hull.add(pts[i], i);
+      }
+      ++steps;
+      const auto grown = hull.facets();
+      if (!grown) continue;
+      ++answered;
+      ASSERT_EQ(canonical(*grown), canonical(freespace::convexHullFacets(pts))) << "round " << round << ", step " << step;
+    }
+  }
+  EXPECT_GE(answered, steps * 9 / 10);
+  std::vector<Vec3> grid;
+  for (int i = 0; i < 300; ++i) grid.emplace_back(double(rng() % 5), double(rng() % 4), double(rng() % 3));
+  freespace::GrowingHull hull(grid);
+  hull.add(Vec3(2, 1.5, 1), 300);
+  EXPECT_FALSE(hull.facets().has_value());
 }
 
 // Random clouds (uniform in a cube: few hull points; on a sphere: all of them; a slab so thin that

@@ -3,10 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
-#include <unordered_set>
 
 #include "core/error.hpp"
+#include "freespace/convex_hull.hpp"
 #include "freespace/star_convex_polytope.hpp"
 
 namespace mmm::freespace {
@@ -18,13 +19,48 @@ void check(bool ok, const std::string& what) {
   if (!ok) throw UsageError(what);
 }
 
-// A facet's three rays and their ranges, mixed (FNV-1a over the six words) for the probed set.
-struct FacetKeyHash {
-  std::size_t operator()(const std::array<std::uint32_t, 6>& k) const {
-    std::uint64_t h = 1469598103934665603ull;
-    for (auto v : k) h = (h ^ v) * 1099511628211ull;
-    return std::size_t(h);
+// A set of keys that are never `empty`, by open addressing (linear probing, power-of-two slots, at
+// most half full): the probed edges and facets. std::unordered_set's node per insert was about 5%
+// of the stage.
+template <class Key>
+class FlatSet {
+ public:
+  FlatSet(std::size_t expected, Key empty) : empty_(empty) {
+    std::size_t n = 16;
+    while (n < 2 * expected) n *= 2;
+    slots_.assign(n, empty_);
   }
+  // False when the key was there already.
+  bool insert(const Key& k) {
+    if (2 * (size_ + 1) > slots_.size()) grow();
+    return place(k);
+  }
+
+ private:
+  static std::uint64_t mix(std::uint64_t k) { return (k ^ (k >> 29)) * 0x9E3779B97F4A7C15ull; }
+  static std::uint64_t hash(std::uint64_t k) { return mix(k); }
+  static std::uint64_t hash(const std::array<std::uint64_t, 2>& k) { return mix(k[0] ^ mix(k[1])); }
+  bool place(const Key& k) {
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t i = std::size_t(hash(k) >> 20) & mask;; i = (i + 1) & mask) {
+      if (slots_[i] == empty_) {
+        slots_[i] = k;
+        ++size_;
+        return true;
+      }
+      if (slots_[i] == k) return false;
+    }
+  }
+  void grow() {
+    std::vector<Key> old(2 * slots_.size(), empty_);
+    old.swap(slots_);
+    size_ = 0;
+    for (const Key& k : old)
+      if (!(k == empty_)) place(k);
+  }
+  std::vector<Key> slots_;
+  Key empty_;
+  std::size_t size_ = 0;
 };
 
 std::string posText(const Vec3& p) {
@@ -174,20 +210,33 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   // ones that fall short as refinement rays; probe facet centres and pull in the facets that fall
   // short; rebuild; a few rounds at most.
   const double tol = 0.5 * grid.resolution();
-  // Membership only (the probes run in facet order), so hash sets: the ordered sets' nodes and
-  // rebalancing were about 5% of the stage.
-  std::unordered_set<std::uint64_t> probed;
-  std::unordered_set<std::array<std::uint32_t, 6>, FacetKeyHash> probed_facets;
-  probed.reserve(8 * base);
-  probed_facets.reserve(4 * base);
-  StarConvexPolytope poly = buildPolytope(rec, map_name);
+  // Membership only (the probes run in facet order), so hash sets.
+  FlatSet<std::uint64_t> probed(8 * base, ~std::uint64_t(0));
+  FlatSet<std::array<std::uint64_t, 2>> probed_facets(4 * base, {~std::uint64_t(0), ~std::uint64_t(0)});
+  // The hull is built once and then grows: each round's new rays and pulled-in vertices (whose
+  // flipped points move outward, so the old hull lies inside the new one) are inserted into it. It
+  // is built afresh only when growth cannot vouch for the same facets (GrowingHull) or when the
+  // flip radius changes (the longest ray was pulled in).
+  std::size_t hull_rays = 0;  // rays in the hull's first build; the origin took the id after them
+  double radius = 0;
+  std::optional<GrowingHull> hull;
+  auto hullId = [&](std::size_t ray) { return std::uint32_t(ray < hull_rays ? ray : ray + 1); };
+  std::size_t builds = 0, growths = 0;
+  auto rebuild = [&] {
+    ++builds;
+    hull.emplace(flippedPoints(rec, offsets));
+    hull_rays = rec.range.size();
+    radius = flipRadius(rec);
+    return polytopeFromHull(rec, offsets, *hull->facets(), map_name);
+  };
+  StarConvexPolytope poly = rebuild();
   for (int round = 0; round < o.safety_rounds; ++round) {
     std::vector<std::pair<std::uint32_t, std::uint32_t>> add;
     for (const auto& f : poly.facets)
       for (int k = 0; k < 3; ++k) {
         std::uint32_t a = f[k], b = f[(k + 1) % 3];
         if (a > b) std::swap(a, b);
-        if (b == poly.originIndex() || !probed.insert(std::uint64_t(a) << 32 | b).second) continue;
+        if (b == poly.originIndex() || !probed.insert(std::uint64_t(a) << 32 | b)) continue;
         if (!obstacle[a] && !obstacle[b] && std::abs(dist[a] - dist[b]) <= tol) continue;
         const Vec3 d = (0.5 * (offsets[a] + offsets[b])).normalized();
         // Where the chord Pa-Pb meets the ray of direction d (d lies in the plane of the two rays):
@@ -202,12 +251,15 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       }
     // Facet interiors: where the map is shorter than a risky facet along its centre direction, pull
     // the facet's vertices in so that it passes there. Ranges only shrink, so safety only grows.
-    bool pulled = false;
+    std::vector<std::uint32_t> moved;
     for (const auto& f : poly.facets) {
       if (poly.touchesOrigin(f) || !(obstacle[f[0]] || obstacle[f[1]] || obstacle[f[2]])) continue;
       // A facet that passed before with the same three ranges passes again: probe it once.
-      const std::array<std::uint32_t, 6> key = {f[0], f[1], f[2], rec.range[f[0]], rec.range[f[1]], rec.range[f[2]]};
-      if (!probed_facets.insert(key).second) continue;
+      // (Ray indices are below 2^20 and ranges 16-bit: the six fit in two words.)
+      const std::array<std::uint64_t, 2> key = {std::uint64_t(f[0]) << 40 | std::uint64_t(f[1]) << 20 | f[2],
+                                                std::uint64_t(rec.range[f[0]]) << 32 | std::uint64_t(rec.range[f[1]]) << 16 |
+                                                    rec.range[f[2]]};
+      if (!probed_facets.insert(key)) continue;
       const Vec3 pa = dirs[f[0]] * dist[f[0]], pb = dirs[f[1]] * dist[f[1]], pc = dirs[f[2]] * dist[f[2]];
       const Vec3 d = (pa + pb + pc).normalized();
       const double surface = alongToPlane(pa, (pb - pa).cross(pc - pa), d);  // to the facet along d
@@ -221,23 +273,45 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         if (units * q < dist[v]) {
           dist[v] = units * q;
           rec.range[v] = std::uint16_t(units);
-          pulled = true;
+          moved.push_back(v);
         }
       }
     }
-    if (add.empty() && !pulled) break;
+    if (add.empty() && moved.empty()) break;
+    const std::size_t old_rays = rec.range.size();
     for (const auto& [a, b] : add) {
       if (rec.range.size() >= formats::kMaxRays) break;
       addMidRay(a, b);
     }
     rec.obstacle = obstacle;
-    poly = buildPolytope(rec, map_name);
+    if (flipRadius(rec) != radius) {
+      poly = rebuild();
+      continue;
+    }
+    std::sort(moved.begin(), moved.end());
+    moved.erase(std::unique(moved.begin(), moved.end()), moved.end());
+    for (auto v : moved) hull->add(flipRay(rec, offsets[v], v, radius), hullId(v));
+    for (std::size_t i = old_rays; i < rec.range.size(); ++i) hull->add(flipRay(rec, offsets[i], i, radius), hullId(i));
+    auto facets = hull->facets();
+    if (!facets) {
+      poly = rebuild();
+      continue;
+    }
+    // Hull ids back to vertex indices: rays after the first build sit one above their index, and
+    // the origin (the id after the first build's rays) is the last vertex.
+    const std::uint32_t origin = std::uint32_t(rec.range.size());
+    for (auto& f : *facets)
+      for (auto& v : f) v = v < hull_rays ? v : v == hull_rays ? origin : v - 1;
+    ++growths;
+    poly = polytopeFromHull(rec, offsets, std::move(*facets), map_name);
   }
   if (polytope) *polytope = std::move(poly);
   if (stats) {
     stats->base_rays = base;
     stats->refinement_rays = rec.extra.size();
     stats->voxel_steps = steps;
+    stats->hull_builds = builds;
+    stats->hull_growths = growths;
   }
   return rec;
 }

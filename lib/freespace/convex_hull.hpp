@@ -5,6 +5,8 @@
 // (the independent implementations the tests compare against). None leaks into this header.
 #include <array>
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <vector>
 
 #include "core/geometry.hpp"
@@ -19,5 +21,28 @@ std::vector<std::array<std::uint32_t, 3>> convexHullFacets(const std::vector<Vec
 std::vector<std::array<std::uint32_t, 3>> convexHullFacetsCgal(const std::vector<Vec3>& points);
 // The same through Qhull (quickhull in C, triangulated output).
 std::vector<std::array<std::uint32_t, 3>> convexHullFacetsQhull(const std::vector<Vec3>& points);
+
+// A hull that grows, for castPolytope's safety rounds: built as convexHullFacets builds it, then each
+// added point is inserted where it lies (found by walking from the last change) instead of building
+// the whole hull again (BENCHMARKS.md: a rebuild was a third of the stage).
+//
+// Input: points (N x 3), which take the ids 0..N-1. add(point, id) adds a new id, or gives an id a
+// new place (a ray pulled in moves its flipped point outward). facets(): triangles of ids,
+// counter-clockwise seen from outside, when they are the same set as convexHullFacets gives for
+// the latest places; nothing when that cannot be vouched for (a point exactly in a face's plane,
+// two neighbouring faces in one plane, an id's old place still a vertex): then build afresh.
+class GrowingHull {
+ public:
+  explicit GrowingHull(const std::vector<Vec3>& points);
+  ~GrowingHull();
+  GrowingHull(GrowingHull&&) noexcept;
+  GrowingHull& operator=(GrowingHull&&) noexcept;
+  void add(const Vec3& point, std::uint32_t id);
+  std::optional<std::vector<std::array<std::uint32_t, 3>>> facets();
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
 
 }  // namespace mmm::freespace

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "freespace/convex_hull.hpp"
@@ -42,9 +43,10 @@ class Quickhull {
     faces_.reserve(8 * points.size() + 8);
   }
 
-  std::vector<std::array<std::uint32_t, 3>> run() {
-    std::uint32_t s[4];
-    if (!initialSimplex(s)) return {};
+  // Quickhull over every point; false when they span no volume.
+  bool run() {
+    if (!initialSimplex(simplex_)) return false;
+    const std::uint32_t* s = simplex_;
     // The four faces of the simplex, each oriented away from the vertex it leaves out.
     const std::uint32_t tri[4][3] = {{s[0], s[1], s[2]}, {s[0], s[3], s[1]}, {s[1], s[3], s[2]}, {s[0], s[2], s[3]}};
     for (const auto& t : tri) addFace(t[0], t[1], t[2]);
@@ -61,25 +63,145 @@ class Quickhull {
       if (!faces_[f].alive || faces_[f].outside == kNone) continue;
       addPoint(f);
     }
+    coplanar_ = false;  // quickhull adds extreme points first: a flat horizon on the way is harmless
+    return true;
+  }
+
+  // The live faces, as point indices.
+  std::vector<std::array<std::uint32_t, 3>> facets() const {
     std::vector<std::array<std::uint32_t, 3>> out;
     for (const auto& f : faces_)
       if (f.alive) out.push_back({f.v[0], f.v[1], f.v[2]});
     return out;
   }
 
+  // Growth after run(): inserts one more point (index x_.size() before the call) where it lies. The
+  // hull is then the hull of every point inserted so far; false when growth is off: the first
+  // simplex's rounded centroid is not strictly inside it, the hull has two neighbouring faces in one
+  // plane, or a point met a face's plane exactly (an incremental hull would keep such a point as the
+  // vertex of a flat region). A hull that cannot grow is left as it was.
+  bool insert(const Vec3& q) {
+    if (!growable()) return false;
+    const std::uint32_t i = std::uint32_t(x_.size());
+    x_.push_back(q);
+    p_.emplace_back(q.x(), q.y(), q.z());
+    next_.push_back(kNone);
+    start_at_.push_back(kNone);
+    const std::uint32_t f = locate(i, at_);
+    if (!outside(faces_[f], i)) {
+      at_ = f;  // inside the hull (or on it): not a vertex, now or later
+      return true;
+    }
+    try {
+      at_ = carve(i, f).first;
+    } catch (const std::logic_error&) {
+      coplanar_ = true;  // cannot happen with exact predicates on a strictly convex hull; stop growing
+    }
+    return !coplanar_;
+  }
+
+  // True when two neighbouring live faces lie in one plane (the hull's triangulation of that flat
+  // region is one of several), looking only at the pairs not looked at before: faces are never
+  // changed, only added and removed, so a pair of old live faces was looked at already.
+  bool newCoplanarNeighbours() {
+    const std::uint32_t from = checked_;
+    checked_ = std::uint32_t(faces_.size());
+    for (std::uint32_t f = from; f < faces_.size(); ++f) {
+      const Face& F = faces_[f];
+      if (!F.alive) continue;
+      for (int i = 0; i < 3; ++i) {
+        const std::uint32_t g = F.nb[i];
+        if (g >= from && g < f) continue;  // a new pair, looked at from g
+        const Face& G = faces_[g];
+        std::uint32_t apex = kNone;
+        for (int j = 0; j < 3; ++j)
+          if (G.nb[j] == f) apex = G.v[(j + 2) % 3];
+        bool coplanar = false;
+        outside(F, apex, nullptr, &coplanar);
+        if (coplanar) return true;
+      }
+    }
+    return false;
+  }
+
  private:
+  enum class Growth { unknown, on, off };
+  bool growable() {
+    if (growth_ == Growth::unknown) {
+      growth_ = Growth::off;
+      if (faces_.empty() || newCoplanarNeighbours()) return false;
+      const std::uint32_t* s = simplex_;
+      centre_ = 0.25 * (x_[s[0]] + x_[s[1]] + x_[s[2]] + x_[s[3]]);
+      centre_p_ = K::Point_3(centre_.x(), centre_.y(), centre_.z());
+      // The rounded centroid of a needle-thin first simplex may fall outside it.
+      const std::uint32_t tri[4][3] = {{s[0], s[1], s[2]}, {s[0], s[3], s[1]}, {s[1], s[3], s[2]}, {s[0], s[2], s[3]}};
+      for (const auto& t : tri)
+        if (CGAL::orientation(p_[t[0]], p_[t[1]], p_[t[2]], centre_p_) != CGAL::NEGATIVE) return false;
+      for (at_ = 0; !faces_[at_].alive; ++at_) {
+      }
+      growth_ = Growth::on;
+    }
+    return growth_ == Growth::on && !coplanar_;
+  }
+
+ private:
+  // True when q lies strictly beyond the plane through the centre and the face edge a -> b, on the
+  // side away from the face: outside that face's cone seen from the centre. The same filtered
+  // determinant as `outside`, with the centre as the origin of the differences.
+  bool acrossEdge(std::uint32_t a, std::uint32_t b, std::uint32_t q) const {
+    const Vec3 u = x_[a] - centre_, v = x_[b] - centre_, w = x_[q] - centre_;
+    const double det = w.dot(u.cross(v));
+    const Vec3 perm(std::abs(u.y() * v.z()) + std::abs(u.z() * v.y()), std::abs(u.z() * v.x()) + std::abs(u.x() * v.z()),
+                    std::abs(u.x() * v.y()) + std::abs(u.y() * v.x()));
+    const double bound = 1e-14 * w.cwiseAbs().dot(perm);
+    if (det < -bound) return true;
+    if (det > bound) return false;
+    return CGAL::orientation(centre_p_, p_[a], p_[b], p_[q]) == CGAL::NEGATIVE;
+  }
+
+  bool inCone(std::uint32_t f, std::uint32_t q) const {
+    const Face& F = faces_[f];
+    for (int i = 0; i < 3; ++i)
+      if (acrossEdge(F.v[i], F.v[(i + 1) % 3], q)) return false;
+    return true;
+  }
+
+  // The face whose cone seen from the centre holds q (exactly: the ray from the centre to q leaves
+  // the hull through it), walking from face `f`. The first edge tried turns with each step, so a
+  // walk cannot circle; a walk longer than the hull has faces falls back to a scan.
+  std::uint32_t locate(std::uint32_t q, std::uint32_t f) const {
+    std::uint32_t came_from = kNone;
+    for (std::size_t step = 0; step < faces_.size(); ++step) {
+      const Face& F = faces_[f];
+      int cross = -1;
+      for (int k = 0; k < 3 && cross < 0; ++k) {
+        const int i = int((step + q + std::size_t(k)) % 3);
+        if (F.nb[i] != came_from && acrossEdge(F.v[i], F.v[(i + 1) % 3], q)) cross = i;
+      }
+      if (cross < 0) return f;
+      came_from = f;
+      f = F.nb[cross];
+    }
+    for (std::uint32_t g = 0; g < faces_.size(); ++g)
+      if (faces_[g].alive && inCone(g, q)) return g;
+    throw std::logic_error("convex hull: no face holds a point's direction");
+  }
+
   // True when q lies strictly outside face f (on the side its counter-clockwise order faces); the
   // floating-point height above the face (not normalised) in `height`. Shewchuk's orient3d stage A
   // with the face's minors cached: the determinant (q - a) . ((b - a) x (c - a)) in doubles is
   // trusted when it exceeds its error bound, (7 + 56 eps) eps times the permanent (we take 1e-14,
   // over ten times that); otherwise CGAL's exact predicate decides.
-  bool outside(const Face& f, std::uint32_t q, double* height = nullptr) const {
+  // When q lies exactly in the face's plane, `coplanar` (if given) is set.
+  bool outside(const Face& f, std::uint32_t q, double* height = nullptr, bool* coplanar = nullptr) const {
     const Vec3 w = x_[q] - x_[f.v[0]];
     const double det = w.dot(f.normal), bound = 1e-14 * w.cwiseAbs().dot(f.permanent);
     if (height) *height = det;
     if (det > bound) return true;
     if (det < -bound) return false;
-    return CGAL::orientation(p_[f.v[0]], p_[f.v[1]], p_[f.v[2]], p_[q]) == CGAL::POSITIVE;
+    const auto o = CGAL::orientation(p_[f.v[0]], p_[f.v[1]], p_[f.v[2]], p_[q]);
+    if (coplanar && o == CGAL::COPLANAR) *coplanar = true;
+    return o == CGAL::POSITIVE;
   }
 
   // A non-degenerate tetrahedron, from extreme points where they work, any others where not;
@@ -153,9 +275,26 @@ class Quickhull {
       }
   }
 
-  // Adds the farthest outside point of face f: removes the faces it sees, cones the horizon to it.
+  // Adds the farthest outside point of face f0 and hands the points outside the faces it removed to
+  // the new ones (or drops them, now inside).
   void addPoint(std::uint32_t f0) {
     const std::uint32_t eye = faces_[f0].farthest;
+    const auto [first, last] = carve(eye, f0);
+    orphans_.clear();
+    for (std::uint32_t f : visible_) {
+      Face& F = faces_[f];
+      for (std::uint32_t q = F.outside; q != kNone; q = next_[q])
+        if (q != eye) orphans_.push_back(q);
+      F.outside = kNone;
+    }
+    assign(orphans_, first, last);
+    for (std::uint32_t nf = first; nf < last; ++nf)
+      if (faces_[nf].outside != kNone) pending_.push_back(nf);
+  }
+
+  // Removes the faces `eye` sees, starting from f0 (one that it sees), and cones the horizon to it.
+  // Returns the new faces' range [first, last); the removed ones are left in visible_.
+  std::pair<std::uint32_t, std::uint32_t> carve(std::uint32_t eye, std::uint32_t f0) {
     ++mark_;
     if (visit_.size() < faces_.size()) visit_.resize(faces_.size() * 2, 0);
     visible_.clear();
@@ -170,7 +309,7 @@ class Quickhull {
       for (int i = 0; i < 3; ++i) {
         const std::uint32_t g = faces_[f].nb[i];
         if (visit_[g] == mark_) continue;
-        if (outside(faces_[g], eye)) {
+        if (outside(faces_[g], eye, nullptr, &coplanar_)) {
           visit_[g] = mark_;
           stack_.push_back(g);
         } else {
@@ -202,33 +341,76 @@ class Quickhull {
       faces_[after].nb[2] = nf;
     }
     for (std::uint32_t nf = first; nf < last; ++nf) start_at_[faces_[nf].v[0]] = kNone;
-    // The points outside the removed faces go to the new ones (or are now inside).
-    orphans_.clear();
-    for (std::uint32_t f : visible_) {
-      Face& F = faces_[f];
-      F.alive = false;
-      for (std::uint32_t q = F.outside; q != kNone; q = next_[q])
-        if (q != eye) orphans_.push_back(q);
-      F.outside = kNone;
-    }
-    assign(orphans_, first, last);
-    for (std::uint32_t nf = first; nf < last; ++nf)
-      if (faces_[nf].outside != kNone) pending_.push_back(nf);
+    for (std::uint32_t f : visible_) faces_[f].alive = false;
+    return {first, last};
   }
 
-  const std::vector<Vec3>& x_;
+  std::vector<Vec3> x_;
   std::vector<K::Point_3> p_;
   std::vector<std::uint32_t> next_;
   std::vector<Face> faces_;
   std::vector<std::uint32_t> pending_, visible_, stack_, orphans_, visit_, start_at_;
   std::vector<std::array<std::uint32_t, 3>> horizon_;  // visible face, its edge, the unseen face
   std::uint32_t mark_ = 0;
+  std::uint32_t simplex_[4] = {kNone, kNone, kNone, kNone};
+  // Growth: a point inside the first simplex, hence inside every hull after it (each face's cone
+  // seen from it is where the walk looks for a point), and the face the last walk ended at.
+  Growth growth_ = Growth::unknown;
+  Vec3 centre_ = Vec3::Zero();
+  K::Point_3 centre_p_;
+  std::uint32_t at_ = 0;
+  std::uint32_t checked_ = 0;  // faces before this one were looked at by newCoplanarNeighbours
+  bool coplanar_ = false;  // a point met a horizon face's plane exactly
 };
 
 }  // namespace
 
 std::vector<std::array<std::uint32_t, 3>> convexHullFacets(const std::vector<Vec3>& points) {
-  return Quickhull(points).run();
+  Quickhull h(points);
+  return h.run() ? h.facets() : std::vector<std::array<std::uint32_t, 3>>{};
+}
+
+struct GrowingHull::State {
+  Quickhull hull;
+  std::vector<std::uint32_t> id;      // per point of the hull: the caller's id
+  std::vector<std::uint32_t> latest;  // per id: its latest point
+  bool grown = false, stuck = false;
+};
+
+GrowingHull::GrowingHull(const std::vector<Vec3>& points) : s_(new State{Quickhull(points), {}, {}}) {
+  s_->stuck = !s_->hull.run();
+  s_->id.resize(points.size());
+  for (std::uint32_t i = 0; i < points.size(); ++i) s_->id[i] = i;
+  s_->latest = s_->id;
+}
+
+GrowingHull::~GrowingHull() = default;
+GrowingHull::GrowingHull(GrowingHull&&) noexcept = default;
+GrowingHull& GrowingHull::operator=(GrowingHull&&) noexcept = default;
+
+void GrowingHull::add(const Vec3& point, std::uint32_t id) {
+  State& s = *s_;
+  s.grown = true;
+  if (s.stuck || !s.hull.insert(point)) {
+    s.stuck = true;
+    return;
+  }
+  if (id >= s.latest.size()) s.latest.resize(id + 1, kNone);
+  s.latest[id] = std::uint32_t(s.id.size());
+  s.id.push_back(id);
+}
+
+std::optional<std::vector<std::array<std::uint32_t, 3>>> GrowingHull::facets() {
+  State& s = *s_;
+  if (!s.grown) return s.hull.facets();
+  if (s.stuck || s.hull.newCoplanarNeighbours()) return std::nullopt;
+  auto out = s.hull.facets();
+  for (auto& f : out)
+    for (auto& v : f) {
+      if (s.latest[s.id[v]] != v) return std::nullopt;  // an id's old place is still a vertex
+      v = s.id[v];
+    }
+  return out;
 }
 
 }  // namespace mmm::freespace

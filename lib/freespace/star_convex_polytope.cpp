@@ -8,39 +8,49 @@
 
 namespace mmm::freespace {
 
+double flipRadius(const formats::PolytopeRecord& rec) {
+  double longest = double(rec.quantum);
+  for (const auto r : rec.range) longest = std::max(longest, double(r) * rec.quantum);
+  // r = 100 x the longest ray: a small radius lets short steep rays hide long horizontal ones
+  // (BENCHMARKS.md, "Flip radius").
+  return 100.0 * longest;
+}
+
+Vec3 flipRay(const formats::PolytopeRecord& rec, const Vec3& offset, std::size_t i, double radius) {
+  // Sphere flip about the origin with a radius larger than every ray: P' = d (2r - |P|). Computed
+  // from the direction, so a ray of range 0 still has its place. A deterministic jitter of at most
+  // 0.1 mm (a hundredth of the range quantum) per ray breaks the exact cocircularities of a regular
+  // grid of equal ranges, which make exact hull predicates fall back to slow arithmetic: 3-4x faster
+  // (BENCHMARKS.md), and the same mesh for every reader, since it depends on the ray index alone.
+  const double jitter = 1e-4 * double((std::uint64_t(i) * 2654435761u) % 1000) / 1000.0;
+  return offset.normalized() * (2 * radius - double(rec.range[i]) * rec.quantum - jitter);
+}
+
 namespace {
 // The flipped points from offsets already computed (buildPolytope needs them for the vertices too).
 std::vector<Vec3> flip(const formats::PolytopeRecord& rec, const std::vector<Vec3>& offsets) {
   const std::size_t n = offsets.size();
-  double longest = double(rec.quantum);
-  for (std::size_t i = 0; i < n; ++i) longest = std::max(longest, double(rec.range[i]) * rec.quantum);
-  // Sphere flip about the origin with a radius larger than every ray: P' = d (2r - |P|). Computed
-  // from the direction, so a ray of range 0 still has its place. r = 100 x the longest ray: a small
-  // radius lets short steep rays hide long horizontal ones (BENCHMARKS.md, "Flip radius").
-  const double r = 100.0 * longest;
+  const double r = flipRadius(rec);
   std::vector<Vec3> flipped(n + 1);
-  // A deterministic jitter of at most 0.1 mm (a hundredth of the range quantum) per ray breaks the
-  // exact cocircularities of a regular grid of equal ranges, which make exact hull predicates fall
-  // back to slow arithmetic: 3-4x faster (BENCHMARKS.md), and the same mesh for every reader, since
-  // it depends on the ray index alone.
-  for (std::size_t i = 0; i < n; ++i) {
-    const double jitter = 1e-4 * double((std::uint64_t(i) * 2654435761u) % 1000) / 1000.0;
-    flipped[i] = offsets[i].normalized() * (2 * r - double(rec.range[i]) * rec.quantum - jitter);
-  }
+  for (std::size_t i = 0; i < n; ++i) flipped[i] = flipRay(rec, offsets[i], i, r);
   flipped[n] = Vec3::Zero();
   return flipped;
 }
 }  // namespace
 
+std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& rec, const std::vector<Vec3>& offsets) {
+  return flip(rec, offsets);
+}
+
 std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& rec, const std::string& file) {
   return flip(rec, formats::sampleOffsets(rec, file));
 }
 
-StarConvexPolytope buildPolytope(const formats::PolytopeRecord& rec, const std::string& file) {
+StarConvexPolytope polytopeFromHull(const formats::PolytopeRecord& rec, const std::vector<Vec3>& offsets,
+                                    std::vector<std::array<std::uint32_t, 3>> facets, const std::string& file) {
   StarConvexPolytope P;
   P.record = rec;
   P.origin = rec.origin;
-  const auto offsets = formats::sampleOffsets(rec, file);
   const std::size_t n = offsets.size();
   P.vertices.resize(n + 1);
   P.obstacle.assign(n + 1, 0);
@@ -51,14 +61,26 @@ StarConvexPolytope buildPolytope(const formats::PolytopeRecord& rec, const std::
     P.max_radius = std::max(P.max_radius, d);
   }
   P.vertices[n] = rec.origin;
-  P.facets = convexHullFacets(flip(rec, offsets));
-  if (P.facets.size() < 4) throw DataError(file, "degenerate polytope: its rays span no volume (all in one plane?)");
-  for (auto& f : P.facets) std::rotate(f.begin(), std::min_element(f.begin(), f.end()), f.end());
-  std::sort(P.facets.begin(), P.facets.end());
+  if (facets.size() < 4) throw DataError(file, "degenerate polytope: its rays span no volume (all in one plane?)");
+  for (auto& f : facets) std::rotate(f.begin(), std::min_element(f.begin(), f.end()), f.end());
+  // Sorted by first index with a counting pass, then each first index's few facets by the other
+  // two: the order std::sort gives, in a third of its time (castPolytope sorts once a round).
+  std::vector<std::uint32_t> start(n + 2, 0);
+  for (const auto& f : facets) ++start[f[0] + 1];
+  for (std::size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
+  P.facets.resize(facets.size());
+  for (const auto& f : facets) P.facets[start[f[0]]++] = f;
+  for (std::size_t i = 0, begin = 0; i <= n; begin = start[i++])
+    std::sort(P.facets.begin() + std::ptrdiff_t(begin), P.facets.begin() + std::ptrdiff_t(start[i]));
   // Coplanar rays give a flat, two-sided "hull": no volume to speak of.
   const double scale = std::max(P.max_radius, double(rec.quantum));
   if (!(P.volume() > 1e-9 * scale * scale * scale)) throw DataError(file, "degenerate polytope: its rays span no volume (all in one plane?)");
   return P;
+}
+
+StarConvexPolytope buildPolytope(const formats::PolytopeRecord& rec, const std::string& file) {
+  const auto offsets = formats::sampleOffsets(rec, file);
+  return polytopeFromHull(rec, offsets, convexHullFacets(flip(rec, offsets)), file);
 }
 
 std::vector<std::uint32_t> StarConvexPolytope::usedVertices() const {

@@ -45,4 +45,14 @@ std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& record, const std
 // no volume).
 StarConvexPolytope buildPolytope(const formats::PolytopeRecord& record, const std::string& file = "<polytope>");
 
+// The pieces of buildPolytope, for castPolytope, which grows the hull across its safety rounds
+// instead of rebuilding it. `offsets` are formats::sampleOffsets(record), one per ray.
+// flipRadius: r above (100 x the longest ray). flipRay: ray i's flipped point for that r.
+// polytopeFromHull: the mesh from hull facets over the flipped points (ray indices, the origin as N).
+double flipRadius(const formats::PolytopeRecord& record);
+Vec3 flipRay(const formats::PolytopeRecord& record, const Vec3& offset, std::size_t i, double radius);
+std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& record, const std::vector<Vec3>& offsets);
+StarConvexPolytope polytopeFromHull(const formats::PolytopeRecord& record, const std::vector<Vec3>& offsets,
+                                    std::vector<std::array<std::uint32_t, 3>> facets, const std::string& file);
+
 }  // namespace mmm::freespace
