@@ -40,15 +40,20 @@ class FlatSet {
   static std::uint64_t mix(std::uint64_t k) { return (k ^ (k >> 29)) * 0x9E3779B97F4A7C15ull; }
   static std::uint64_t hash(std::uint64_t k) { return mix(k); }
   static std::uint64_t hash(const std::array<std::uint64_t, 2>& k) { return mix(k[0] ^ mix(k[1])); }
+  // Word by word: std::array's == goes through memcmp, a call per probe.
+  static bool same(std::uint64_t a, std::uint64_t b) { return a == b; }
+  static bool same(const std::array<std::uint64_t, 2>& a, const std::array<std::uint64_t, 2>& b) {
+    return a[0] == b[0] && a[1] == b[1];
+  }
   bool place(const Key& k) {
     const std::size_t mask = slots_.size() - 1;
     for (std::size_t i = std::size_t(hash(k) >> 20) & mask;; i = (i + 1) & mask) {
-      if (slots_[i] == empty_) {
+      if (same(slots_[i], empty_)) {
         slots_[i] = k;
         ++size_;
         return true;
       }
-      if (slots_[i] == k) return false;
+      if (same(slots_[i], k)) return false;
     }
   }
   void grow() {
@@ -56,7 +61,7 @@ class FlatSet {
     old.swap(slots_);
     size_ = 0;
     for (const Key& k : old)
-      if (!(k == empty_)) place(k);
+      if (!same(k, empty_)) place(k);
   }
   std::vector<Key> slots_;
   Key empty_;
@@ -290,8 +295,9 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     }
     std::sort(moved.begin(), moved.end());
     moved.erase(std::unique(moved.begin(), moved.end()), moved.end());
-    for (auto v : moved) hull->add(flipRay(rec, offsets[v], v, radius), hullId(v));
-    for (std::size_t i = old_rays; i < rec.range.size(); ++i) hull->add(flipRay(rec, offsets[i], i, radius), hullId(i));
+    for (auto v : moved) hull->add(flipRay(rec, offsets[v], v, radius), hullId(v), hullId(v));
+    for (std::size_t i = old_rays; i < rec.range.size(); ++i)
+      hull->add(flipRay(rec, offsets[i], i, radius), hullId(i), hullId(rec.extra[i - base][0]));
     auto facets = hull->facets();
     if (!facets) {
       poly = rebuild();

@@ -37,7 +37,9 @@ class GrowingHull {
   ~GrowingHull();
   GrowingHull(GrowingHull&&) noexcept;
   GrowingHull& operator=(GrowingHull&&) noexcept;
-  void add(const Vec3& point, std::uint32_t id);
+  // `near`: an id whose point lies close to this one (the id itself for a moved point), where the
+  // search for the point's place starts; any id, or none (~0u), is correct, only slower.
+  void add(const Vec3& point, std::uint32_t id, std::uint32_t near = ~0u);
   std::optional<std::vector<std::array<std::uint32_t, 3>>> facets();
 
  private:

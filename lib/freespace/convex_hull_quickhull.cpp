@@ -40,6 +40,7 @@ class Quickhull {
     for (const auto& q : points) p_.emplace_back(q.x(), q.y(), q.z());
     next_.assign(points.size(), kNone);
     start_at_.assign(points.size(), kNone);
+    face_of_.assign(points.size(), kNone);
     faces_.reserve(8 * points.size() + 8);
   }
 
@@ -80,13 +81,17 @@ class Quickhull {
   // simplex's rounded centroid is not strictly inside it, the hull has two neighbouring faces in one
   // plane, or a point met a face's plane exactly (an incremental hull would keep such a point as the
   // vertex of a flat region). A hull that cannot grow is left as it was.
-  bool insert(const Vec3& q) {
+  // The walk starts at the latest face of point `near` when it is still on the hull (the point's
+  // old place, or a ray next to it: a short walk), else where the last one ended.
+  bool insert(const Vec3& q, std::uint32_t near) {
     if (!growable()) return false;
     const std::uint32_t i = std::uint32_t(x_.size());
     x_.push_back(q);
     p_.emplace_back(q.x(), q.y(), q.z());
     next_.push_back(kNone);
     start_at_.push_back(kNone);
+    face_of_.push_back(kNone);
+    if (near < face_of_.size() && face_of_[near] != kNone && faces_[face_of_[near]].alive) at_ = face_of_[near];
     const std::uint32_t f = locate(i, at_);
     if (!outside(faces_[f], i)) {
       at_ = f;  // inside the hull (or on it): not a vertex, now or later
@@ -248,7 +253,9 @@ class Quickhull {
     f.permanent = Vec3(std::abs(u.y() * v.z()) + std::abs(u.z() * v.y()), std::abs(u.z() * v.x()) + std::abs(u.x() * v.z()),
                        std::abs(u.x() * v.y()) + std::abs(u.y() * v.x()));
     faces_.push_back(f);
-    return std::uint32_t(faces_.size() - 1);
+    const std::uint32_t id = std::uint32_t(faces_.size() - 1);
+    face_of_[a] = face_of_[b] = face_of_[c] = id;
+    return id;
   }
 
   // Neighbours among faces [first, last) by matching opposite edges (for the simplex only).
@@ -350,6 +357,7 @@ class Quickhull {
   std::vector<std::uint32_t> next_;
   std::vector<Face> faces_;
   std::vector<std::uint32_t> pending_, visible_, stack_, orphans_, visit_, start_at_;
+  std::vector<std::uint32_t> face_of_;  // per point: the latest face made with it
   std::vector<std::array<std::uint32_t, 3>> horizon_;  // visible face, its edge, the unseen face
   std::uint32_t mark_ = 0;
   std::uint32_t simplex_[4] = {kNone, kNone, kNone, kNone};
@@ -388,10 +396,11 @@ GrowingHull::~GrowingHull() = default;
 GrowingHull::GrowingHull(GrowingHull&&) noexcept = default;
 GrowingHull& GrowingHull::operator=(GrowingHull&&) noexcept = default;
 
-void GrowingHull::add(const Vec3& point, std::uint32_t id) {
+void GrowingHull::add(const Vec3& point, std::uint32_t id, std::uint32_t near) {
   State& s = *s_;
   s.grown = true;
-  if (s.stuck || !s.hull.insert(point)) {
+  const std::uint32_t near_point = near < s.latest.size() ? s.latest[near] : kNone;
+  if (s.stuck || !s.hull.insert(point, near_point)) {
     s.stuck = true;
     return;
   }
