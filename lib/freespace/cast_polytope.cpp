@@ -1,6 +1,7 @@
 #include "freespace/cast_polytope.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -25,10 +26,14 @@ void check(bool ok, const std::string& what) {
 template <class Key>
 class FlatSet {
  public:
-  FlatSet(std::size_t expected, Key empty) : empty_(empty) {
+  explicit FlatSet(Key empty) : empty_(empty) {}
+  // Empties the set, sized for `expected` keys; the slots' memory is kept from call to call.
+  void reset(std::size_t expected) {
     std::size_t n = 16;
     while (n < 2 * expected) n *= 2;
     slots_.assign(n, empty_);
+    shift_ = 64 - std::countr_zero(n);
+    size_ = 0;
   }
   // False when the key was there already.
   bool insert(const Key& k) {
@@ -47,7 +52,8 @@ class FlatSet {
   }
   bool place(const Key& k) {
     const std::size_t mask = slots_.size() - 1;
-    for (std::size_t i = std::size_t(hash(k) >> 20) & mask;; i = (i + 1) & mask) {
+    // The product's top bits are the well-mixed ones (Fibonacci hashing).
+    for (std::size_t i = std::size_t(hash(k) >> shift_);; i = (i + 1) & mask) {
       if (same(slots_[i], empty_)) {
         slots_[i] = k;
         ++size_;
@@ -59,6 +65,7 @@ class FlatSet {
   void grow() {
     std::vector<Key> old(2 * slots_.size(), empty_);
     old.swap(slots_);
+    --shift_;
     size_ = 0;
     for (const Key& k : old)
       if (!same(k, empty_)) place(k);
@@ -66,6 +73,7 @@ class FlatSet {
   std::vector<Key> slots_;
   Key empty_;
   std::size_t size_ = 0;
+  int shift_ = 60;  // 64 - log2(slots)
 };
 
 std::string posText(const Vec3& p) {
@@ -216,8 +224,12 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   // short; rebuild; a few rounds at most.
   const double tol = 0.5 * grid.resolution();
   // Membership only (the probes run in facet order), so hash sets.
-  FlatSet<std::uint64_t> probed(8 * base, ~std::uint64_t(0));
-  FlatSet<std::array<std::uint64_t, 2>> probed_facets(4 * base, {~std::uint64_t(0), ~std::uint64_t(0)});
+  // One pair per thread, kept: fresh tables each call cost page faults and cold caches (8% of the
+  // stage in perf).
+  thread_local FlatSet<std::uint64_t> probed(~std::uint64_t(0));
+  thread_local FlatSet<std::array<std::uint64_t, 2>> probed_facets({~std::uint64_t(0), ~std::uint64_t(0)});
+  probed.reset(4 * base);
+  probed_facets.reset(4 * base);
   // The hull is built once and then grows: each round's new rays and pulled-in vertices (whose
   // flipped points move outward, so the old hull lies inside the new one) are inserted into it. It
   // is built afresh only when growth cannot vouch for the same facets (GrowingHull) or when the
