@@ -28,7 +28,25 @@ inline int faceOf(const Vec3& d) {
 inline Face faceInfo(int f) { return Face{f / 2, (f % 2) ? -1.0 : 1.0, (f / 2 + 1) % 3, (f / 2 + 2) % 3}; }
 
 using Uv = std::array<double, 2>;
-using Polygon = std::vector<Uv>;  // convex, either orientation
+// A convex polygon, either orientation, in place: a triangle or square clipped by at most five lines
+// has at most 9 corners (each clip adds at most one), and even a numerically non-convex one at most
+// twice its corners per clip; a std::vector's push_backs were a tenth of the build.
+struct Polygon {
+  std::array<Uv, 40> v;
+  std::size_t n = 0;
+  Polygon() = default;
+  Polygon(std::initializer_list<Uv> l) : n(l.size()) { std::copy(l.begin(), l.end(), v.begin()); }
+  void clear() { n = 0; }
+  bool empty() const { return n == 0; }
+  std::size_t size() const { return n; }
+  void push_back(const Uv& q) {
+    if (n < v.size()) v[n++] = q;
+  }
+  const Uv& operator[](std::size_t i) const { return v[i]; }
+  const Uv& back() const { return v[n - 1]; }
+  const Uv* begin() const { return v.data(); }
+  const Uv* end() const { return v.data() + n; }
+};
 
 // Sutherland-Hodgman against the half-plane al + be u + ga v >= 0.
 void clip(const Polygon& in, double al, double be, double ga, Polygon& out) {
@@ -93,11 +111,13 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
   res_ = resolution > 0 ? resolution : std::clamp(int(std::ceil(std::sqrt(double(valid.size()) / 12.0))), 1, 256);
   reach2_ = (p.max_radius + 1e-6) * (p.max_radius + 1e-6);
   const double h = 2.0 / res_;
-  auto cellIndex = [&](double t) { return std::clamp(int(std::floor((t + 1) * 0.5 * res_)), 0, res_ - 1); };
+  // int() truncates toward zero where floor would go down, but only in (-1, 0), which clamps to 0
+  // either way; std::floor is a library call without SSE4.1 (6% of the build).
+  auto cellIndex = [&](double t) { return std::clamp(int((t + 1) * 0.5 * res_), 0, res_ - 1); };
 
   std::vector<std::uint64_t> pairs;  // cell << 32 | facet, in facet order
   pairs.reserve(valid.size() * 4);
-  Polygon poly, tmp, strip;
+  Polygon poly, cut, tmp, strip;
   // Every cell of face f that the convex polygon (grown by kEps) touches.
   auto rasterise = [&](int f, const Polygon& pg) {
     double vmin = 2, vmax = -2;
@@ -153,12 +173,13 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
         // A face's pyramid needs s * x_m > 0; the cone has such a direction only if a vertex has.
         if (!(F.s * v[0][F.m] > 0 || F.s * v[1][F.m] > 0 || F.s * v[2][F.m] > 0)) continue;
         poly = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+        Polygon *in = &poly, *out = &cut;
         for (const Vec3& q : n) {
-          clip(poly, q[F.m] * F.s + kEps, q[F.a1], q[F.a2], tmp);
-          poly.swap(tmp);
-          if (poly.empty()) break;
+          clip(*in, q[F.m] * F.s + kEps, q[F.a1], q[F.a2], *out);
+          std::swap(in, out);
+          if (in->empty()) break;
         }
-        if (!poly.empty()) rasterise(f, poly);
+        if (!in->empty()) rasterise(f, *in);
       }
     }
     for (std::size_t k = before; k < pairs.size(); ++k) pairs[k] |= i;
