@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <optional>
 
-
 #include "core/error.hpp"
 #include "freespace/convex_hull.hpp"
 #include "freespace/star_convex_polytope.hpp"
@@ -31,6 +30,7 @@ class FlatSet {
   void reset(std::size_t expected) {
     std::size_t n = 16;
     while (n < 2 * expected) n *= 2;
+    if (slots_.capacity() > 8 * n) slots_ = std::vector<Key>();  // not the memory of one huge polytope forever
     slots_.assign(n, empty_);
     shift_ = 64 - std::countr_zero(n);
     size_ = 0;
@@ -221,7 +221,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   // the mid direction, the polytope would cut into an obstacle or unknown space. Probe the
   // mid-point ray of every hull edge that could (an obstacle end or a depth change) and add the
   // ones that fall short as refinement rays; probe facet centres and pull in the facets that fall
-  // short; rebuild; a few rounds at most.
+  // short; grow the hull by them; a few rounds at most.
   const double tol = 0.5 * grid.resolution();
   // Membership only (the probes run in facet order), so hash sets.
   // One pair per thread, kept: fresh tables each call cost page faults and cold caches (8% of the

@@ -6,6 +6,10 @@
 // shell, so nearly every point is a hull vertex and the hull's bookkeeping is the whole cost; flat
 // arrays and a cached-minor filter are 4-5x faster on them (BENCHMARKS.md, "Hull backends"). CGAL's
 // hull stays as the reference the tests compare against.
+//
+// The same hull can then grow (GrowingHull, for castPolytope's safety rounds): each further point is
+// inserted where it lies, found by walking over the faces' cones seen from a point inside the first
+// simplex, then carved in with quickhull's own horizon code.
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
 #include <algorithm>
@@ -80,9 +84,9 @@ class Quickhull {
   // hull is then the hull of every point inserted so far; false when growth is off: the first
   // simplex's rounded centroid is not strictly inside it, the hull has two neighbouring faces in one
   // plane, or a point met a face's plane exactly (an incremental hull would keep such a point as the
-  // vertex of a flat region). A hull that cannot grow is left as it was.
-  // The walk starts at the latest face of point `near` when it is still on the hull (the point's
-  // old place, or a ray next to it: a short walk), else where the last one ended.
+  // vertex of a flat region). The walk to the point's face starts at the latest face of point `near`
+  // when that is still on the hull (the point's old place, or a ray next to it: a short walk), else
+  // where the last walk ended.
   bool insert(const Vec3& q, std::uint32_t near) {
     if (!growable()) return false;
     const std::uint32_t i = std::uint32_t(x_.size());
@@ -172,8 +176,8 @@ class Quickhull {
   }
 
   // The face whose cone seen from the centre holds q (exactly: the ray from the centre to q leaves
-  // the hull through it), walking from face `f`. The first edge tried turns with each step, so a
-  // walk cannot circle; a walk longer than the hull has faces falls back to a scan.
+  // the hull through it), walking from face `f`. The first edge tried turns with each step, so that
+  // a walk does not keep circling; one longer than the hull has faces falls back to a scan.
   std::uint32_t locate(std::uint32_t q, std::uint32_t f) const {
     std::uint32_t came_from = kNone;
     for (std::size_t step = 0; step < faces_.size(); ++step) {
