@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
       for (int k = 0; k < 10; ++k) freespace::buildPolytope(P.record);
       const double hull = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 10;
       std::cout << "safety rounds " << rounds << ", refine depth " << depth << ": " << total << " ms, one hull " << hull
-                << " ms, rays " << P.record.rayCount() << ", voxel steps " << st.voxel_steps << ", facets " << P.facets.size() << ", hull builds " << st.hull_builds << ", growths " << st.hull_growths
-                << "\n";
+                << " ms, rays " << P.record.rayCount() << ", voxel steps " << st.voxel_steps << ", facets " << P.facets.size()
+                << ", hull builds " << st.hull_builds << ", growths " << st.hull_growths << "\n";
     }
 }

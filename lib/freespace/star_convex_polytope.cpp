@@ -26,9 +26,7 @@ Vec3 flipRay(const formats::PolytopeRecord& rec, const Vec3& offset, std::size_t
   return offset.normalized() * (2 * radius - double(rec.range[i]) * rec.quantum - jitter);
 }
 
-namespace {
-// The flipped points from offsets already computed (buildPolytope needs them for the vertices too).
-std::vector<Vec3> flip(const formats::PolytopeRecord& rec, const std::vector<Vec3>& offsets) {
+std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& rec, const std::vector<Vec3>& offsets) {
   const std::size_t n = offsets.size();
   const double r = flipRadius(rec);
   std::vector<Vec3> flipped(n + 1);
@@ -36,14 +34,9 @@ std::vector<Vec3> flip(const formats::PolytopeRecord& rec, const std::vector<Vec
   flipped[n] = Vec3::Zero();
   return flipped;
 }
-}  // namespace
-
-std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& rec, const std::vector<Vec3>& offsets) {
-  return flip(rec, offsets);
-}
 
 std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& rec, const std::string& file) {
-  return flip(rec, formats::sampleOffsets(rec, file));
+  return flippedPoints(rec, formats::sampleOffsets(rec, file));
 }
 
 StarConvexPolytope polytopeFromHull(const formats::PolytopeRecord& rec, const std::vector<Vec3>& offsets,
@@ -80,7 +73,7 @@ StarConvexPolytope polytopeFromHull(const formats::PolytopeRecord& rec, const st
 
 StarConvexPolytope buildPolytope(const formats::PolytopeRecord& rec, const std::string& file) {
   const auto offsets = formats::sampleOffsets(rec, file);
-  return polytopeFromHull(rec, offsets, convexHullFacets(flip(rec, offsets)), file);
+  return polytopeFromHull(rec, offsets, convexHullFacets(flippedPoints(rec, offsets)), file);
 }
 
 std::vector<std::uint32_t> StarConvexPolytope::usedVertices() const {

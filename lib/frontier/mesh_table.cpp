@@ -28,11 +28,13 @@ inline int faceOf(const Vec3& d) {
 inline Face faceInfo(int f) { return Face{f / 2, (f % 2) ? -1.0 : 1.0, (f / 2 + 1) % 3, (f / 2 + 2) % 3}; }
 
 using Uv = std::array<double, 2>;
-// A convex polygon, either orientation, in place: a triangle or square clipped by at most five lines
-// has at most 9 corners (each clip adds at most one), and even a numerically non-convex one at most
-// twice its corners per clip; a std::vector's push_backs were a tenth of the build.
+// A convex polygon, either orientation, in place (a std::vector's push_backs were a tenth of the
+// build). A square or triangle goes through at most five clips (three cone planes, then a strip's
+// two lines); a clip keeps each corner at most once and adds at most one crossing per edge, so even
+// a numerically non-convex polygon at most doubles: 4 x 2^5 = 128 corners can never be exceeded
+// (a convex one has at most 9).
 struct Polygon {
-  std::array<Uv, 40> v;
+  std::array<Uv, 128> v;
   std::size_t n = 0;
   Polygon() = default;
   Polygon(std::initializer_list<Uv> l) : n(l.size()) { std::copy(l.begin(), l.end(), v.begin()); }
