@@ -60,7 +60,10 @@ std::vector<Vec3> queries(std::size_t n, std::size_t lib_size) {
 void BM_LibraryQuery_MeshTable(benchmark::State& state) {
   const auto& lib = library(std::size_t(state.range(0)));
   const auto q = queries(1 << 16, lib.size());
-  for (const auto& x : q) lib.contains(x);  // rebuild nothing inside the timing
+  // Rebuild and refine nothing inside the timing: the steady state (a cell is refined after 8
+  // queries, and a pass asks each cell about 3 times).
+  for (int pass = 0; pass < 16; ++pass)
+    for (const auto& x : q) lib.contains(x);
   std::size_t i = 0, inside = 0;
   for (auto _ : state) {
     inside += lib.contains(q[i++ & (q.size() - 1)]);

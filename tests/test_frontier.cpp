@@ -57,7 +57,8 @@ struct CgalPolytope {
 };
 
 // Query points that probe a polytope's hard places: uniform in its bounding box, just inside and
-// just outside facet centres, vertices, edge mid-points, the origin, cube-map edges and corners.
+// just outside facet centres, vertices, edge mid-points and points just inside them, the origin,
+// cube-map edges and corners.
 std::vector<Vec3> probePoints(const StarConvexPolytope& p, std::mt19937_64& rng, std::size_t n_uniform) {
   std::vector<Vec3> out;
   Box3 box;
@@ -71,6 +72,11 @@ std::vector<Vec3> probePoints(const StarConvexPolytope& p, std::mt19937_64& rng,
     const Vec3 toward = (p.origin - c).normalized();
     for (double s : {-1e-6, -1e-9, 0.0, 1e-9, 1e-6, 1e-3}) out.push_back(c + s * toward);
     out.push_back((p.vertices[f[0]] + p.vertices[f[1]]) / 2.0);
+    // On the cone plane between two facets, about kInsideMargin inside: the two facets' planes can
+    // disagree there, and an answer taken from one facet alone would be wrong.
+    const Vec3 m = (p.vertices[f[0]] + p.vertices[f[1]]) / 2.0 - p.origin;
+    if (m.norm() > 1e-3)
+      for (double s : {0.5e-9, 1e-9, 1.5e-9, 2e-9, 4e-9}) out.push_back(p.origin + m * (1 - s / m.norm()));
     out.push_back(p.vertices[f[0]]);
   }
   out.push_back(p.origin);

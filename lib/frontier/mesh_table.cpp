@@ -66,6 +66,25 @@ void clip(const Polygon& in, double al, double be, double ga, Polygon& out) {
   }
 }
 
+// A facet is well shaped when, seen from the origin, no edge spans less than 1e-5 rad (the squared
+// sine: |a x b|^2 >= 1e-10 |a|^2 |b|^2) and no corner of its spherical triangle is sharper than
+// 1e-4 rad (at b: sin = |b| det / (|a x b| |b x c|), det = a . (b x c)). Then each cone plane's
+// computed sign is right for every direction more than about 2e-10 rad from the plane (the
+// rounding of a x b, relative to |a||b|, over its sine), and that error reaches at most 2e-6 rad
+// along a plane past a corner: a direction kDecisive = 4e-6 rad inside one cone is, in floating
+// point too, outside every other facet's cone. The cones of a star-convex mesh's facets with volume
+// tile the directions without overlapping (the radial projection of a closed surface around the
+// origin), so at such a direction that facet's plane alone decides.
+bool wellShaped(const Vec3& a, const Vec3& b, const Vec3& c, double det) {
+  const double a2 = a.squaredNorm(), b2 = b.squaredNorm(), c2 = c.squaredNorm();
+  const double ab = a.cross(b).squaredNorm(), bc = b.cross(c).squaredNorm(), ca = c.cross(a).squaredNorm();
+  constexpr double kEdge = 1e-10, kCorner = 1e-8;  // squared sines
+  const double det2 = det * det;
+  return ab >= kEdge * a2 * b2 && bc >= kEdge * b2 * c2 && ca >= kEdge * c2 * a2 && a2 * det2 >= kCorner * ca * ab &&
+         b2 * det2 >= kCorner * ab * bc && c2 * det2 >= kCorner * bc * ca;
+}
+constexpr double kDecisive2 = 1.6e-11;  // (4e-6 rad)^2
+
 }  // namespace
 
 bool insideByBruteForce(const freespace::StarConvexPolytope& p, const Vec3& x) {
@@ -95,11 +114,13 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
   // inside) and to its farthest vertex (nothing in its cone is farther).
   std::vector<double> plane_distance(p.facets.size(), 0.0), farthest(p.facets.size(), 0.0);
   std::vector<Vec3> unit_normal(p.facets.size(), Vec3::Zero());
+  std::vector<std::uint8_t> well_shaped(p.facets.size(), 0);
   covers_all_ = true;
   for (std::uint32_t i = 0; i < p.facets.size(); ++i) {
     const auto& f = p.facets[i];
     const Vec3 a = p.vertices[f[0]] - o, b = p.vertices[f[1]] - o, c = p.vertices[f[2]] - o;
-    if (!hasVolume(a, b, c)) {
+    const double det = a.dot(b.cross(c));
+    if (!(det > 0)) {  // hasVolume
       covers_all_ = false;  // a facet at the origin, or a degenerate one: some directions meet no cone
       continue;
     }
@@ -109,6 +130,7 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
     unit_normal[i] = n.normalized();
     plane_distance[i] = a.dot(unit_normal[i]);
     farthest[i] = std::sqrt(std::max({a.squaredNorm(), b.squaredNorm(), c.squaredNorm()}));
+    well_shaped[i] = wellShaped(a, b, c, det);
   }
   res_ = resolution > 0 ? resolution : std::clamp(int(std::ceil(std::sqrt(double(valid.size()) / 12.0))), 1, 256);
   reach2_ = (p.max_radius + 1e-6) * (p.max_radius + 1e-6);
@@ -205,6 +227,7 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
   // 0.01 (a smaller, safer radius) so that "nearer" is nearer by a margin; 1 micrometre of slack,
   // then rounded outward to float.
   radii_.assign(cells, Radii{0.f, 0.f});
+  decisive_.assign(cells, 0);
   std::vector<Vec3> corner(std::size_t(res_ + 1) * (res_ + 1));  // one face's cell corners, shared by neighbouring cells
   for (int f = 0; f < 6; ++f) {
     const Face F = faceInfo(f);
@@ -228,8 +251,10 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
         for (const std::size_t q : {c00, c00 + 1, c10, c10 + 1}) cos_rho = std::min(cos_rho, k.dot(corner[q]));
         const double sin_rho = std::sqrt(std::max(0.0, 1 - cos_rho * cos_rho));
         double near = std::numeric_limits<double>::infinity(), far = 0;
+        bool decisive = true;
         for (std::uint32_t e = start_[c]; e < start_[c + 1]; ++e) {
           const std::uint32_t i = facet_[e];
+          decisive = decisive && well_shaped[i];
           const double ct = std::clamp(k.dot(unit_normal[i]), -1.0, 1.0), st = std::sqrt(std::max(0.0, 1 - ct * ct));
           // cos(theta - rho) and cos(theta + rho), clamped where theta - rho < 0 or theta + rho > pi.
           const double max_dot = ct >= cos_rho ? 1.0 : ct * cos_rho + st * sin_rho;
@@ -247,6 +272,7 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
         if (double(n2) > near * near) n2 = std::nextafter(n2, 0.f);
         if (double(f2) < far * far) f2 = std::nextafter(f2, std::numeric_limits<float>::infinity());
         radii_[c] = Radii{covers_all_ ? std::min(n2, f2) : 0.f, f2};
+        decisive_[c] = decisive;
       }
   }
   radii_data_ = radii_.data();
@@ -265,7 +291,19 @@ bool MeshTable::contains(const Vec3& x) const {
   const Vec3& o = origin_;
   for (std::uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
     const auto& f = p.facets[facet_[k]];
-    if (insideTetrahedron(p.vertices[f[0]] - o, p.vertices[f[1]] - o, p.vertices[f[2]] - o, d)) return true;
+    const Vec3 a = p.vertices[f[0]] - o, b = p.vertices[f[1]] - o, cc = p.vertices[f[2]] - o;
+    // insideTetrahedron, term for term (the same rounding), keeping the cone planes.
+    const Vec3 nab = a.cross(b), nbc = b.cross(cc), nca = cc.cross(a);
+    const double e0 = d.dot(nab), e1 = d.dot(nbc), e2 = d.dot(nca);
+    if (e0 < 0 || e1 < 0 || e2 < 0) continue;
+    const Vec3 n = (b - a).cross(cc - a);
+    const double s = (d - a).dot(n);
+    if (s < 0 && s * s > kInsideMargin * kInsideMargin * n.squaredNorm()) return true;
+    // d's cone, and d well inside it: no other facet can hold d (wellShaped). Half the tests of an
+    // outside point, where all of a crowded cell's facets were tested.
+    if (decisive_[c] && e0 * e0 > kDecisive2 * r2 * nab.squaredNorm() && e1 * e1 > kDecisive2 * r2 * nbc.squaredNorm() &&
+        e2 * e2 > kDecisive2 * r2 * nca.squaredNorm())
+      return false;
   }
   return false;
 }

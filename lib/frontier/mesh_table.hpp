@@ -49,7 +49,8 @@ class MeshTable {
   std::size_t cellCount() const { return start_.empty() ? 0 : start_.size() - 1; }
   std::size_t entryCount() const { return facet_.size(); }
   std::size_t memoryBytes() const {
-    return (start_.capacity() + facet_.capacity()) * sizeof(std::uint32_t) + radii_.capacity() * sizeof(Radii);
+    return (start_.capacity() + facet_.capacity()) * sizeof(std::uint32_t) + radii_.capacity() * sizeof(Radii) +
+           decisive_.capacity();
   }
   // Cell of direction d (not zero): face * res^2 + row * res + column.
   std::uint32_t cellOf(const Vec3& d) const;
@@ -69,6 +70,10 @@ class MeshTable {
   std::vector<std::uint32_t> start_;  // CSR: cell c's facets are facet_[start_[c] .. start_[c+1])
   std::vector<std::uint32_t> facet_;
   std::vector<Radii> radii_;  // per cell
+  // Per cell, 1 when every facet it lists is well shaped (no edge or corner angle below the bounds
+  // of kWellShaped in mesh_table.cpp): then a point well inside one facet's cone lies in no other's,
+  // and that facet alone decides.
+  std::vector<std::uint8_t> decisive_;
 };
 
 }  // namespace mmm::frontier
