@@ -377,9 +377,29 @@ class Quickhull {
 
 }  // namespace
 
+namespace {
+// Quickhull over every point of h, or CGAL's convex_hull_3 when quickhull's horizon is not one simple
+// cycle: points in a face's plane can pinch it (a fuzzed record found one: "the horizon passes a
+// vertex twice"), where CGAL's hull copes. Nothing when the points span no volume. Either way the
+// same points give the same facets, so every reader of a record rebuilds the same mesh.
+std::optional<std::vector<std::array<std::uint32_t, 3>>> buildHull(Quickhull& h, const std::vector<Vec3>& points,
+                                                                    bool& fell_back) {
+  fell_back = false;
+  try {
+    if (!h.run()) return std::nullopt;
+    return h.facets();
+  } catch (const std::logic_error&) {
+    fell_back = true;
+    return convexHullFacetsCgal(points);
+  }
+}
+}  // namespace
+
 std::vector<std::array<std::uint32_t, 3>> convexHullFacets(const std::vector<Vec3>& points) {
   Quickhull h(points);
-  return h.run() ? h.facets() : std::vector<std::array<std::uint32_t, 3>>{};
+  bool fell_back = false;
+  auto f = buildHull(h, points, fell_back);
+  return f ? std::move(*f) : std::vector<std::array<std::uint32_t, 3>>{};
 }
 
 struct GrowingHull::State {
@@ -387,10 +407,15 @@ struct GrowingHull::State {
   std::vector<std::uint32_t> id;      // per point of the hull: the caller's id
   std::vector<std::uint32_t> latest;  // per id: its latest point
   bool grown = false, stuck = false;
+  // The first build's facets when they came from CGAL (quickhull's state is then broken: no growth).
+  std::optional<std::vector<std::array<std::uint32_t, 3>>> fallback;
 };
 
-GrowingHull::GrowingHull(const std::vector<Vec3>& points) : s_(new State{Quickhull(points), {}, {}}) {
-  s_->stuck = !s_->hull.run();
+GrowingHull::GrowingHull(const std::vector<Vec3>& points) : s_(new State{Quickhull(points), {}, {}, false, false, std::nullopt}) {
+  bool fell_back = false;
+  auto f = buildHull(s_->hull, points, fell_back);
+  s_->stuck = !f || fell_back;
+  if (fell_back) s_->fallback = std::move(f);
   s_->id.resize(points.size());
   for (std::uint32_t i = 0; i < points.size(); ++i) s_->id[i] = i;
   s_->latest = s_->id;
@@ -415,7 +440,7 @@ void GrowingHull::add(const Vec3& point, std::uint32_t id, std::uint32_t near) {
 
 std::optional<std::vector<std::array<std::uint32_t, 3>>> GrowingHull::facets() {
   State& s = *s_;
-  if (!s.grown) return s.hull.facets();
+  if (!s.grown) return s.fallback ? *s.fallback : s.hull.facets();
   if (s.stuck || s.hull.newCoplanarNeighbours()) return std::nullopt;
   auto out = s.hull.facets();
   for (auto& f : out)
