@@ -375,9 +375,6 @@ class Quickhull {
   bool coplanar_ = false;  // a point met a horizon face's plane exactly
 };
 
-}  // namespace
-
-namespace {
 // Quickhull over every point of h, or CGAL's convex_hull_3 when quickhull's horizon is not one simple
 // cycle: points in a face's plane can pinch it (a fuzzed record found one: "the horizon passes a
 // vertex twice"), where CGAL's hull copes. Nothing when the points span no volume. Either way the

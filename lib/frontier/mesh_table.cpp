@@ -296,9 +296,7 @@ bool MeshTable::contains(const Vec3& x) const {
     const Vec3 nab = a.cross(b), nbc = b.cross(cc), nca = cc.cross(a);
     const double e0 = d.dot(nab), e1 = d.dot(nbc), e2 = d.dot(nca);
     if (e0 < 0 || e1 < 0 || e2 < 0) continue;
-    const Vec3 n = (b - a).cross(cc - a);
-    const double s = (d - a).dot(n);
-    if (s < 0 && s * s > kInsideMargin * kInsideMargin * n.squaredNorm()) return true;
+    if (belowFacetPlane(a, b, cc, d)) return true;
     // d's cone, and d well inside it: no other facet can hold d (wellShaped). Half the tests of an
     // outside point, where all of a crowded cell's facets were tested.
     if (decisive_[c] && e0 * e0 > kDecisive2 * r2 * nab.squaredNorm() && e1 * e1 > kDecisive2 * r2 * nbc.squaredNorm() &&

@@ -22,11 +22,16 @@ inline constexpr double kInsideMargin = 1e-9;
 // side of the facet's plane by more than kInsideMargin. Two facets sharing an edge compute that
 // edge's cone plane as exact negatives (a x b = -(b x a) in floating point), so no point falls
 // between neighbouring cones.
-inline bool insideTetrahedron(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
-  if (d.dot(a.cross(b)) < 0 || d.dot(b.cross(c)) < 0 || d.dot(c.cross(a)) < 0) return false;
+// The second half of insideTetrahedron: d on the origin's side of the facet's plane by more than
+// kInsideMargin (MeshTable::contains, which keeps the cone planes, calls it directly).
+inline bool belowFacetPlane(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
   const Vec3 n = (b - a).cross(c - a);
   const double s = (d - a).dot(n);
   return s < 0 && s * s > kInsideMargin * kInsideMargin * n.squaredNorm();
+}
+inline bool insideTetrahedron(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  if (d.dot(a.cross(b)) < 0 || d.dot(b.cross(c)) < 0 || d.dot(c.cross(a)) < 0) return false;
+  return belowFacetPlane(a, b, c, d);
 }
 inline bool hasVolume(const Vec3& a, const Vec3& b, const Vec3& c) { return a.dot(b.cross(c)) > 0; }
 
@@ -71,7 +76,7 @@ class MeshTable {
   std::vector<std::uint32_t> facet_;
   std::vector<Radii> radii_;  // per cell
   // Per cell, 1 when every facet it lists is well shaped (no edge or corner angle below the bounds
-  // of kWellShaped in mesh_table.cpp): then a point well inside one facet's cone lies in no other's,
+  // of wellShaped in mesh_table.cpp): then a point well inside one facet's cone lies in no other's,
   // and that facet alone decides.
   std::vector<std::uint8_t> decisive_;
 };
