@@ -97,24 +97,51 @@ bool insideByBruteForce(const freespace::StarConvexPolytope& p, const Vec3& x) {
 }
 
 std::uint32_t MeshTable::cellOf(const Vec3& d) const {
+  const CellPosition q = position(d);
+  return std::uint32_t((q.face * res_ + q.row) * res_ + q.col);
+}
+
+MeshTable::CellPosition MeshTable::position(const Vec3& d) const {
   const int f = faceOf(d);
   const Face F = faceInfo(f);
   const double inv = 1.0 / std::abs(d[F.m]);
   const double u = d[F.a1] * inv, v = d[F.a2] * inv;  // |u|, |v| <= 1 exactly
-  const int col = std::min(res_ - 1, int((u + 1) * 0.5 * res_));
-  const int row = std::min(res_ - 1, int((v + 1) * 0.5 * res_));
-  return std::uint32_t((f * res_ + row) * res_ + col);
+  const double tu = (u + 1) * 0.5 * res_, tv = (v + 1) * 0.5 * res_;
+  const int col = std::min(res_ - 1, int(tu)), row = std::min(res_ - 1, int(tv));
+  return CellPosition{f, row, col, subCellOf(subCells(tu), col), subCellOf(subCells(tv), row)};
 }
+
+namespace {
+// A build's working memory, kept from one build to the next on the same thread: a few hundred KB a
+// polytope, which freed and allocated again each time cost a fifth of a build in page faults.
+struct BuildScratch {
+  // Per facet: the distance from the origin to its plane (everything in its cone nearer than that is
+  // inside) and to its farthest vertex (nothing in its cone is farther).
+  struct FacetBounds {
+    Vec3 unit_normal;
+    double plane_distance, farthest;
+    bool well_shaped;
+  };
+  // An entry in facet order, with its cell (MeshTable::Entry's fields: box u0, u1, v0, v1).
+  struct Pending {
+    std::uint32_t cell, facet;
+    std::array<std::uint8_t, 4> box;
+  };
+  std::vector<std::uint32_t> valid;  // facets with volume
+  std::vector<FacetBounds> bounds;
+  std::vector<Pending> pairs;
+  std::vector<std::uint32_t> fill;
+  std::vector<Vec3> corner;
+};
+}  // namespace
 
 MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : origin_(p.origin), p_(&p) {
   const Vec3& o = p.origin;
-  std::vector<std::uint32_t> valid;
-  valid.reserve(p.facets.size());
-  // Per facet: the distance from the origin to its plane (everything in its cone nearer than that is
-  // inside) and to its farthest vertex (nothing in its cone is farther).
-  std::vector<double> plane_distance(p.facets.size(), 0.0), farthest(p.facets.size(), 0.0);
-  std::vector<Vec3> unit_normal(p.facets.size(), Vec3::Zero());
-  std::vector<std::uint8_t> well_shaped(p.facets.size(), 0);
+  static thread_local BuildScratch scratch;
+  auto& valid = scratch.valid;
+  valid.clear();
+  auto& bounds = scratch.bounds;
+  bounds.resize(p.facets.size());
   covers_all_ = true;
   for (std::uint32_t i = 0; i < p.facets.size(); ++i) {
     const auto& f = p.facets[i];
@@ -126,11 +153,11 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
     }
     valid.push_back(i);
     if (!origin_inside_ && insideTetrahedron(a, b, c, Vec3::Zero())) origin_inside_ = true;
-    const Vec3 n = (b - a).cross(c - a);
-    unit_normal[i] = n.normalized();
-    plane_distance[i] = a.dot(unit_normal[i]);
-    farthest[i] = std::sqrt(std::max({a.squaredNorm(), b.squaredNorm(), c.squaredNorm()}));
-    well_shaped[i] = wellShaped(a, b, c, det);
+    auto& fb = bounds[i];
+    fb.unit_normal = (b - a).cross(c - a).normalized();
+    fb.plane_distance = a.dot(fb.unit_normal);
+    fb.farthest = std::sqrt(std::max({a.squaredNorm(), b.squaredNorm(), c.squaredNorm()}));
+    fb.well_shaped = wellShaped(a, b, c, det);
   }
   res_ = resolution > 0 ? resolution : std::clamp(int(std::ceil(std::sqrt(double(valid.size()) / 12.0))), 1, 256);
   reach2_ = (p.max_radius + 1e-6) * (p.max_radius + 1e-6);
@@ -139,11 +166,23 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
   // either way; std::floor is a library call without SSE4.1 (6% of the build).
   auto cellIndex = [&](double t) { return std::clamp(int((t + 1) * 0.5 * res_), 0, res_ - 1); };
 
-  std::vector<std::uint64_t> pairs;  // cell << 32 | facet, in facet order
-  pairs.reserve(valid.size() * 4);
+  // Entries in facet order, each with its cell. A facet whose cone lies within one face's pyramid
+  // gives each entry its footprint's bounding box (grown by kEps) relative to the cell, from `box`:
+  // u0, u1, v0, v1 in sub-cells along the face (subCells); a facet across faces, or box null, the whole cell.
+  auto& pairs = scratch.pairs;
+  pairs.clear();
+  std::uint32_t facet = 0;  // the facet being rasterised
+  auto push = [&](int f, int r, int c, const std::array<int, 4>* box) {
+    BuildScratch::Pending e{std::uint32_t((f * res_ + r) * res_ + c), facet, {0, 255, 0, 255}};
+    if (box) {
+      const auto& b = *box;
+      e.box = {subCellOf(b[0], c), subCellOf(b[1], c), subCellOf(b[2], r), subCellOf(b[3], r)};
+    }
+    pairs.push_back(e);
+  };
   Polygon poly, cut, tmp, strip;
   // Every cell of face f that the convex polygon (grown by kEps) touches.
-  auto rasterise = [&](int f, const Polygon& pg) {
+  auto rasterise = [&](int f, const Polygon& pg, const std::array<int, 4>* box) {
     double vmin = 2, vmax = -2;
     for (const Uv& q : pg) vmin = std::min(vmin, q[1]), vmax = std::max(vmax, q[1]);
     const int r0 = cellIndex(vmin - kEps), r1 = cellIndex(vmax + kEps);
@@ -155,14 +194,14 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
       double umin = 2, umax = -2;
       for (const Uv& q : strip) umin = std::min(umin, q[0]), umax = std::max(umax, q[0]);
       const int c0 = cellIndex(umin - kEps), c1 = cellIndex(umax + kEps);
-      for (int c = c0; c <= c1; ++c) pairs.push_back(std::uint64_t((f * res_ + r) * res_ + c) << 32);
+      for (int c = c0; c <= c1; ++c) push(f, r, c, box);
     }
   };
 
   for (const std::uint32_t i : valid) {
     const auto& fc = p.facets[i];
     const std::array<Vec3, 3> v{p.vertices[fc[0]] - o, p.vertices[fc[1]] - o, p.vertices[fc[2]] - o};
-    const std::size_t before = pairs.size();
+    facet = i;
     const int f0 = faceOf(v[0]);
     bool one_face = faceOf(v[1]) == f0 && faceOf(v[2]) == f0;
     if (one_face) {
@@ -179,12 +218,14 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
         // Small footprints (most facets): every cell of the bounding box, a superset, no clipping.
         double u0 = 2, u1 = -2, v0 = 2, v1 = -2;
         for (const Uv& q : poly) u0 = std::min(u0, q[0]), u1 = std::max(u1, q[0]), v0 = std::min(v0, q[1]), v1 = std::max(v1, q[1]);
+        auto sub = [&](double t) { return subCells((t + 1) * 0.5 * res_); };  // as position() computes it
+        const std::array<int, 4> box{sub(u0 - kEps), sub(u1 + kEps), sub(v0 - kEps), sub(v1 + kEps)};
         const int c0 = cellIndex(u0 - kEps), c1 = cellIndex(u1 + kEps), r0 = cellIndex(v0 - kEps), r1 = cellIndex(v1 + kEps);
         if ((c1 - c0 + 1) * (r1 - r0 + 1) <= 4) {
           for (int r = r0; r <= r1; ++r)
-            for (int c = c0; c <= c1; ++c) pairs.push_back(std::uint64_t((f0 * res_ + r) * res_ + c) << 32);
+            for (int c = c0; c <= c1; ++c) push(f0, r, c, &box);
         } else {
-          rasterise(f0, poly);
+          rasterise(f0, poly, &box);
         }
       }
     }
@@ -192,31 +233,43 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
       // The cone crosses faces: on each face, the square cut by the cone's three planes.
       std::array<Vec3, 3> n{v[0].cross(v[1]), v[1].cross(v[2]), v[2].cross(v[0])};
       for (Vec3& q : n) q.normalize();
+      const std::array<double, 3> norm{v[0].norm(), v[1].norm(), v[2].norm()};
       for (int f = 0; f < 6; ++f) {
         const Face F = faceInfo(f);
         // A face's pyramid needs s * x_m > 0; the cone has such a direction only if a vertex has.
         if (!(F.s * v[0][F.m] > 0 || F.s * v[1][F.m] > 0 || F.s * v[2][F.m] > 0)) continue;
-        poly = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+        // The pyramid is also s x_m >= |x_a1| and >= |x_a2|: when all three vertices break one of
+        // these four half-spaces by more than 1e-8 of their length (far above the cone tests'
+        // rounding), so does every direction of the cone, and the face is passed over unclipped.
+        auto breaks = [&](int axis, double sign) {
+          for (const Vec3& q : v)
+            if (F.s * q[F.m] - sign * q[axis] >= -1e-8 * norm[std::size_t(&q - v.data())]) return false;
+          return true;
+        };
+        if (breaks(F.a1, 1) || breaks(F.a1, -1) || breaks(F.a2, 1) || breaks(F.a2, -1)) continue;
+        poly.clear();  // (assigning a Polygon would copy all 128 corners)
+        for (const Uv& q : {Uv{-1, -1}, Uv{1, -1}, Uv{1, 1}, Uv{-1, 1}}) poly.push_back(q);
         Polygon *in = &poly, *out = &cut;
         for (const Vec3& q : n) {
           clip(*in, q[F.m] * F.s + kEps, q[F.a1], q[F.a2], *out);
           std::swap(in, out);
           if (in->empty()) break;
         }
-        if (!in->empty()) rasterise(f, *in);
+        if (!in->empty()) rasterise(f, *in, nullptr);
       }
     }
-    for (std::size_t k = before; k < pairs.size(); ++k) pairs[k] |= i;
   }
 
   // Counting sort into CSR (facets stay in ascending order within a cell).
   const std::size_t cells = std::size_t(6) * res_ * res_;
-  start_.assign(cells + 1, 0);
-  for (const auto e : pairs) ++start_[(e >> 32) + 1];
-  for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
-  facet_.resize(pairs.size());
-  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
-  for (const auto e : pairs) facet_[fill[e >> 32]++] = std::uint32_t(e);
+  auto& fill = scratch.fill;
+  fill.assign(cells + 1, 0);
+  for (const auto& e : pairs) ++fill[e.cell + 1];
+  for (std::size_t c = 0; c < cells; ++c) fill[c + 1] += fill[c];
+  cells_.assign(cells, Cell{});
+  for (std::size_t c = 0; c < cells; ++c) cells_[c].begin = fill[c], cells_[c].count = fill[c + 1] - fill[c];
+  entries_.resize(pairs.size());
+  for (const auto& e : pairs) entries_[fill[e.cell]++] = Entry{e.facet, e.box[0], e.box[1], e.box[2], e.box[3]};
 
   // Per cell, squared radii that decide most queries without a tetrahedron. A cell's directions lie
   // in a spherical cap (centre k, angular radius rho); for a facet with unit normal n at plane
@@ -226,9 +279,8 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
   // direction) and at most h / min(u.n) (nothing farther is inside). max(u.n) is taken as at least
   // 0.01 (a smaller, safer radius) so that "nearer" is nearer by a margin; 1 micrometre of slack,
   // then rounded outward to float.
-  radii_.assign(cells, Radii{0.f, 0.f});
-  decisive_.assign(cells, 0);
-  std::vector<Vec3> corner(std::size_t(res_ + 1) * (res_ + 1));  // one face's cell corners, shared by neighbouring cells
+  auto& corner = scratch.corner;  // one face's cell corners, shared by neighbouring cells
+  corner.resize(std::size_t(res_ + 1) * (res_ + 1));
   for (int f = 0; f < 6; ++f) {
     const Face F = faceInfo(f);
     auto dir = [&](double u, double v) {
@@ -243,7 +295,8 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
     for (int r = 0; r < res_; ++r)
       for (int col = 0; col < res_; ++col) {
         const std::size_t c = std::size_t((f * res_ + r) * res_ + col);
-        if (start_[c] == start_[c + 1]) continue;  // no facet: nothing inside
+        Cell& cell = cells_[c];
+        if (cell.count == 0) continue;  // no facet: nothing inside
         const double u0 = -1 + col * h, v0 = -1 + r * h;
         const Vec3 k = dir(u0 + h / 2, v0 + h / 2);
         double cos_rho = 1;
@@ -252,18 +305,18 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
         const double sin_rho = std::sqrt(std::max(0.0, 1 - cos_rho * cos_rho));
         double near = std::numeric_limits<double>::infinity(), far = 0;
         bool decisive = true;
-        for (std::uint32_t e = start_[c]; e < start_[c + 1]; ++e) {
-          const std::uint32_t i = facet_[e];
-          decisive = decisive && well_shaped[i];
-          const double ct = std::clamp(k.dot(unit_normal[i]), -1.0, 1.0), st = std::sqrt(std::max(0.0, 1 - ct * ct));
+        for (std::uint32_t e = cell.begin; e < cell.begin + cell.count; ++e) {
+          const auto& fb = bounds[entries_[e].facet];
+          decisive = decisive && fb.well_shaped;
+          const double ct = std::clamp(k.dot(fb.unit_normal), -1.0, 1.0), st = std::sqrt(std::max(0.0, 1 - ct * ct));
           // cos(theta - rho) and cos(theta + rho), clamped where theta - rho < 0 or theta + rho > pi.
           const double max_dot = ct >= cos_rho ? 1.0 : ct * cos_rho + st * sin_rho;
           const double min_dot = ct <= -cos_rho ? -1.0 : ct * cos_rho - st * sin_rho;
           // (A plane the cell's directions never meet, max_dot <= 0, bounds nothing; one that passes
           // within a micrometre of the origin bounds everything.)
-          if (plane_distance[i] < 1e-6) near = 0;
-          else if (max_dot > 0) near = std::min(near, plane_distance[i] / std::max(max_dot, 0.01));
-          far = std::max(far, min_dot > 0.01 ? std::min(farthest[i], plane_distance[i] / min_dot) : farthest[i]);
+          if (fb.plane_distance < 1e-6) near = 0;
+          else if (max_dot > 0) near = std::min(near, fb.plane_distance / std::max(max_dot, 0.01));
+          far = std::max(far, min_dot > 0.01 ? std::min(fb.farthest, fb.plane_distance / min_dot) : fb.farthest);
         }
         near = std::max(0.0, near - 1e-6);
         far += 1e-6;
@@ -271,11 +324,13 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
         float n2 = float(near * near), f2 = float(far * far);
         if (double(n2) > near * near) n2 = std::nextafter(n2, 0.f);
         if (double(f2) < far * far) f2 = std::nextafter(f2, std::numeric_limits<float>::infinity());
-        radii_[c] = Radii{covers_all_ ? std::min(n2, f2) : 0.f, f2};
-        decisive_[c] = decisive;
+        cell.near2 = covers_all_ ? std::min(n2, f2) : 0.f;
+        cell.far2 = f2;
+        cell.decisive = decisive;
       }
   }
-  radii_data_ = radii_.data();
+  cells_data_ = cells_.data();
+  entries_data_ = entries_.data();
 }
 
 bool MeshTable::contains(const Vec3& x) const {
@@ -283,14 +338,17 @@ bool MeshTable::contains(const Vec3& x) const {
   const double r2 = d.squaredNorm();
   if (r2 > reach2_) return false;
   if (r2 == 0) return origin_inside_;
-  const std::uint32_t c = cellOf(d);
-  const Radii r = radii_data_[c];
-  if (r2 > double(r.far2)) return false;
-  if (r2 < double(r.near2)) return true;
+  const CellPosition q = position(d);
+  const Cell& cell = cells_data_[(q.face * res_ + q.row) * res_ + q.col];
+  if (r2 > double(cell.far2)) return false;
+  if (r2 < double(cell.near2)) return true;
   const freespace::StarConvexPolytope& p = *p_;
   const Vec3& o = origin_;
-  for (std::uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
-    const auto& f = p.facets[facet_[k]];
+  const Entry* const end = entries_data_ + cell.begin + cell.count;
+  for (const Entry* en = entries_data_ + cell.begin; en != end; ++en) {
+    // Outside the footprint's box: outside its cone, without reading the facet.
+    if (q.su < en->u0 || q.su > en->u1 || q.sv < en->v0 || q.sv > en->v1) continue;
+    const auto& f = p.facets[en->facet];
     const Vec3 a = p.vertices[f[0]] - o, b = p.vertices[f[1]] - o, cc = p.vertices[f[2]] - o;
     // insideTetrahedron, term for term (the same rounding), keeping the cone planes.
     const Vec3 nab = a.cross(b), nbc = b.cross(cc), nca = cc.cross(a);
@@ -299,7 +357,7 @@ bool MeshTable::contains(const Vec3& x) const {
     if (belowFacetPlane(a, b, cc, d)) return true;
     // d's cone, and d well inside it: no other facet can hold d (wellShaped). Half the tests of an
     // outside point, where all of a crowded cell's facets were tested.
-    if (decisive_[c] && e0 * e0 > kDecisive2 * r2 * nab.squaredNorm() && e1 * e1 > kDecisive2 * r2 * nbc.squaredNorm() &&
+    if (cell.decisive && e0 * e0 > kDecisive2 * r2 * nab.squaredNorm() && e1 * e1 > kDecisive2 * r2 * nbc.squaredNorm() &&
         e2 * e2 > kDecisive2 * r2 * nca.squaredNorm())
       return false;
   }

@@ -4,6 +4,7 @@
 // rasterised as a cube map (six faces of res x res cells: no poles and no azimuth seam, unlike a
 // latitude-longitude grid); each cell lists every facet whose cone (origin + facet) meets the cell,
 // found conservatively, so the answer is exactly the brute-force answer over every tetrahedron.
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -45,40 +46,63 @@ class MeshTable {
   // origin, vertices and facets at query time). `resolution`: cells per cube-face side; 0 picks
   // about one cell per two facets (BENCHMARKS.md, "MeshTable resolution").
   explicit MeshTable(const freespace::StarConvexPolytope& p, int resolution = 0);
+  // Moves keep the vectors' storage, which the query's pointers name; a copy would not.
+  MeshTable(MeshTable&&) noexcept = default;
+  MeshTable& operator=(MeshTable&&) noexcept = default;
+  MeshTable(const MeshTable&) = delete;
+  MeshTable& operator=(const MeshTable&) = delete;
 
   // Whether `x` is inside the polytope (exactly insideByBruteForce).
   bool contains(const Vec3& x) const;
 
   int resolution() const { return res_; }
   const Vec3& origin() const { return origin_; }
-  std::size_t cellCount() const { return start_.empty() ? 0 : start_.size() - 1; }
-  std::size_t entryCount() const { return facet_.size(); }
-  std::size_t memoryBytes() const {
-    return (start_.capacity() + facet_.capacity()) * sizeof(std::uint32_t) + radii_.capacity() * sizeof(Radii) +
-           decisive_.capacity();
-  }
+  std::size_t cellCount() const { return cells_.size(); }
+  std::size_t entryCount() const { return entries_.size(); }
+  std::size_t memoryBytes() const { return cells_.capacity() * sizeof(Cell) + entries_.capacity() * sizeof(Entry); }
   // Cell of direction d (not zero): face * res^2 + row * res + column.
   std::uint32_t cellOf(const Vec3& d) const;
 
  private:
-  struct Radii {
-    float near2, far2;  // squared radii below which (inside) / above which (outside) a cell's answer is certain
+  // What a query reads of its cell, in one place: the squared radii below which (inside) and above
+  // which (outside) the cell's answer is certain, and its entries.
+  struct Cell {
+    float near2 = 0, far2 = 0;
+    std::uint32_t begin = 0;
+    std::uint32_t count : 31 = 0;
+    // Every facet listed is well shaped (the bounds of wellShaped in mesh_table.cpp): a point
+    // well inside one facet's cone lies in no other's, and that facet alone decides.
+    std::uint32_t decisive : 1 = 0;
   };
+  // A facet listed in a cell, with the box its footprint covers of the cell's 256 x 256 sub-cells
+  // (the whole cell for a facet whose cone crosses faces): a direction outside it is outside the cone.
+  struct Entry {
+    std::uint32_t facet = 0;
+    std::uint8_t u0 = 0, u1 = 255, v0 = 0, v1 = 255;
+  };
+  // A direction's cell (face, row, column) and its sub-cell within it.
+  struct CellPosition {
+    int face, row, col;
+    std::uint8_t su, sv;
+  };
+  CellPosition position(const Vec3& d) const;
+  // t: a face coordinate in cells ((u + 1) res / 2); subCells(t) = int(256 t) its sub-cell along the
+  // face, and subCellOf(s, col) that sub-cell's place in cell col. Both are monotone in t, so a
+  // footprint box quantised by them holds every direction quantised by them that the footprint holds.
+  static int subCells(double t) { return int(t * 256); }
+  static std::uint8_t subCellOf(int s, int col) { return std::uint8_t(std::clamp(s - 256 * col, 0, 255)); }
+
   // The fields a query reads first, together.
   Vec3 origin_ = Vec3::Zero();
-  const Radii* radii_data_ = nullptr;
+  const Cell* cells_data_ = nullptr;
+  const Entry* entries_data_ = nullptr;
   const freespace::StarConvexPolytope* p_ = nullptr;
   int res_ = 0;
   double reach2_ = 0;          // (max radius + 1 micrometre)^2: nothing farther is inside
   bool origin_inside_ = false; // the answer for x == origin (no direction to look up)
   bool covers_all_ = false;    // every facet has volume: the cones cover all directions
-  std::vector<std::uint32_t> start_;  // CSR: cell c's facets are facet_[start_[c] .. start_[c+1])
-  std::vector<std::uint32_t> facet_;
-  std::vector<Radii> radii_;  // per cell
-  // Per cell, 1 when every facet it lists is well shaped (no edge or corner angle below the bounds
-  // of wellShaped in mesh_table.cpp): then a point well inside one facet's cone lies in no other's,
-  // and that facet alone decides.
-  std::vector<std::uint8_t> decisive_;
+  std::vector<Cell> cells_;     // face * res^2 + row * res + column
+  std::vector<Entry> entries_;  // cell c's: entries_[begin .. begin + count)
 };
 
 }  // namespace mmm::frontier
