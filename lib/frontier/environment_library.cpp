@@ -169,10 +169,10 @@ class EnvironmentLibrary::CellCache {
             }
             Cell& c = cells_[v];
             // Nearest origin first: the polytope most likely to hold a point of the cell is asked first.
-            const double d = (p.origin - centre).squaredNorm();
+            const float d = float((p.origin - centre).squaredNorm());
             auto pos = c.boundary.end();
-            while (pos != c.boundary.begin() && ((pos - 1)->table->origin() - centre).squaredNorm() > d) --pos;
-            c.boundary.insert(pos, Boundary{&t, m});
+            while (pos != c.boundary.begin() && (pos - 1)->distance2 > d) --pos;
+            c.boundary.insert(pos, Boundary{&t, m, d});
             unrefine(c);
           } else if (t.contains(centre)) {
             // No facet near the cell and its centre inside: all of it is inside.
@@ -197,6 +197,7 @@ class EnvironmentLibrary::CellCache {
   struct Boundary {
     const MeshTable* table;
     SubMask touched;
+    float distance2;  // from the cell's centre to the polytope's origin, squared: the list's order (kept here, not read through the table)
   };
   struct Cell {
     std::vector<Boundary> boundary;  // the polytopes whose facets touch the cell, nearest origin first
