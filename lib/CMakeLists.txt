@@ -10,7 +10,7 @@ target_link_libraries(mmm_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
 # The tool skeleton (core/tool.hpp), its options over CLI11 (core/options.hpp) and man pages: a
 # library of their own that only the binaries link, so that CLI11 (PRIVATE here, and compiled in
 # these three files alone) stays out of everything else, the library's tests included.
-add_library(mmm_tool STATIC core/tool.cpp core/options.cpp core/man_page.cpp)
+add_library(mmm_tool STATIC core/tool.cpp core/options.cpp core/man_page.cpp core/huge_page_malloc.cpp)
 add_library(mmm::tool ALIAS mmm_tool)
 target_link_libraries(mmm_tool PUBLIC mmm_core PRIVATE CLI11::CLI11)
 

@@ -92,10 +92,16 @@ inline void spit(const fs::path& p, ByteSpan b) {
 
 // Runs a shell command line; captures stdout and stderr separately.
 // Starts a program directly (no shell in between, so that its pid, its signals and the resource use
-// wait4 reports are its own), with stdout and stderr sent to /dev/null; returns its pid.
-inline pid_t spawn(const std::vector<std::string>& args) {
+// wait4 reports are its own), with stdout and stderr sent to /dev/null and, when `stdin_fd` is
+// given, that descriptor as its stdin (the child closes `close_fd`, the pipe's other end); returns its pid.
+inline pid_t spawn(const std::vector<std::string>& args, int stdin_fd = -1, int close_fd = -1) {
   const pid_t pid = fork();
   if (pid == 0) {
+    if (stdin_fd >= 0) {
+      dup2(stdin_fd, 0);
+      close(stdin_fd);
+    }
+    if (close_fd >= 0) close(close_fd);
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);

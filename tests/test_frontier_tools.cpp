@@ -7,6 +7,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -153,6 +157,58 @@ std::map<std::string, Bytes> snapshot(const fs::path& dir) {
   std::map<std::string, Bytes> out;
   for (const auto& e : fs::directory_iterator(dir)) out[e.path().filename().string()] = test::slurpBytes(e.path());
   return out;
+}
+
+// The environment of process `pid` as one string, entries separated by newlines.
+std::string environmentOf(pid_t pid) {
+  std::string e = test::slurp("/proc/" + std::to_string(pid) + "/environ");
+  std::replace(e.begin(), e.end(), '\0', '\n');
+  return "\n" + e;
+}
+
+// core/huge_page_malloc.hpp: mmm-frontier runs itself again with glibc's huge-page malloc before it
+// reads anything, so a polytope stream on its stdin arrives whole, and the library is the same bytes
+// as with the re-run turned off.
+TEST(MmmFrontier, RunsItselfAgainWithHugePageMallocAndReadsItsStdinWhole) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "sanitized build: the sanitizer's allocator replaces malloc, and the tool does not run itself again";
+#endif
+  const std::string thp = test::slurp("/sys/kernel/mm/transparent_hugepage/enabled");
+  if (thp.empty() || thp.find("[never]") != std::string::npos)
+    GTEST_SKIP() << "the kernel's transparent huge pages are off (" << thp << "): the tool does not run itself again";
+  const auto& f = fixture();
+  test::TempDir d;
+  const std::string plain = d / "plain.mmm", huge = d / "huge.mmm";
+  ASSERT_EQ(run("MMM_HUGE_PAGE_MALLOC=0 " + frontierCmd(plain, "- < " + f.stream)).code, 0);
+
+  int in[2];
+  ASSERT_EQ(pipe(in), 0);
+  unsetenv("MMM_HUGE_PAGE_MALLOC");  // (as a user's shell would have it)
+  unsetenv("GLIBC_TUNABLES");
+  const pid_t pid = test::spawn({toolPath("mmm-frontier"), "--library", huge, "-", "-o", huge}, in[0], in[1]);
+  close(in[0]);
+  // It blocks reading stdin: once run again, its environment names the tunable.
+  bool again = false;
+  for (int i = 0; i < 1000 && !again; ++i) {
+    const std::string e = environmentOf(pid);
+    again = e.find("\nGLIBC_TUNABLES=glibc.malloc.hugetlb=1\n") != std::string::npos &&
+            e.find("\nMMM_HUGE_PAGE_MALLOC=1\n") != std::string::npos;
+    if (!again) usleep(10000);
+  }
+  EXPECT_TRUE(again) << "mmm-frontier did not run itself again with glibc.malloc.hugetlb=1 within 10 s";
+  const Bytes stream = test::slurpBytes(f.stream);
+  std::size_t sent = 0;
+  while (sent < stream.size()) {
+    const ssize_t n = write(in[1], stream.data() + sent, stream.size() - sent);
+    ASSERT_GT(n, 0);
+    sent += std::size_t(n);
+  }
+  close(in[1]);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_EQ(test::slurpBytes(huge), test::slurpBytes(plain));
 }
 
 TEST(MmmFrontier, BadInputLeavesTheLibraryExactlyAsItWas) {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "core/huge_page_malloc.hpp"
 #include "core/error.hpp"
 #include "core/file_io.hpp"
 #include "core/parse.hpp"
@@ -15,6 +16,7 @@
 #include "sfi/super_frontier_information.hpp"
 
 int main(int argc, char** argv) {
+  mmm::useHugePageMalloc(argv);  // its libraries grow: see core/huge_page_malloc.hpp
   mmm::Tool tool("mmm-frontier", "Add polytopes to an Environment Library and keep its live frontier facets "
                                  "(paper III-B).");
   std::string library, output, region_text;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "core/huge_page_malloc.hpp"
 #include "core/error.hpp"
 #include "core/file_io.hpp"
 #include "core/tool.hpp"
@@ -47,6 +48,7 @@ mmm::formats::VersionVector parseVersions(const std::string& text) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  mmm::useHugePageMalloc(argv);  // its libraries grow: see core/huge_page_malloc.hpp
   mmm::Tool tool("mmm-merge", "Merge Environment Libraries and apply packets (a meeting, paper IV-A), or write the packet "
                               "for a peer (--packet).");
   std::vector<std::string> inputs;

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <unistd.h>
 
+#include "core/huge_page_malloc.hpp"
 #include "core/error.hpp"
 #include "core/file_io.hpp"
 #include "core/parse.hpp"
@@ -17,6 +18,7 @@
 
 
 int main(int argc, char** argv) {
+  mmm::useHugePageMalloc(argv);  // its libraries grow: see core/huge_page_malloc.hpp
   mmm::Tool tool("mmm-sim", "Simulate robots exploring a world by the Meeting-Merging-Mission protocol (paper IV-A).", false);
   auto& cli = tool.cli();
   mmm::sim::SimOptions o;
