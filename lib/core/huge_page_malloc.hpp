@@ -2,7 +2,7 @@
 // Transparent huge pages for malloc, for the tools whose libraries grow to hundreds of MB
 // (mmm-sim, mmm-frontier, mmm-merge). A growing Environment Library touches fresh memory on every
 // add (its MeshTables are kept); on a virtual machine each 4 KB page's first touch is a costly
-// fault: 0.6-0.7 of 2.4-2.5 ms per add at 1,000 polytopes on the 2-core CI machine
+// fault: 0.6-0.9 of 2.4-2.9 ms per add at 1,000 polytopes on the 2-core CI machine
 // (BENCHMARKS.md, issue 4). glibc (2.35 and later) backs malloc with huge pages when the tunable
 // glibc.malloc.hugetlb=1 is set, but reads its tunables only when a process starts.
 
