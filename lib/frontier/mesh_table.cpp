@@ -106,7 +106,7 @@ MeshTable::CellPosition MeshTable::position(const Vec3& d) const {
   const Face F = faceInfo(f);
   const double inv = 1.0 / std::abs(d[F.m]);
   const double u = d[F.a1] * inv, v = d[F.a2] * inv;  // |u|, |v| <= 1 exactly
-  const double tu = (u + 1) * 0.5 * res_, tv = (v + 1) * 0.5 * res_;
+  const double tu = inCells(u), tv = inCells(v);
   const int col = std::min(res_ - 1, int(tu)), row = std::min(res_ - 1, int(tv));
   return CellPosition{f, row, col, subCellOf(subCells(tu), col), subCellOf(subCells(tv), row)};
 }
@@ -141,7 +141,7 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
   auto& valid = scratch.valid;
   valid.clear();
   auto& bounds = scratch.bounds;
-  bounds.resize(p.facets.size());
+  bounds.resize(p.facets.size());  // written for the facets with volume, the only ones listed
   covers_all_ = true;
   for (std::uint32_t i = 0; i < p.facets.size(); ++i) {
     const auto& f = p.facets[i];
@@ -164,7 +164,7 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
   const double h = 2.0 / res_;
   // int() truncates toward zero where floor would go down, but only in (-1, 0), which clamps to 0
   // either way; std::floor is a library call without SSE4.1 (6% of the build).
-  auto cellIndex = [&](double t) { return std::clamp(int((t + 1) * 0.5 * res_), 0, res_ - 1); };
+  auto cellIndex = [&](double t) { return std::clamp(int(inCells(t)), 0, res_ - 1); };
 
   // Entries in facet order, each with its cell. A facet whose cone lies within one face's pyramid
   // gives each entry its footprint's bounding box (grown by kEps) relative to the cell, from `box`:
@@ -218,7 +218,7 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
         // Small footprints (most facets): every cell of the bounding box, a superset, no clipping.
         double u0 = 2, u1 = -2, v0 = 2, v1 = -2;
         for (const Uv& q : poly) u0 = std::min(u0, q[0]), u1 = std::max(u1, q[0]), v0 = std::min(v0, q[1]), v1 = std::max(v1, q[1]);
-        auto sub = [&](double t) { return subCells((t + 1) * 0.5 * res_); };  // as position() computes it
+        auto sub = [&](double t) { return subCells(inCells(t)); };  // as position() computes it
         const std::array<int, 4> box{sub(u0 - kEps), sub(u1 + kEps), sub(v0 - kEps), sub(v1 + kEps)};
         const int c0 = cellIndex(u0 - kEps), c1 = cellIndex(u1 + kEps), r0 = cellIndex(v0 - kEps), r1 = cellIndex(v1 + kEps);
         if ((c1 - c0 + 1) * (r1 - r0 + 1) <= 4) {
@@ -242,8 +242,8 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
         // these four half-spaces by more than 1e-8 of their length (far above the cone tests'
         // rounding), so does every direction of the cone, and the face is passed over unclipped.
         auto breaks = [&](int axis, double sign) {
-          for (const Vec3& q : v)
-            if (F.s * q[F.m] - sign * q[axis] >= -1e-8 * norm[std::size_t(&q - v.data())]) return false;
+          for (std::size_t k = 0; k < 3; ++k)
+            if (F.s * v[k][F.m] - sign * v[k][axis] >= -1e-8 * norm[k]) return false;
           return true;
         };
         if (breaks(F.a1, 1) || breaks(F.a1, -1) || breaks(F.a2, 1) || breaks(F.a2, -1)) continue;

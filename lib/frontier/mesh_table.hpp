@@ -90,6 +90,9 @@ class MeshTable {
   // face, and subCellOf(s, col) that sub-cell's place in cell col. Both are monotone in t, so a
   // footprint box quantised by them holds every direction quantised by them that the footprint holds.
   static int subCells(double t) { return int(t * 256); }
+  // A face coordinate u in [-1, 1] in cells: the one expression the query and the build share, so
+  // that both round it alike.
+  double inCells(double u) const { return (u + 1) * 0.5 * res_; }
   static std::uint8_t subCellOf(int s, int col) { return std::uint8_t(std::clamp(s - 256 * col, 0, 255)); }
 
   // The fields a query reads first, together.
