@@ -352,5 +352,130 @@ TEST(PoseGraph, ReusedGraphEqualsAFreshBuildAndBruteForce) {
   same(cache.update(lib), plan::PoseGraph(lib), "library replaced in place");
 }
 
+// Lengths and polylines between points, against Floyd-Warshall over the same edges: exact with
+// whole searches, and with two hubs and bounded searches an upper bound that is exact from the hubs.
+// Either way every pair's polyline is a real path of the length reported: it leaves its first point
+// for a polytope containing it (every tetrahedron asked), steps between joined origins, and enters
+// its last point from a polytope containing that; b -> a is a -> b reversed.
+TEST(PoseGraph, LengthsAreFloydWarshallsAndPolylinesArePathsOfThatLength) {
+  world::WorldSpec spec;
+  spec.size = Vec3(30, 20, 3);
+  spec.obstacles = 14;
+  spec.seed = 6;
+  const auto w = world::generateWorld(spec);
+  freespace::StarOptions o;
+  o.rays_h = 48;
+  o.rays_v = 6;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  frontier::EnvironmentLibrary lib(1);
+  Vec3 at = w.start;
+  for (std::uint32_t k = 0; k < std::uint32_t(test::scaled(30, 12)); ++k) {
+    for (int tries = 0; tries < 200 && lib.size(); ++tries) {
+      const double a = 2 * M_PI * u(rng), r = 1 + 3 * u(rng);
+      const Vec3 p = at + Vec3(r * std::cos(a), r * std::sin(a), 0);
+      if (w.grid.state(p) == map::Occupancy::free && lib.contains(p)) {
+        at = p;
+        break;
+      }
+    }
+    lib.add(freespace::castPolytope(w.grid, "world", at, 0, o, {1, k, double(k)}));
+  }
+  const plan::PoseGraph graph(lib);
+  const std::size_t N = lib.size();
+  // Floyd-Warshall over the graph's edges.
+  std::vector<double> D(N * N, plan::kUnreachable);
+  for (std::size_t i = 0; i < N; ++i) {
+    D[i * N + i] = 0;
+    for (const auto& [j, d] : graph.neighbours(i)) D[i * N + j] = d;
+  }
+  for (std::size_t m = 0; m < N; ++m)
+    for (std::size_t i = 0; i < N; ++i)
+      for (std::size_t j = 0; j < N; ++j) D[i * N + j] = std::min(D[i * N + j], D[i * N + m] + D[m * N + j]);
+  // Points: free ones in the world, most inside the library, a few outside it.
+  std::vector<Vec3> points;
+  std::vector<std::vector<std::size_t>> inside;
+  while (points.size() < 24) {
+    const Vec3 p(30 * u(rng), 20 * u(rng), w.start.z());
+    if (w.grid.state(p) != map::Occupancy::free) continue;
+    std::vector<std::size_t> in;
+    for (std::size_t i = 0; i < N; ++i)
+      if (frontier::insideByBruteForce(lib.polytope(i), p)) in.push_back(i);
+    if (in.empty() && points.size() % 6 != 5) continue;
+    points.push_back(p);
+    inside.push_back(in);
+  }
+  const std::size_t n = points.size();
+  auto reference = [&](std::size_t a, std::size_t b) {
+    if (a == b) return 0.0;
+    double best = plan::kUnreachable;
+    for (auto i : inside[a])
+      for (auto j : inside[b])
+        if (D[i * N + j] != plan::kUnreachable)
+          best = std::min(best, (points[a] - lib.record(i).origin).norm() + D[i * N + j] + (lib.record(j).origin - points[b]).norm());
+    return best;
+  };
+  auto checkPolyline = [&](const plan::PosePaths& paths, const std::vector<double>& len, std::size_t a, std::size_t b) {
+    const auto line = paths.polyline(a, b);
+    SCOPED_TRACE("pair " + std::to_string(a) + " -> " + std::to_string(b));
+    if (len[a * n + b] == plan::kUnreachable) {
+      EXPECT_TRUE(line.empty());
+      return;
+    }
+    ASSERT_GE(line.size(), a == b ? 1u : 3u);
+    EXPECT_EQ(line.front(), points[a]);
+    EXPECT_EQ(line.back(), points[b]);
+    if (a == b) return;
+    // Its vertices: points (its ends, and a hub it detours by) and origins; each step joins a point
+    // to a polytope containing it, or two joined polytopes.
+    auto pointAt = [&](const Vec3& x) { return std::size_t(std::find(points.begin(), points.end(), x) - points.begin()); };
+    auto originAt = [&](const Vec3& x) {
+      std::size_t i = 0;
+      while (i < N && lib.record(i).origin != x) ++i;
+      return i;
+    };
+    for (std::size_t k = 0; k + 1 < line.size(); ++k) {
+      const std::size_t p0 = pointAt(line[k]), p1 = pointAt(line[k + 1]);
+      const std::size_t o0 = originAt(line[k]), o1 = originAt(line[k + 1]);
+      ASSERT_TRUE((p0 < n || o0 < N) && (p1 < n || o1 < N)) << "step " << k << " has an end that is no point or origin";
+      if (p0 < n && k > 0) EXPECT_LT(p0, 2u) << "a detour by a point that is no hub";
+      if (p0 < n) EXPECT_TRUE(o1 < N && std::count(inside[p0].begin(), inside[p0].end(), o1)) << "step " << k;
+      else if (p1 < n) EXPECT_TRUE(std::count(inside[p1].begin(), inside[p1].end(), o0)) << "step " << k;
+      else {
+        const auto& nb = graph.neighbours(o0);
+        EXPECT_TRUE(std::any_of(nb.begin(), nb.end(), [&](const auto& e) { return e.first == o1; })) << "step " << k;
+      }
+    }
+    double length = 0;
+    for (std::size_t k = 0; k + 1 < line.size(); ++k) length += (line[k + 1] - line[k]).norm();
+    EXPECT_NEAR(length, len[a * n + b], 1e-9 * std::max(1.0, length));
+    auto back = paths.polyline(b, a);
+    std::reverse(back.begin(), back.end());
+    EXPECT_EQ(back, line);
+  };
+  std::size_t reachable = 0, bounded_longer = 0;
+  plan::PosePaths exact_paths, hub_paths;
+  const auto exact = graph.lengths(points, &exact_paths);
+  const auto hubbed = graph.lengths(points, &hub_paths, 2, 5.0);
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = 0; b < n; ++b) {
+      const double want = reference(a, b);
+      if (want == plan::kUnreachable) {
+        EXPECT_EQ(exact[a * n + b], plan::kUnreachable);
+        EXPECT_EQ(hubbed[a * n + b], plan::kUnreachable);
+      } else {
+        ++reachable;
+        EXPECT_NEAR(exact[a * n + b], want, 1e-9 * std::max(1.0, want)) << a << " -> " << b;
+        if (a < 2 || b < 2) EXPECT_NEAR(hubbed[a * n + b], want, 1e-9 * std::max(1.0, want)) << a << " -> " << b;
+        EXPECT_GE(hubbed[a * n + b], want - 1e-9 * std::max(1.0, want)) << a << " -> " << b;
+        bounded_longer += hubbed[a * n + b] > want + 1e-6;
+      }
+      checkPolyline(exact_paths, exact, a, b);
+      checkPolyline(hub_paths, hubbed, a, b);
+    }
+  EXPECT_GT(reachable, n * n / 2) << "too few joined pairs to test anything";
+  EXPECT_GT(bounded_longer, 0u) << "no pair detoured: the bounded searches were not tested";
+}
+
 }  // namespace
 }  // namespace mmm

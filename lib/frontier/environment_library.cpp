@@ -407,6 +407,15 @@ const freespace::StarConvexPolytope& EnvironmentLibrary::polytope(std::size_t i)
 const formats::PolytopeRecord& EnvironmentLibrary::record(std::size_t i) const { return entries_[i]->record; }
 bool EnvironmentLibrary::polytopeContains(std::size_t i, const Vec3& x) const { return built(i).table->contains(x); }
 
+std::vector<std::size_t> EnvironmentLibrary::polytopesNear(const Vec3& x, double extra) const {
+  std::vector<std::size_t> out;
+  anyNear(x, extra, [&](std::size_t i) {
+    out.push_back(i);
+    return false;
+  });
+  return out;
+}
+
 std::vector<std::size_t> EnvironmentLibrary::canonicalOrder() const {
   std::vector<std::size_t> out;
   out.reserve(index_.size());

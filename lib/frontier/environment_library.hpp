@@ -86,6 +86,9 @@ class EnvironmentLibrary {
 
   // Whether x lies inside polytope i (its MeshTable: the deletion test).
   bool polytopeContains(std::size_t i, const Vec3& x) const;
+  // Indices (in no particular order) of the polytopes whose origin lies within their own radius
+  // plus `extra` of x: every polytope that can contain x, found by the k-d tree over origins.
+  std::vector<std::size_t> polytopesNear(const Vec3& x, double extra) const;
   // Polytope i in the order added (or read); rebuilt on first use.
   const freespace::StarConvexPolytope& polytope(std::size_t i) const;
   const formats::PolytopeRecord& record(std::size_t i) const;

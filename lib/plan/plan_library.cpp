@@ -35,10 +35,10 @@ Vec3 vec3(const json& j, const std::string& file, const std::string& field) {
 }
 
 // The polyline of a route through terminals `stops` (indices into `paths`), joints once.
-std::vector<Vec3> polylineOf(const std::vector<std::vector<PosePath>>& paths, const std::vector<std::size_t>& stops) {
+std::vector<Vec3> polylineOf(const PosePaths& paths, const std::vector<std::size_t>& stops) {
   std::vector<Vec3> out;
   for (std::size_t i = 0; i + 1 < stops.size(); ++i) {
-    const auto& line = paths[stops[i]][stops[i + 1]].polyline;
+    const auto line = paths.polyline(stops[i], stops[i + 1]);
     for (std::size_t p = out.empty() ? 0 : 1; p < line.size(); ++p) out.push_back(line[p]);
   }
   return out;
@@ -51,7 +51,7 @@ void requireInside(const PoseGraph& graph, const Vec3& p, std::uint32_t robot, c
 }
 
 // Shortest paths between `points` through the pose graph, with what the report counts.
-std::vector<double> poseLengths(const PoseGraph& graph, const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>& paths,
+std::vector<double> poseLengths(const PoseGraph& graph, const std::vector<Vec3>& points, PosePaths& paths,
                                 PlanReport& rep, std::size_t super_viewpoints, Clock::time_point t0, std::size_t hubs = SIZE_MAX,
                                 double radius = PoseGraph::kNoRadius) {
   auto len = graph.lengths(points, &paths, hubs, radius);
@@ -219,7 +219,7 @@ MissionFile planMission(const frontier::EnvironmentLibrary& lib, const formats::
   std::vector<std::size_t> last_index(robots.size(), 0);
   for (std::size_t k = 0; k < robots.size(); ++k)
     if (robots[k].last_mission_position) last_index[k] = points.size(), points.push_back(*robots[k].last_mission_position);
-  std::vector<std::vector<PosePath>> paths;
+  PosePaths paths;
   const auto len = poseLengths(graph, points, paths, rep, svps.size(), t0);
   for (const auto& r : robots) requireInside(graph, r.position, r.id, name);
 
@@ -315,7 +315,7 @@ RouteFile planLonelyRoute(const frontier::EnvironmentLibrary& lib, const formats
   const auto svps = worthVisiting(lib, sfi, request.looked_radius);
   std::vector<Vec3> points = {position, mission.meeting_position};
   for (const auto& s : svps) points.push_back(s.position);
-  std::vector<std::vector<PosePath>> paths;
+  PosePaths paths;
   // The robot and the meeting are the hubs: their paths to everything are exact.
   const auto len = poseLengths(graph, points, paths, rep, svps.size(), t0, 2, request.search_radius);
   if (len[1] == kUnreachable)

@@ -105,7 +105,10 @@ std::size_t PoseGraph::edges() const {
 
 std::vector<std::size_t> PoseGraph::containing(const Vec3& p) const {
   std::vector<std::pair<double, std::size_t>> hits;
-  for (std::size_t i = 0; i < origins_.size(); ++i) {
+  // (The library's k-d tree gives a superset of the polytopes within reach; the test below is the
+  // exact one, so the answer is the one a scan of every polytope gives.)
+  for (const std::size_t i : lib_.polytopesNear(p, 1e-6)) {
+    if (i >= origins_.size()) continue;  // (a polytope added to the library after this graph was built)
     const double d = (p - origins_[i]).norm();
     if (d <= radius_[i] + 1e-9 && lib_.polytopeContains(i, p)) hits.push_back({d, i});
   }
@@ -136,23 +139,22 @@ void PoseGraph::search(const Vec3& p, const std::vector<std::size_t>& attach, do
   }
 }
 
-// The shortest way from the searched point `from` to `to` (attached to the polytopes `attach`):
-// its length and, when `line` is given, its polyline from `from` to `to`.
-double PoseGraph::reach(const Vec3& from, const Vec3& to, const std::vector<std::size_t>& attach, const std::vector<double>& dist,
-                        const std::vector<std::int64_t>& prev, std::vector<Vec3>* line) const {
+double PoseGraph::reach(const Vec3& to, const std::vector<std::size_t>& attach, const std::vector<double>& dist, std::int64_t& via) const {
   double best = kUnreachable;
-  std::int64_t via = -1;
+  via = -1;
   for (auto i : attach) {
     const double d = dist[i] + (to - origins_[i]).norm();
     if (d < best) best = d, via = std::int64_t(i);
   }
-  if (line && via >= 0) {
-    line->assign(1, to);
-    for (std::int64_t i = via; i >= 0; i = prev[std::size_t(i)]) line->push_back(origins_[std::size_t(i)]);
-    line->push_back(from);
-    std::reverse(line->begin(), line->end());
-  }
   return best;
+}
+
+std::vector<Vec3> PoseGraph::trace(const Vec3& from, const Vec3& to, std::int64_t via, const std::vector<std::int64_t>& prev) const {
+  std::vector<Vec3> line = {to};
+  for (std::int64_t i = via; i >= 0; i = prev[std::size_t(i)]) line.push_back(origins_[std::size_t(i)]);
+  line.push_back(from);
+  std::reverse(line.begin(), line.end());
+  return line;
 }
 
 std::vector<PosePath> PoseGraph::pathsFrom(const Vec3& source, const std::vector<Vec3>& targets) const {
@@ -162,36 +164,31 @@ std::vector<PosePath> PoseGraph::pathsFrom(const Vec3& source, const std::vector
   std::vector<std::int64_t> prev;
   search(source, attach, kNoRadius, dist, prev);
   for (std::size_t b = 0; b < targets.size(); ++b) {
-    out[b].length = attach.empty() ? kUnreachable : reach(source, targets[b], containing(targets[b]), dist, prev, &out[b].polyline);
-    if (out[b].length == kUnreachable) out[b].polyline.clear();
+    std::int64_t via = -1;
+    out[b].length = attach.empty() ? kUnreachable : reach(targets[b], containing(targets[b]), dist, via);
+    if (out[b].length != kUnreachable) out[b].polyline = trace(source, targets[b], via, prev);
   }
   return out;
 }
 
-std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>* paths, std::size_t hubs,
-                                       double radius) const {
+std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, PosePaths* paths, std::size_t hubs, double radius) const {
   hubs = std::min(hubs, points.size());
   const std::size_t n = points.size();
   std::vector<std::vector<std::size_t>> attach(n);
   for (std::size_t a = 0; a < n; ++a) attach[a] = containing(points[a]);
   std::vector<double> out(n * n, kUnreachable);
-  if (paths) paths->assign(n, std::vector<PosePath>(n));
+  std::vector<std::int32_t> how(paths ? n * n : 0, -1);
   std::vector<double> dist;
   std::vector<std::int64_t> prev;
   for (std::size_t a = 0; a < n; ++a) {
     out[a * n + a] = 0;
-    if (paths) (*paths)[a][a].polyline = {points[a]};
     if (attach[a].empty()) continue;
     search(points[a], attach[a], a < hubs ? kNoRadius : radius, dist, prev);
     for (std::size_t b = a + 1; b < n; ++b) {
-      std::vector<Vec3> line;
-      const double best = reach(points[a], points[b], attach[b], dist, prev, paths ? &line : nullptr);
+      std::int64_t via;
+      const double best = reach(points[b], attach[b], dist, via);
       out[a * n + b] = out[b * n + a] = best;
-      if (!paths || best == kUnreachable) continue;
-      (*paths)[a][b].length = best;
-      (*paths)[b][a].length = best;
-      (*paths)[b][a].polyline.assign(line.rbegin(), line.rend());
-      (*paths)[a][b].polyline = std::move(line);
+      if (paths && best != kUnreachable) how[a * n + b] = std::int32_t(via);
     }
   }
   // Pairs the bounded searches did not join: through the best hub.
@@ -206,19 +203,49 @@ std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, std::vec
           if (out[a * n + h] + out[h * n + b] < best) best = out[a * n + h] + out[h * n + b], via = h;
         if (via == hubs) continue;
         out[a * n + b] = out[b * n + a] = best;
-        if (!paths) continue;
-        std::vector<Vec3> line = (*paths)[a][via].polyline;
-        const auto& rest = (*paths)[via][b].polyline;
-        line.insert(line.end(), rest.begin() + 1, rest.end());
-        (*paths)[a][b].length = (*paths)[b][a].length = best;
-        (*paths)[b][a].polyline.assign(line.rbegin(), line.rend());
-        (*paths)[a][b].polyline = std::move(line);
+        if (paths) how[a * n + b] = -2 - std::int32_t(via);
       }
-  if (paths)
-    for (std::size_t a = 0; a < n; ++a)
-      for (std::size_t b = 0; b < n; ++b)
-        if (out[a * n + b] == kUnreachable) (*paths)[a][b].length = kUnreachable;
+  if (paths) {
+    *paths = PosePaths();
+    paths->graph_ = this;
+    paths->points_ = points;
+    paths->attach_ = std::move(attach);
+    paths->lengths_ = out;
+    paths->hubs_ = hubs;
+    paths->radius_ = radius;
+    paths->how_ = std::move(how);
+    paths->trees_.assign(n, {});
+  }
   return out;
+}
+
+std::vector<Vec3> PosePaths::polyline(std::size_t a, std::size_t b) const {
+  const std::size_t n = points_.size();
+  if (a == b) return {points_[a]};
+  if (lengths_[a * n + b] == kUnreachable) return {};
+  auto line = forward(std::min(a, b), std::max(a, b));
+  if (a > b) std::reverse(line.begin(), line.end());
+  return line;
+}
+
+std::vector<Vec3> PosePaths::forward(std::size_t lo, std::size_t hi) const {
+  const std::size_t n = points_.size();
+  const std::int32_t how = how_[lo * n + hi];
+  if (how <= -2) {
+    // The detour: lo back to the hub, then the hub on to hi (the joint once).
+    const auto h = std::size_t(-2 - how);
+    auto line = forward(h, lo);
+    std::reverse(line.begin(), line.end());
+    const auto rest = forward(h, hi);
+    line.insert(line.end(), rest.begin() + 1, rest.end());
+    return line;
+  }
+  auto& prev = trees_[lo];
+  if (prev.empty()) {
+    std::vector<double> dist;
+    graph_->search(points_[lo], attach_[lo], lo < hubs_ ? PoseGraph::kNoRadius : radius_, dist, prev);
+  }
+  return graph_->trace(points_[lo], points_[hi], how, prev);
 }
 
 }  // namespace mmm::plan

@@ -21,6 +21,33 @@ struct PosePath {
   std::vector<Vec3> polyline;   // from the start point to the end point, through polytope origins
 };
 
+class PoseGraph;
+
+// What PoseGraph::lengths() keeps so that the polyline of any pair can be traced afterwards: per pair,
+// the polytope through which the search from its first point entered its second, or the hub it
+// detours by. A route uses a few of the n^2 pairs, so each is traced on demand (a search again from
+// its first point, the same search, so the same tree) instead of every polyline built up front.
+// Valid while the graph it came from is alive and unchanged.
+class PosePaths {
+ public:
+  // The polyline from points[a] to points[b], through polytope origins (empty when there is no path).
+  std::vector<Vec3> polyline(std::size_t a, std::size_t b) const;
+
+ private:
+  friend class PoseGraph;
+  std::vector<Vec3> forward(std::size_t lo, std::size_t hi) const;  // lo < hi, reachable
+  const PoseGraph* graph_ = nullptr;
+  std::vector<Vec3> points_;
+  std::vector<std::vector<std::size_t>> attach_;
+  std::vector<double> lengths_;
+  std::size_t hubs_ = 0;
+  double radius_ = 0;
+  // [a * n + b], a < b: >= 0 the polytope the search from a reached b through; -1 none; <= -2 the
+  // pair detours by hub -2 - code.
+  std::vector<std::int32_t> how_;
+  mutable std::vector<std::vector<std::int64_t>> trees_;  // the searches' predecessors, traced so far
+};
+
 class PoseGraph {
  public:
   // Builds the edges between polytopes (each polytope's origin tested against the polytopes whose
@@ -35,7 +62,7 @@ class PoseGraph {
   // The polytopes containing `p` (indices in the library's order), nearest origin first.
   std::vector<std::size_t> containing(const Vec3& p) const;
   // Shortest paths between every pair of `points`: lengths[a * n + b] and, when `paths` is given,
-  // the polyline of each pair (a < b stored as a -> b; b -> a is its reverse). A point inside no
+  // what traces the polyline of each pair (b -> a is the reverse of a -> b). A point inside no
   // polytope is unreachable from everything but itself.
   //
   // `hubs` and `radius` trade exactness for time on many points: the searches from points[0..hubs)
@@ -43,8 +70,8 @@ class PoseGraph {
   // points farther apart than that is joined through the hub that gives the shortest detour (its
   // length and polyline are that detour's: an upper bound, and a real path). By default every
   // search is whole and every length exact.
-  std::vector<double> lengths(const std::vector<Vec3>& points, std::vector<std::vector<PosePath>>* paths = nullptr,
-                              std::size_t hubs = SIZE_MAX, double radius = kNoRadius) const;
+  std::vector<double> lengths(const std::vector<Vec3>& points, PosePaths* paths = nullptr, std::size_t hubs = SIZE_MAX,
+                              double radius = kNoRadius) const;
   static constexpr double kNoRadius = 1e300;
   // The shortest paths from `source` to each of `targets`, by one search (what a robot choosing one
   // target needs: the frontier-assignment baselines of mmm-sim).
@@ -60,8 +87,12 @@ class PoseGraph {
   // prev[i] = -1: origin i is joined to p directly.
   void search(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
               std::vector<std::int64_t>& prev) const;
-  double reach(const Vec3& from, const Vec3& to, const std::vector<std::size_t>& attach, const std::vector<double>& dist,
-               const std::vector<std::int64_t>& prev, std::vector<Vec3>* line) const;
+  // The shortest way on from a search to `to` (attached to `attach`): its length, and in `via` the
+  // polytope it leaves the graph from (-1: none).
+  double reach(const Vec3& to, const std::vector<std::size_t>& attach, const std::vector<double>& dist, std::int64_t& via) const;
+  // The polyline from `from` through the search tree `prev` back from polytope `via` to `to`.
+  std::vector<Vec3> trace(const Vec3& from, const Vec3& to, std::int64_t via, const std::vector<std::int64_t>& prev) const;
+  friend class PosePaths;
 
   void addNode(const formats::PolytopeRecord& r);
   // Whether polytopes lo < hi are joined; (lo, hi) in this order keeps the arithmetic of every build the same.
