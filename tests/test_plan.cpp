@@ -306,6 +306,20 @@ TEST(PoseGraph, ReusedGraphEqualsAFreshBuildAndBruteForce) {
     ASSERT_EQ(a.polytopes(), b.polytopes()) << what;
     for (std::size_t i = 0; i < a.polytopes(); ++i) ASSERT_EQ(a.neighbours(i), b.neighbours(i)) << what << ", polytope " << i;
   };
+  // Fixed points over the whole world (the kept graph remembers their containing polytopes and
+  // bounded searches between calls): the kept graph's lengths and polylines are a fresh graph's.
+  std::vector<Vec3> points = {w.start};
+  while (points.size() < 20) {
+    const Vec3 p(30 * u(rng), 20 * u(rng), w.start.z());
+    if (w.grid.state(p) == map::Occupancy::free) points.push_back(p);
+  }
+  auto sameLengths = [&](const plan::PoseGraph& kept, const plan::PoseGraph& fresh, const std::string& what) {
+    plan::PosePaths pk, pf;
+    const auto lk = kept.lengths(points, &pk, 2, 4.0), lf = fresh.lengths(points, &pf, 2, 4.0);
+    ASSERT_EQ(lk, lf) << what;
+    for (std::size_t a = 0; a < points.size(); ++a)
+      for (std::size_t b = 0; b < points.size(); ++b) ASSERT_EQ(pk.polyline(a, b), pf.polyline(a, b)) << what << ", " << a << " -> " << b;
+  };
   for (int k = 0; k < scans; ++k) {
     const std::uint32_t robot = 1 + std::uint32_t(k % 2);
     // The next pose: a free point 1-4 m from the robot's last one, inside the library (so the graph is joined).
@@ -319,8 +333,12 @@ TEST(PoseGraph, ReusedGraphEqualsAFreshBuildAndBruteForce) {
     }
     lib.add(freespace::castPolytope(w.grid, "world", at[robot], 0, o, {robot, seq[robot]++, double(k)}));
     const plan::PoseGraph& kept = cache.update(lib);
-    same(kept, plan::PoseGraph(lib), "after scan " + std::to_string(k));
+    const plan::PoseGraph fresh(lib);
+    same(kept, fresh, "after scan " + std::to_string(k));
+    points[1] = at[robot];  // (a hub that moves, as a robot does)
+    sameLengths(kept, fresh, "after scan " + std::to_string(k));
   }
+  EXPECT_GT(cache.update(lib).searchesReused(), std::size_t(scans)) << "no search was answered from memory: nothing tested";
   const plan::PoseGraph fresh(lib);
   std::size_t edges = 0;
   for (std::size_t i = 0; i < lib.size(); ++i) {

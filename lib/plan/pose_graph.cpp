@@ -1,6 +1,8 @@
 #include "plan/pose_graph.hpp"
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <queue>
 #include <unordered_map>
 
@@ -9,7 +11,42 @@
 
 namespace mmm::plan {
 
+// What a kept graph remembers per point (its coordinates' bits) between calls of lengths().
+struct PoseGraph::Kept {
+  using Key = std::array<std::uint64_t, 3>;
+  struct Hash {
+    std::size_t operator()(const Key& k) const { return std::size_t((k[0] * 0x9E3779B97F4A7C15ull ^ k[1]) * 0xC2B2AE3D27D4EB4Full ^ k[2]); }
+  };
+  static Key key(const Vec3& p) { return {std::bit_cast<std::uint64_t>(p.x()), std::bit_cast<std::uint64_t>(p.y()), std::bit_cast<std::uint64_t>(p.z())}; }
+  struct Hits {
+    std::size_t checked = 0;  // polytopes [0, checked) asked
+    std::vector<std::pair<double, std::size_t>> hits;
+    std::uint64_t used = 0;
+  };
+  struct Search {
+    std::vector<std::size_t> attach;
+    double reach = 0;
+    std::size_t checked = 0;                 // polytopes [0, checked) known not to change it
+    std::vector<std::uint32_t> expanded;     // sorted
+    std::vector<std::uint32_t> touched;      // nodes with a distance
+    std::vector<double> dist;                // of `touched`
+    std::vector<std::int64_t> prev;          // of `touched`
+    std::uint64_t used = 0;
+  };
+  std::unordered_map<Key, Hits, Hash> hits;
+  std::unordered_map<Key, Search, Hash> searches;
+  std::uint64_t call = 0;  // lengths() calls so far
+  std::size_t reused = 0;
+  // Forgets what the last call did not use.
+  void newCall() {
+    ++call;
+    std::erase_if(hits, [&](const auto& e) { return e.second.used + 1 < call; });
+    std::erase_if(searches, [&](const auto& e) { return e.second.used + 1 < call; });
+  }
+};
+
 PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib) : PoseGraph(lib, nullptr) {}
+PoseGraph::~PoseGraph() = default;
 
 void PoseGraph::addNode(const formats::PolytopeRecord& r) {
   origins_.push_back(r.origin);
@@ -93,9 +130,14 @@ bool PoseGraph::extend(const frontier::EnvironmentLibrary& lib) {
 }
 
 const PoseGraph& PoseGraphCache::update(const frontier::EnvironmentLibrary& lib) {
-  if (!graph_ || !graph_->extend(lib)) graph_ = std::make_unique<PoseGraph>(lib, graph_.get());
+  if (!graph_ || !graph_->extend(lib)) {
+    graph_ = std::make_unique<PoseGraph>(lib, graph_.get());
+    graph_->kept_ = std::make_unique<PoseGraph::Kept>();
+  }
   return *graph_;
 }
+
+std::size_t PoseGraph::searchesReused() const { return kept_ ? kept_->reused : 0; }
 
 std::size_t PoseGraph::edges() const {
   std::size_t e = 0;
@@ -103,23 +145,76 @@ std::size_t PoseGraph::edges() const {
   return e / 2;
 }
 
-std::vector<std::size_t> PoseGraph::containing(const Vec3& p) const {
+std::vector<std::pair<double, std::size_t>> PoseGraph::hitsAt(const Vec3& p, std::size_t from) const {
   std::vector<std::pair<double, std::size_t>> hits;
   // (The library's k-d tree gives a superset of the polytopes within reach; the test below is the
   // exact one, so the answer is the one a scan of every polytope gives.)
   for (const std::size_t i : lib_.polytopesNear(p, 1e-6)) {
-    if (i >= origins_.size()) continue;  // (a polytope added to the library after this graph was built)
+    if (i < from || i >= origins_.size()) continue;  // (asked before; added to the library after this graph was built)
     const double d = (p - origins_[i]).norm();
     if (d <= radius_[i] + 1e-9 && lib_.polytopeContains(i, p)) hits.push_back({d, i});
   }
   std::sort(hits.begin(), hits.end());
+  return hits;
+}
+
+std::vector<std::size_t> PoseGraph::containing(const Vec3& p) const {
   std::vector<std::size_t> out;
-  for (const auto& h : hits) out.push_back(h.second);
+  for (const auto& h : hitsAt(p, 0)) out.push_back(h.second);
   return out;
 }
 
+std::vector<std::size_t> PoseGraph::attached(const Vec3& p) const {
+  if (!kept_) return containing(p);
+  auto& e = kept_->hits[Kept::key(p)];
+  if (e.checked < origins_.size()) {
+    const auto more = hitsAt(p, e.checked);
+    const auto mid = e.hits.insert(e.hits.end(), more.begin(), more.end());
+    std::inplace_merge(e.hits.begin(), mid, e.hits.end());
+    e.checked = origins_.size();
+  }
+  e.used = kept_->call;
+  std::vector<std::size_t> out;
+  for (const auto& h : e.hits) out.push_back(h.second);
+  return out;
+}
+
+void PoseGraph::searchKept(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
+                           std::vector<std::int64_t>& prev) const {
+  if (!kept_ || reach >= kNoRadius) return search(p, attach, reach, dist, prev, nullptr);
+  auto& e = kept_->searches[Kept::key(p)];
+  e.used = kept_->call;
+  bool same = e.reach == reach && e.attach == attach && e.checked > 0;
+  // A polytope added since changes the search only when it is joined to a node the search expanded.
+  for (std::size_t i = e.checked; same && i < origins_.size(); ++i)
+    for (const auto& [j, w] : adjacent_[i])
+      if (j < e.checked && std::binary_search(e.expanded.begin(), e.expanded.end(), j)) {
+        same = false;
+        break;
+      }
+  if (same) {
+    ++kept_->reused;
+    e.checked = origins_.size();
+    dist.assign(origins_.size(), kUnreachable);
+    prev.assign(origins_.size(), -2);
+    for (std::size_t k = 0; k < e.touched.size(); ++k) dist[e.touched[k]] = e.dist[k], prev[e.touched[k]] = e.prev[k];
+    return;
+  }
+  search(p, attach, reach, dist, prev, &e.expanded);
+  std::sort(e.expanded.begin(), e.expanded.end());
+  e.attach = attach;
+  e.reach = reach;
+  e.checked = origins_.size();
+  e.touched.clear();
+  e.dist.clear();
+  e.prev.clear();
+  for (std::size_t i = 0; i < dist.size(); ++i)
+    if (prev[i] != -2) e.touched.push_back(std::uint32_t(i)), e.dist.push_back(dist[i]), e.prev.push_back(prev[i]);
+}
+
 void PoseGraph::search(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
-                       std::vector<std::int64_t>& prev) const {
+                       std::vector<std::int64_t>& prev, std::vector<std::uint32_t>* expanded) const {
+  if (expanded) expanded->clear();
   dist.assign(origins_.size(), kUnreachable);
   prev.assign(origins_.size(), -2);
   using Item = std::pair<double, std::uint32_t>;
@@ -134,6 +229,7 @@ void PoseGraph::search(const Vec3& p, const std::vector<std::size_t>& attach, do
     queue.pop();
     if (d > dist[i]) continue;
     if (d > reach) break;  // the rest is farther: left to the detours through the hubs
+    if (expanded) expanded->push_back(i);
     for (const auto& [j, w] : adjacent_[i])
       if (d + w < dist[j]) dist[j] = d + w, prev[j] = i, queue.push({dist[j], j});
   }
@@ -162,7 +258,7 @@ std::vector<PosePath> PoseGraph::pathsFrom(const Vec3& source, const std::vector
   const auto attach = containing(source);
   std::vector<double> dist;
   std::vector<std::int64_t> prev;
-  search(source, attach, kNoRadius, dist, prev);
+  search(source, attach, kNoRadius, dist, prev, nullptr);
   for (std::size_t b = 0; b < targets.size(); ++b) {
     std::int64_t via = -1;
     out[b].length = attach.empty() ? kUnreachable : reach(targets[b], containing(targets[b]), dist, via);
@@ -174,8 +270,9 @@ std::vector<PosePath> PoseGraph::pathsFrom(const Vec3& source, const std::vector
 std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, PosePaths* paths, std::size_t hubs, double radius) const {
   hubs = std::min(hubs, points.size());
   const std::size_t n = points.size();
+  if (kept_) kept_->newCall();
   std::vector<std::vector<std::size_t>> attach(n);
-  for (std::size_t a = 0; a < n; ++a) attach[a] = containing(points[a]);
+  for (std::size_t a = 0; a < n; ++a) attach[a] = attached(points[a]);
   std::vector<double> out(n * n, kUnreachable);
   std::vector<std::int32_t> how(paths ? n * n : 0, -1);
   std::vector<double> dist;
@@ -183,7 +280,7 @@ std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, PosePath
   for (std::size_t a = 0; a < n; ++a) {
     out[a * n + a] = 0;
     if (attach[a].empty()) continue;
-    search(points[a], attach[a], a < hubs ? kNoRadius : radius, dist, prev);
+    searchKept(points[a], attach[a], a < hubs ? kNoRadius : radius, dist, prev);
     for (std::size_t b = a + 1; b < n; ++b) {
       std::int64_t via;
       const double best = reach(points[b], attach[b], dist, via);
@@ -243,7 +340,7 @@ std::vector<Vec3> PosePaths::forward(std::size_t lo, std::size_t hi) const {
   auto& prev = trees_[lo];
   if (prev.empty()) {
     std::vector<double> dist;
-    graph_->search(points_[lo], attach_[lo], lo < hubs_ ? PoseGraph::kNoRadius : radius_, dist, prev);
+    graph_->searchKept(points_[lo], attach_[lo], lo < hubs_ ? PoseGraph::kNoRadius : radius_, dist, prev);
   }
   return graph_->trace(points_[lo], points_[hi], how, prev);
 }

@@ -53,6 +53,7 @@ class PoseGraph {
   // Builds the edges between polytopes (each polytope's origin tested against the polytopes whose
   // reach includes it).
   explicit PoseGraph(const frontier::EnvironmentLibrary& lib);
+  ~PoseGraph();
   // The same graph, edge for edge and in the same order, reusing the edges of `previous`: a graph
   // of an earlier state of a library with many of the same polytopes (told apart by robot and
   // sequence, and checked by origin and reach). Only the pairs with a polytope new since are tested,
@@ -78,21 +79,39 @@ class PoseGraph {
   std::vector<PosePath> pathsFrom(const Vec3& source, const std::vector<Vec3>& targets) const;
 
   std::size_t polytopes() const { return origins_.size(); }
+  // Bounded searches of lengths() answered from memory so far (a graph a PoseGraphCache keeps; for
+  // tests and benchmarks).
+  std::size_t searchesReused() const;
   std::size_t edges() const;
   // Polytope i's neighbours (library indices, ascending) and the distances to their origins.
   const std::vector<std::pair<std::uint32_t, double>>& neighbours(std::size_t i) const { return adjacent_[i]; }
 
  private:
   // Dijkstra from `p` (joined to the polytopes `attach`) over the origins, stopping `reach` metres out;
-  // prev[i] = -1: origin i is joined to p directly.
+  // prev[i] = -1: origin i is joined to p directly, -2: not reached. `expanded`, when given: the
+  // nodes whose neighbours it went through.
   void search(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
-              std::vector<std::int64_t>& prev) const;
+              std::vector<std::int64_t>& prev, std::vector<std::uint32_t>* expanded) const;
   // The shortest way on from a search to `to` (attached to `attach`): its length, and in `via` the
   // polytope it leaves the graph from (-1: none).
   double reach(const Vec3& to, const std::vector<std::size_t>& attach, const std::vector<double>& dist, std::int64_t& via) const;
   // The polyline from `from` through the search tree `prev` back from polytope `via` to `to`.
   std::vector<Vec3> trace(const Vec3& from, const Vec3& to, std::int64_t via, const std::vector<std::int64_t>& prev) const;
   friend class PosePaths;
+
+  // The polytopes containing p with their origins' distances, sorted (containing()'s order).
+  std::vector<std::pair<double, std::size_t>> hitsAt(const Vec3& p, std::size_t from) const;
+  // containing(p) for lengths(): remembered per point when searches are kept, and then only the
+  // polytopes added since are asked.
+  std::vector<std::size_t> attached(const Vec3& p) const;
+  // search(), remembered per point when searches are kept (bounded searches only: those of the many
+  // super viewpoints far from the polytopes a scan adds). A remembered search is reused while no
+  // polytope added since is joined to one it expanded: its expanded nodes' lists, and so every step it
+  // takes, are the same.
+  void searchKept(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
+                  std::vector<std::int64_t>& prev) const;
+  struct Kept;
+  mutable std::unique_ptr<Kept> kept_;  // null unless a PoseGraphCache keeps this graph
 
   void addNode(const formats::PolytopeRecord& r);
   // Whether polytopes lo < hi are joined; (lo, hi) in this order keeps the arithmetic of every build the same.
@@ -111,7 +130,11 @@ class PoseGraph {
 };
 
 // The pose graph of a library kept between plans (a robot's own, which grows by a polytope a scan):
-// update() rebuilds it from the last one, testing only the pairs with a new polytope.
+// update() extends the last one in place, or rebuilds it from the last one testing only the pairs
+// with a new polytope. The graph it keeps also remembers, between plans, which polytopes hold each
+// point and the bounded searches from the points (lengths() with hubs), reusing each while it is
+// still what a fresh search gives: the same answers, at the cost of the memory they take (those
+// of points not asked in the last plan are forgotten). Not thread-safe.
 class PoseGraphCache {
  public:
   const PoseGraph& update(const frontier::EnvironmentLibrary& lib);
