@@ -848,33 +848,81 @@ std::vector<std::uint32_t> exactLonely(const LonelyInstance& inst, const std::ve
   return out;
 }
 
+// The time of `visit` with one change, summed in the changed order as routeTime() sums the changed
+// vector (so the same number, bit for bit), without building it: `node(k)` is the changed route's
+// k-th of `size` nodes.
+template <class Node>
+double routeTimeOf(const LonelyInstance& inst, std::size_t size, Node&& node) {
+  std::size_t at = 0;
+  double t = 0;
+  for (std::size_t k = 0; k < size; ++k) {
+    const std::size_t v = node(k) + 2;
+    t += inst.at(at, v), at = v;
+  }
+  return t + inst.at(at, 1);
+}
+
+// A bound on how far a route's time summed in order can lie from the same time found as the current
+// time plus a change's few arcs (`scale`: the magnitude of the times involved): moves are screened
+// by the difference and only those within this of being taken are summed exactly, so every decision
+// is the one the exact sums make.
+double roundingSlack(std::size_t nodes, double scale) { return 1e-13 * double(nodes + 8) * std::max(1.0, scale); }
+
 // Local search that only accepts feasible changes that do not lower the value: cheapest insertion
-// of the best value per added second, 2-opt and or-opt to shorten, swaps that raise the value.
+// of the best value per added second, 2-opt and or-opt to shorten, swaps that raise the value. Each
+// move is priced by its few changed arcs first and summed exactly only when it may be taken.
 void improveLonely(const LonelyInstance& inst, const std::vector<std::uint32_t>& cand, std::vector<std::uint32_t>& visit,
                    const SolveOptions& o, std::size_t& iterations) {
   SearchBudget budget(o);
+  // Terminal of route position k (-1: the robot, size: the meeting) of a route of `size` nodes.
+  auto term = [&](const std::vector<std::uint32_t>& r, std::ptrdiff_t k) -> std::size_t {
+    return k < 0 ? 0 : std::size_t(k) >= r.size() ? 1 : r[std::size_t(k)] + 2;
+  };
   auto shorten = [&] {
     bool better = true;
     while (better && budget.another()) {
       better = false;
       const double now = routeTime(inst, visit);
-      for (std::size_t i = 0; i + 1 < visit.size() && !better; ++i)
-        for (std::size_t j = i + 1; j < visit.size() && !better; ++j) {
-          auto v = visit;
-          std::reverse(v.begin() + std::ptrdiff_t(i), v.begin() + std::ptrdiff_t(j + 1));
-          if (routeTime(inst, v) < now - 1e-9) visit = v, better = true, ++iterations;
+      const std::size_t n = visit.size();
+      // 2-opt: positions i..j reversed.
+      for (std::size_t i = 0; i + 1 < n && !better; ++i)
+        for (std::size_t j = i + 1; j < n && !better; ++j) {
+          const std::size_t p = term(visit, std::ptrdiff_t(i) - 1), q = term(visit, std::ptrdiff_t(j) + 1);
+          double delta = inst.at(p, visit[j] + 2) + inst.at(visit[i] + 2, q) - inst.at(p, visit[i] + 2) - inst.at(visit[j] + 2, q);
+          for (std::size_t k = i; k < j; ++k) delta += inst.at(visit[k + 1] + 2, visit[k] + 2) - inst.at(visit[k] + 2, visit[k + 1] + 2);
+          if (!(delta < -1e-9 + roundingSlack(n, now + std::abs(delta)))) continue;  // (NaN, infinity: no path)
+          const double t = routeTimeOf(inst, n, [&](std::size_t k) { return k < i || k > j ? visit[k] : visit[i + j - k]; });
+          if (t < now - 1e-9) {
+            std::reverse(visit.begin() + std::ptrdiff_t(i), visit.begin() + std::ptrdiff_t(j + 1));
+            better = true, ++iterations;
+          }
         }
-      for (std::size_t i = 0; i < visit.size() && !better; ++i)
-        for (std::size_t j = 0; j <= visit.size() - 1 && !better; ++j) {
+      // Or-opt of one node: position i moved to position j.
+      for (std::size_t i = 0; i < n && !better; ++i)
+        for (std::size_t j = 0; j <= n - 1 && !better; ++j) {
           if (j == i) continue;
-          auto v = visit;
-          const auto x = v[i];
-          v.erase(v.begin() + std::ptrdiff_t(i));
-          v.insert(v.begin() + std::ptrdiff_t(j), x);
-          if (routeTime(inst, v) < now - 1e-9) visit = v, better = true, ++iterations;
+          const std::size_t x = visit[i] + 2;
+          const std::size_t a = term(visit, std::ptrdiff_t(i) - 1), b = term(visit, std::ptrdiff_t(i) + 1);
+          // In the route without x, x goes between positions j - 1 and j of that route.
+          auto without = [&](std::ptrdiff_t k) { return term(visit, k < std::ptrdiff_t(i) ? k : k + 1); };
+          const std::size_t u = without(std::ptrdiff_t(j) - 1), w = without(std::ptrdiff_t(j));
+          const double delta = inst.at(a, b) - inst.at(a, x) - inst.at(x, b) + inst.at(u, x) + inst.at(x, w) - inst.at(u, w);
+          if (!(delta < -1e-9 + roundingSlack(n, now + std::abs(delta)))) continue;
+          const double t = routeTimeOf(inst, n, [&](std::size_t k) {
+            if (k == j) return visit[i];
+            const std::size_t r = k < j ? k : k - 1;  // position in the route without x
+            return visit[r < i ? r : r + 1];
+          });
+          if (t < now - 1e-9) {
+            const auto moved = visit[i];
+            visit.erase(visit.begin() + std::ptrdiff_t(i));
+            visit.insert(visit.begin() + std::ptrdiff_t(j), moved);
+            better = true, ++iterations;
+          }
         }
     }
   };
+  std::vector<double> approx;
   for (bool changed = true; changed && budget.left();) {
     changed = false;
     shorten();
@@ -901,28 +949,51 @@ void improveLonely(const LonelyInstance& inst, const std::vector<std::uint32_t>&
       ++iterations;
       continue;
     }
-    // Swap: a visited node out, a more valuable one in, at its cheapest place, if it fits.
-    for (std::size_t i = 0; i < visit.size() && !changed; ++i)
+    // Swap: a visited node out, a more valuable one in, at its cheapest place, if it fits. The
+    // cheapest place is found among the places priced within the rounding slack of the cheapest.
+    const std::size_t n = visit.size();
+    for (std::size_t i = 0; i < n && !changed; ++i) {
+      // The route without position i: its time exactly, and its terminal at position k.
+      const double rest = routeTimeOf(inst, n - 1, [&](std::size_t k) { return visit[k < i ? k : k + 1]; });
+      auto without = [&](std::ptrdiff_t k) { return term(visit, k < std::ptrdiff_t(i) ? k : k + 1); };
+      const std::size_t x = visit[i] + 2;
       for (auto c : cand) {
         if (in[c] || inst.value[c] <= inst.value[visit[i]] + 1e-12) continue;
-        auto v = visit;
-        v.erase(v.begin() + std::ptrdiff_t(i));
+        // c at place p of the route without i: between its positions p - 1 and p.
+        approx.assign(n, kUnreachable);
+        double low = kUnreachable;
+        for (std::size_t p = 0; p < n; ++p) {
+          const std::size_t u = without(std::ptrdiff_t(p) - 1), w = without(std::ptrdiff_t(p));
+          // At place i, c takes x's own place: priced from the current route, which has paths
+          // (the route without x may have none: the arc that bridges x's place). Elsewhere that
+          // bridge is in the route, and `rest` is infinite when it has no path.
+          const double t = p == i ? now - inst.at(u, x) - inst.at(x, w) + inst.at(u, c + 2) + inst.at(c + 2, w)
+                                  : rest + inst.at(u, c + 2) + inst.at(c + 2, w) - inst.at(u, w);
+          if (t == t) approx[p] = t, low = std::min(low, t);  // (NaN: a leg without a path)
+        }
+        if (low == kUnreachable) continue;
+        const double slack = roundingSlack(n, low);
+        if (low - slack > inst.budget) continue;  // no place fits, exactly summed either
         double best_t = kUnreachable;
         std::size_t pos = 0;
-        for (std::size_t p = 0; p <= v.size(); ++p) {
-          auto w = v;
-          w.insert(w.begin() + std::ptrdiff_t(p), c);
-          const double t = routeTime(inst, w);
+        for (std::size_t p = 0; p < n; ++p) {
+          if (!(approx[p] <= low + 2 * slack)) continue;
+          const double t = routeTimeOf(inst, n, [&](std::size_t k) {
+            if (k == p) return std::uint32_t(c);
+            const std::size_t r = k < p ? k : k - 1;
+            return visit[r < i ? r : r + 1];
+          });
           if (t < best_t) best_t = t, pos = p;
         }
         if (best_t <= inst.budget) {
-          v.insert(v.begin() + std::ptrdiff_t(pos), c);
-          visit = v;
+          visit.erase(visit.begin() + std::ptrdiff_t(i));
+          visit.insert(visit.begin() + std::ptrdiff_t(pos), c);
           changed = true;
           ++iterations;
           break;
         }
       }
+    }
   }
 }
 
