@@ -101,6 +101,7 @@ mmm::sim::SimOptions options(std::size_t robots, const Vec3& start, std::uint64_
   o.seed = seed;
   o.time_limit = 900;
   o.sense_every = 3;  // lighter runs; the benchmark runs the default
+  o.check_libraries = true;
   return o;
 }
 

@@ -60,6 +60,8 @@ int main(int argc, char** argv) {
   cli.add_option("--strategy", strategy, "Rendezvous strategy of each meeting: furthest, nearest or shortest")
       ->check(mmm::IsMember({"furthest", "nearest", "shortest"}))
       ->capture_default_str();
+  cli.add_flag("--check-libraries", o.check_libraries,
+               "At the end, write each robot's library, read it back and compute its frontiers afresh (library_valid in run.json; costs a library build per robot)");
   cli.add_option("--passes", o.passes, "Local-search passes of every plan (mmm-plan --passes)")->capture_default_str();
   cli.add_option("--target", o.target, "Coverage of the reachable free space at which the run has finished (above 1: never; the run goes on until nothing is left to do)")->capture_default_str();
   cli.add_option("--stop-after-meetings", stop_after, "End the run after this many meetings (0: never)")->capture_default_str();

@@ -1187,7 +1187,7 @@ class Simulation {
                      {"independent_time", r.alone},
                      {"polytopes_held", r.lib.size()},
                      {"frontiers", r.lib.frontierCount()},
-                     {"library_valid", libraryValid(r)},
+                     {"library_valid", o_.check_libraries ? json(libraryValid(r)) : json(nullptr)},
                      {"presumes_lost", lost},
                      {"trajectory", traj}});
     }

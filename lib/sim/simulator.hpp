@@ -77,6 +77,9 @@ struct SimOptions {
   freespace::StarOptions star;  // the sensor (star.range is the sensor range)
   double coverage_cell = 0.5, clearance = 0.3;  // the coverage reference (sim/coverage.hpp)
   std::string record_dir;       // when set: libraries at each meeting, missions, scans, trajectories
+  // At the end, each robot's library written, read back and its frontiers computed afresh
+  // (`library_valid` in run.json, null without): a self-check costing a library build per robot.
+  bool check_libraries = false;
   std::optional<std::size_t> stop_after_meetings;  // end the run after this many meetings (for round tests)
 };
 
