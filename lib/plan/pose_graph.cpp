@@ -277,10 +277,13 @@ std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, PosePath
   std::vector<std::int32_t> how(paths ? n * n : 0, -1);
   std::vector<double> dist;
   std::vector<std::int64_t> prev;
+  // The hubs' whole searches, kept for tracing when there are few hubs (the detours go through them).
+  std::vector<std::vector<std::int64_t>> trees(paths ? n : 0);
   for (std::size_t a = 0; a < n; ++a) {
     out[a * n + a] = 0;
     if (attach[a].empty()) continue;
     searchKept(points[a], attach[a], a < hubs ? kNoRadius : radius, dist, prev);
+    if (paths && a < hubs && hubs < n) trees[a] = prev;
     for (std::size_t b = a + 1; b < n; ++b) {
       std::int64_t via;
       const double best = reach(points[b], attach[b], dist, via);
@@ -311,7 +314,7 @@ std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, PosePath
     paths->hubs_ = hubs;
     paths->radius_ = radius;
     paths->how_ = std::move(how);
-    paths->trees_.assign(n, {});
+    paths->trees_ = std::move(trees);
   }
   return out;
 }
