@@ -278,6 +278,42 @@ TEST(Library, ContainsMatchesBruteForce) {
   EXPECT_GT(differs, n / 20) << "leaving a polytope out rarely changed the answer: the probes miss that case";
 }
 
+// The k-d tree queries over origins the planners use: polytopesNear finds every polytope within its
+// own radius (plus the margin) of a point, originWithin whether any origin lies within a radius (on
+// the boundary too), both against a scan of every polytope.
+TEST(Library, OriginQueriesMatchAScanOfEveryPolytope) {
+  const auto& sc = test::scenes()[1];
+  EnvironmentLibrary lib(0);
+  for (const auto& r : trajectory(sc, 5, 6, 0)) lib.add(r);
+  std::mt19937_64 rng(2);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::size_t near = 0, within = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const Vec3 c = lib.record(std::size_t(k) % lib.size()).origin;
+    const Vec3 x = c + Vec3(u(rng), u(rng), 0.2 * u(rng)) * (k % 3 == 0 ? 2.0 : 12.0);
+    const double extra = k % 2 ? 1e-6 : 0.5;
+    std::vector<std::size_t> want;
+    for (std::size_t i = 0; i < lib.size(); ++i) {
+      double reach = 0;
+      for (auto q : lib.record(i).range) reach = std::max(reach, double(q) * lib.record(i).quantum);
+      if ((lib.record(i).origin - x).norm() <= reach + extra) want.push_back(i);
+    }
+    auto got = lib.polytopesNear(x, extra);
+    std::sort(got.begin(), got.end());
+    ASSERT_EQ(got, want) << "at " << x.transpose();
+    near += want.size();
+    // A radius exactly an origin's distance (the boundary), and one a little short of it.
+    const double d = (c - x).norm(), r = k % 4 == 0 ? d : k % 4 == 1 ? std::nextafter(d, 0.0) : 3 * std::abs(u(rng));
+    bool any = false;
+    for (std::size_t i = 0; i < lib.size(); ++i) any = any || (lib.record(i).origin - x).norm() <= r;
+    ASSERT_EQ(lib.originWithin(x, r), any) << "at " << x.transpose() << ", radius " << r;
+    within += any;
+  }
+  EXPECT_GT(near, 2000u);
+  EXPECT_GT(within, 200u);
+  EXPECT_LT(within, 1900u);
+}
+
 // The query cache refines a 1 m cell into 12.5 cm sub-cells once it has been asked often: every
 // point of a refined cell, sub-cell centres and corners included (and 1e-9 m either side of the
 // sub-cell faces), still gets the brute-force answer; so does it after a new polytope reaches the

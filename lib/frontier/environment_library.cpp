@@ -407,6 +407,13 @@ const freespace::StarConvexPolytope& EnvironmentLibrary::polytope(std::size_t i)
 const formats::PolytopeRecord& EnvironmentLibrary::record(std::size_t i) const { return entries_[i]->record; }
 bool EnvironmentLibrary::polytopeContains(std::size_t i, const Vec3& x) const { return built(i).table->contains(x); }
 
+bool EnvironmentLibrary::originWithin(const Vec3& x, double radius) const {
+  if (entries_.empty() || !(radius >= 0)) return false;
+  // The tree's squared distances with a margin, then the exact test.
+  auto within = [&](std::size_t i, double) { return (entries_[i]->record.origin - x).norm() <= radius; };
+  return origins_->search(x, radius * (1 + 1e-9) + 1e-9, within);
+}
+
 std::vector<std::size_t> EnvironmentLibrary::polytopesNear(const Vec3& x, double extra) const {
   std::vector<std::size_t> out;
   anyNear(x, extra, [&](std::size_t i) {

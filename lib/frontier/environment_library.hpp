@@ -89,6 +89,8 @@ class EnvironmentLibrary {
   // Indices (in no particular order) of the polytopes whose origin lies within their own radius
   // plus `extra` of x: every polytope that can contain x, found by the k-d tree over origins.
   std::vector<std::size_t> polytopesNear(const Vec3& x, double extra) const;
+  // Whether some polytope's origin lies within `radius` of x ((origin - x).norm() <= radius).
+  bool originWithin(const Vec3& x, double radius) const;
   // Polytope i in the order added (or read); rebuilt on first use.
   const freespace::StarConvexPolytope& polytope(std::size_t i) const;
   const formats::PolytopeRecord& record(std::size_t i) const;

@@ -194,11 +194,8 @@ MatrixProblem parseMatrixInstance(const std::string& text, const std::string& fi
 std::vector<formats::SuperViewpointRecord> worthVisiting(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi,
                                                          double radius) {
   std::vector<formats::SuperViewpointRecord> out;
-  for (const auto& s : sfi.super_viewpoints) {
-    bool looked = false;
-    for (std::size_t i = 0; i < lib.size() && !looked; ++i) looked = (lib.record(i).origin - s.position).norm() <= radius;
-    if (!looked) out.push_back(s);
-  }
+  for (const auto& s : sfi.super_viewpoints)
+    if (!lib.originWithin(s.position, radius)) out.push_back(s);
   return out;
 }
 
