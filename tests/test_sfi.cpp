@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <random>
 #include <set>
@@ -255,6 +256,59 @@ TEST(Clustering, GraphIsTheSymmetricKNearestUnion) {
       EXPECT_NEAR(g.weights[e], std::max(std::exp(-sij * sij / (2.0 * o.sigma * o.sigma)), 1e-12), 1e-12);
     }
   EXPECT_EQ(got, expect);
+}
+
+// The centre index's k nearest, against brute force ordered by (squared distance as nanoflann sums
+// it, index): on regular grids, where many neighbours tie, and with repeated centres; from a tree of
+// all facets, and from local trees around a few facets (a query near or beyond such a tree's edge
+// is answered from all facets: the same answer).
+TEST(CentreIndex, NearestAreBruteForcesWithTiesByIndexFromWholeAndLocalTrees) {
+  Labelled s = allScenes();
+  const std::size_t n0 = s.facets.size();
+  for (std::size_t i = 0; i < n0; i += 17) s.facets.push_back(s.facets[i]);  // the same centre twice
+  const auto& f = s.facets;
+  const std::uint32_t n = std::uint32_t(f.size());
+  auto brute = [&](std::uint32_t i, std::size_t k) {
+    std::vector<std::pair<double, std::uint32_t>> d;
+    for (std::uint32_t j = 0; j < n; ++j) {
+      if (j == i) continue;
+      double s2 = 0;
+      for (int a = 0; a < 3; ++a) s2 += (f[i].centre[a] - f[j].centre[a]) * (f[i].centre[a] - f[j].centre[a]);
+      d.emplace_back(s2, j);
+    }
+    std::sort(d.begin(), d.end());
+    std::vector<std::uint32_t> out;
+    for (std::size_t m = 0; m < std::min(k, d.size()); ++m) out.push_back(d[m].second);
+    return out;
+  };
+  std::mt19937_64 rng(5);
+  const sfi::CentreIndex all(f);
+  // A few facets of one opening, and of the doorway's neck.
+  const std::vector<std::vector<std::uint32_t>> groups = {{3, 4, 40}, {std::uint32_t(n0 / 2), std::uint32_t(n0 / 2 + 9)}};
+  std::size_t tied = 0;
+  for (const std::size_t k : {1, 4, 7, 30}) {
+    std::vector<std::unique_ptr<sfi::CentreIndex>> local;
+    for (const auto& g : groups) local.push_back(std::make_unique<sfi::CentreIndex>(f, g, 0.5));
+    std::vector<std::uint32_t> asked;
+    for (const auto& g : groups) asked.insert(asked.end(), g.begin(), g.end());
+    for (int m = 0; m < 60; ++m) asked.push_back(std::uint32_t(rng() % n));
+    for (const auto i : asked) {
+      const auto want = brute(i, k);
+      ASSERT_EQ(all.nearest(i, k), want) << "facet " << i << ", k " << k;
+      for (const auto& l : local) ASSERT_EQ(l->nearest(i, k), want) << "facet " << i << ", k " << k << ", local tree";
+      // (Whether the k-th and the next tie: the case an arbitrary choice among equals would get wrong.)
+      const auto more = brute(i, k + 1);
+      if (more.size() == k + 1) {
+        double a = 0, b = 0;
+        for (int c = 0; c < 3; ++c) {
+          a += (f[i].centre[c] - f[more[k - 1]].centre[c]) * (f[i].centre[c] - f[more[k - 1]].centre[c]);
+          b += (f[i].centre[c] - f[more[k]].centre[c]) * (f[i].centre[c] - f[more[k]].centre[c]);
+        }
+        tied += a == b;
+      }
+    }
+  }
+  EXPECT_GT(tied, 20u) << "too few ties at the k-th neighbour to test their order";
 }
 
 TEST(Clustering, IndependentOfInputOrder) {

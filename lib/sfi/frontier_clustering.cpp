@@ -25,20 +25,12 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxClustersPerSolve = 10;    // eigengap searched among the first 11 eigenvalues
 constexpr std::size_t kDenseLimit = 40;     // automatic: dense eigensolve up to this many facets (measured: BENCHMARKS.md)
-constexpr double kShift = -1e-3;
-constexpr double kMinJump = 3.0;            // the eigengap: lambda_k / lambda_{k-1} at least this            // shift-invert about -1e-3: L + 1e-3 I is positive definite
+constexpr double kShift = -1e-3;            // shift-invert about -1e-3: L + 1e-3 I is positive definite
+constexpr double kMinJump = 3.0;            // the eigengap: lambda_k / lambda_{k-1} at least this
 
 using SpMat = Eigen::SparseMatrix<double>;
 
 Vec3 normalOf(const FrontierFacet& f) { return Vec3(f.normal[0], f.normal[1], f.normal[2]); }
-
-struct CentreCloud {
-  const std::vector<FrontierFacet>& f;
-  std::size_t kdtree_get_point_count() const { return f.size(); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return f[i].centre[d]; }
-  template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
-};
 
 // The normalised adjacency D^-1/2 W D^-1/2 of the subgraph induced by `nodes` (rows in that order).
 SpMat normalisedAdjacency(const SimilarityGraph& g, const std::vector<std::uint32_t>& nodes) {
@@ -324,32 +316,92 @@ double similarityDistance(const FrontierFacet& fi, const FrontierFacet& fj, cons
   return o.w_tangential * std::abs(d.dot(nj)) + o.w_normal * d.cross(nj).norm() + o.w_normal_diff * (ni - nj).norm() / 2;
 }
 
+namespace {
+// The centres of a subset of the facets (`ids`), as nanoflann reads points.
+struct SubsetCloud {
+  const std::vector<FrontierFacet>& f;
+  std::vector<std::uint32_t> ids;
+  std::size_t kdtree_get_point_count() const { return ids.size(); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const { return f[ids[i]].centre[d]; }
+  template <class B>
+  bool kdtree_get_bbox(B&) const { return false; }
+};
+}  // namespace
+
 struct CentreIndex::Impl {
-  using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CentreCloud>, CentreCloud, 3, std::uint32_t>;
-  CentreCloud cloud;
+  using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, SubsetCloud>, SubsetCloud, 3, std::uint32_t>;
+  SubsetCloud cloud;
   Tree tree;
-  explicit Impl(const std::vector<FrontierFacet>& f) : cloud{f}, tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {
+  bool whole;
+  Vec3 lo, hi;  // the subset: the facets with centres in [lo, hi] (whole: all)
+  mutable std::unique_ptr<Impl> all;
+  Impl(const std::vector<FrontierFacet>& f, std::vector<std::uint32_t> ids, bool whole_set, const Vec3& l, const Vec3& h)
+      : cloud{f, std::move(ids)}, tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10)), whole(whole_set), lo(l), hi(h) {
     tree.buildIndex();
+  }
+  static std::unique_ptr<Impl> ofAll(const std::vector<FrontierFacet>& f) {
+    std::vector<std::uint32_t> ids(f.size());
+    std::iota(ids.begin(), ids.end(), 0u);
+    return std::make_unique<Impl>(f, std::move(ids), true, Vec3::Zero(), Vec3::Zero());
+  }
+  const Impl& whole_index() const {
+    if (whole) return *this;
+    if (!all) all = ofAll(cloud.f);
+    return *all;
+  }
+  // Squared distance from c to the subset box's nearest face (c inside; 0 or less when outside).
+  double inner2(const Vec3& c) const {
+    double b = 1e300;
+    for (int a = 0; a < 3; ++a) b = std::min({b, c[a] - lo[a], hi[a] - c[a]});
+    return b > 0 ? b * b : 0.0;
+  }
+  // Every facet within the (k+1)-th nearest distance of c (which counts i itself), as (squared
+  // distance, index); false when this subset cannot be sure of it.
+  bool near(const Vec3& c, std::size_t k, std::vector<std::pair<double, std::uint32_t>>& out) const {
+    std::array<std::uint32_t, kMaxNeighbours + 1> idx;
+    std::array<double, kMaxNeighbours + 1> dist;
+    const double q[3] = {c.x(), c.y(), c.z()};
+    const std::size_t found = tree.knnSearch(q, k + 1, idx.data(), dist.data());
+    if (found == 0 || (!whole && found < k + 1)) return false;
+    const double cutoff = dist[found - 1];
+    // Points outside the box lie at least its inner distance away: farther than the cutoff, so none is missed.
+    if (!whole && !(inner2(c) > cutoff)) return false;
+    std::vector<std::pair<std::uint32_t, double>> hits;
+    tree.radiusSearch(q, std::nextafter(cutoff, 1e300), hits, nanoflann::SearchParams(32, 0.0f, false));
+    out.clear();
+    for (const auto& [l, d] : hits) out.push_back({d, cloud.ids[l]});
+    return true;
   }
 };
 
-CentreIndex::CentreIndex(const std::vector<FrontierFacet>& facets) : impl_(std::make_unique<Impl>(facets)) {}
+CentreIndex::CentreIndex(const std::vector<FrontierFacet>& facets) : impl_(Impl::ofAll(facets)) {}
+
+CentreIndex::CentreIndex(const std::vector<FrontierFacet>& facets, const std::vector<std::uint32_t>& nodes, double margin) {
+  if (nodes.empty() || nodes.size() * 4 >= facets.size()) {
+    impl_ = Impl::ofAll(facets);
+    return;
+  }
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  for (auto i : nodes) lo = lo.cwiseMin(facets[i].centre), hi = hi.cwiseMax(facets[i].centre);
+  lo.array() -= margin, hi.array() += margin;
+  std::vector<std::uint32_t> ids;
+  for (std::uint32_t i = 0; i < facets.size(); ++i) {
+    const Vec3& c = facets[i].centre;
+    if ((c.array() >= lo.array()).all() && (c.array() <= hi.array()).all()) ids.push_back(i);
+  }
+  impl_ = std::make_unique<Impl>(facets, std::move(ids), false, lo, hi);
+}
 CentreIndex::~CentreIndex() = default;
 
 std::size_t CentreIndex::nearest(std::uint32_t i, std::size_t k, std::uint32_t* out) const {
   const auto& f = impl_->cloud.f;
   k = std::min({k, f.size() - 1, kMaxNeighbours});
-  std::array<std::uint32_t, kMaxNeighbours + 1> idx;
-  std::array<double, kMaxNeighbours + 1> dist;
-  const double q[3] = {f[i].centre.x(), f[i].centre.y(), f[i].centre.z()};
-  const std::size_t found = impl_->tree.knnSearch(q, k + 1, idx.data(), dist.data());
-  // nanoflann orders equal distances arbitrarily: order by (distance, index), then drop i.
-  std::array<std::pair<double, std::uint32_t>, kMaxNeighbours + 1> d;
-  std::size_t m = 0;
-  for (std::size_t j = 0; j < found; ++j)
-    if (idx[j] != i) d[m++] = {dist[j], idx[j]};
-  std::sort(d.begin(), d.begin() + std::ptrdiff_t(m));
-  m = std::min(m, k);
+  if (k == 0) return 0;
+  thread_local std::vector<std::pair<double, std::uint32_t>> d;
+  if (!impl_->near(f[i].centre, k, d)) impl_->whole_index().near(f[i].centre, k, d);
+  std::erase_if(d, [&](const auto& e) { return e.second == i; });
+  std::sort(d.begin(), d.end());
+  const std::size_t m = std::min(d.size(), k);
   for (std::size_t j = 0; j < m; ++j) out[j] = d[j].second;
   return m;
 }

@@ -53,11 +53,17 @@ double similarityDistance(const FrontierFacet& fi, const FrontierFacet& fj, cons
 class CentreIndex {
  public:
   explicit CentreIndex(const std::vector<FrontierFacet>& facets);
+  // The same answers, for queries of facets near `nodes`: the tree holds only the facets within
+  // `margin` metres of their bounding box, and a query whose k-th neighbour is not nearer than that
+  // subset's edge is answered by a tree of all facets (built then, once). An incremental clustering
+  // asks about a few facets of a large library: the local tree costs a fraction of the whole.
+  CentreIndex(const std::vector<FrontierFacet>& facets, const std::vector<std::uint32_t>& nodes, double margin = 3.0);
   ~CentreIndex();
   CentreIndex(const CentreIndex&) = delete;
   CentreIndex& operator=(const CentreIndex&) = delete;
-  // The k facets nearest to facet i by centre, i itself left out, nearest first (ties by index);
-  // k at most kMaxNeighbours. The second form writes them to `out` and returns how many.
+  // The k facets nearest to facet i by centre, i itself left out, nearest first, ties by index
+  // (every facet at the k-th distance is weighed, so the answer does not depend on the tree); k at
+  // most kMaxNeighbours. The second form writes them to `out` and returns how many.
   std::vector<std::uint32_t> nearest(std::uint32_t i, std::size_t k) const;
   std::size_t nearest(std::uint32_t i, std::size_t k, std::uint32_t* out) const;
 

@@ -67,7 +67,8 @@ ClusterUpdate updateClusters(formats::SfiRecords& sfi, const std::vector<Frontie
   }
   // Clusters holding one of an unclustered frontier's k nearest neighbours are clustered again
   // with it. Only these frontiers' neighbours are searched (not the whole graph's).
-  const CentreIndex index(frontiers);
+  // (Trees over the facets near the ones asked about: the same neighbours as a tree of all.)
+  const CentreIndex index(frontiers, todo);
   std::set<std::uint32_t> touched;
   if (frontiers.size() >= 2)
     for (auto i : todo)
@@ -92,7 +93,7 @@ ClusterUpdate updateClusters(formats::SfiRecords& sfi, const std::vector<Frontie
     if (sfi.cluster_of[i] == kNoId) todo.push_back(i);
   u.reclustered = todo.size();
 
-  const SimilarityGraph g = similaritySubgraph(frontiers, index, todo, o);
+  const SimilarityGraph g = similaritySubgraph(frontiers, CentreIndex(frontiers, todo), todo, o);
   const auto made = clusterNodes(frontiers, g, todo, o, solver, &u.stats);
   for (const auto& members : made) {
     formats::ClusterRecord c = clusterStatistics(frontiers, members);
