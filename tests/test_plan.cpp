@@ -281,20 +281,41 @@ TEST(LonelyPlanner, NoPathToTheMeetingIsAnError) {
 }
 
 
+// The pose graph tests' setting: a 30 x 20 m world with 14 obstacles, a light sensor, and a walk
+// whose next pose is a free point 1-4 m from the last, inside the library (so the graph is joined).
+struct GraphScene {
+  world::World w;
+  freespace::StarOptions o;
+  explicit GraphScene(std::uint64_t seed) : w(world::generateWorld([&] {
+    world::WorldSpec spec;
+    spec.size = Vec3(30, 20, 3);
+    spec.obstacles = 14;
+    spec.seed = seed;
+    return spec;
+  }())) {
+    o.rays_h = 48;
+    o.rays_v = 6;
+  }
+  Vec3 nextPose(const Vec3& at, const frontier::EnvironmentLibrary& lib, std::mt19937_64& rng) const {
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int tries = 0; tries < 200 && lib.size(); ++tries) {
+      const double a = 2 * M_PI * u(rng), r = 1 + 3 * u(rng);
+      const Vec3 p = at + Vec3(r * std::cos(a), r * std::sin(a), 0);
+      if (w.grid.state(p) == map::Occupancy::free && lib.contains(p)) return p;
+    }
+    return at;
+  }
+};
+
 // The pose graph a robot keeps between plans (PoseGraphCache: the last graph extended in place while
 // the library only grows, a build reusing its edges otherwise) is the fresh build's, neighbour for neighbour and in the same order, as its library grows scan by
 // scan; so is a build from a graph of the same polytopes in another order or of a larger library.
 // And the fresh build's edges are brute force's: i and j joined when either origin lies in the
 // other's polytope (every tetrahedron asked).
 TEST(PoseGraph, ReusedGraphEqualsAFreshBuildAndBruteForce) {
-  world::WorldSpec spec;
-  spec.size = Vec3(30, 20, 3);
-  spec.obstacles = 14;
-  spec.seed = 4;
-  const auto w = world::generateWorld(spec);
-  freespace::StarOptions o;
-  o.rays_h = 48;
-  o.rays_v = 6;
+  const GraphScene scene(4);
+  const auto& w = scene.w;
+  const auto& o = scene.o;
   std::mt19937_64 rng(8);
   std::uniform_real_distribution<double> u(0, 1);
   frontier::EnvironmentLibrary lib(1);
@@ -322,15 +343,7 @@ TEST(PoseGraph, ReusedGraphEqualsAFreshBuildAndBruteForce) {
   };
   for (int k = 0; k < scans; ++k) {
     const std::uint32_t robot = 1 + std::uint32_t(k % 2);
-    // The next pose: a free point 1-4 m from the robot's last one, inside the library (so the graph is joined).
-    for (int tries = 0; tries < 200 && lib.size(); ++tries) {
-      const double a = 2 * M_PI * u(rng), r = 1 + 3 * u(rng);
-      const Vec3 p = at[robot] + Vec3(r * std::cos(a), r * std::sin(a), 0);
-      if (w.grid.state(p) == map::Occupancy::free && lib.contains(p)) {
-        at[robot] = p;
-        break;
-      }
-    }
+    at[robot] = scene.nextPose(at[robot], lib, rng);
     lib.add(freespace::castPolytope(w.grid, "world", at[robot], 0, o, {robot, seq[robot]++, double(k)}));
     const plan::PoseGraph& kept = cache.update(lib);
     const plan::PoseGraph fresh(lib);
@@ -376,27 +389,15 @@ TEST(PoseGraph, ReusedGraphEqualsAFreshBuildAndBruteForce) {
 // for a polytope containing it (every tetrahedron asked), steps between joined origins, and enters
 // its last point from a polytope containing that; b -> a is a -> b reversed.
 TEST(PoseGraph, LengthsAreFloydWarshallsAndPolylinesArePathsOfThatLength) {
-  world::WorldSpec spec;
-  spec.size = Vec3(30, 20, 3);
-  spec.obstacles = 14;
-  spec.seed = 6;
-  const auto w = world::generateWorld(spec);
-  freespace::StarOptions o;
-  o.rays_h = 48;
-  o.rays_v = 6;
+  const GraphScene scene(6);
+  const auto& w = scene.w;
+  const auto& o = scene.o;
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(0, 1);
   frontier::EnvironmentLibrary lib(1);
   Vec3 at = w.start;
   for (std::uint32_t k = 0; k < std::uint32_t(test::scaled(30, 12)); ++k) {
-    for (int tries = 0; tries < 200 && lib.size(); ++tries) {
-      const double a = 2 * M_PI * u(rng), r = 1 + 3 * u(rng);
-      const Vec3 p = at + Vec3(r * std::cos(a), r * std::sin(a), 0);
-      if (w.grid.state(p) == map::Occupancy::free && lib.contains(p)) {
-        at = p;
-        break;
-      }
-    }
+    at = scene.nextPose(at, lib, rng);
     lib.add(freespace::castPolytope(w.grid, "world", at, 0, o, {1, k, double(k)}));
   }
   const plan::PoseGraph graph(lib);
@@ -456,10 +457,14 @@ TEST(PoseGraph, LengthsAreFloydWarshallsAndPolylinesArePathsOfThatLength) {
       const std::size_t p0 = pointAt(line[k]), p1 = pointAt(line[k + 1]);
       const std::size_t o0 = originAt(line[k]), o1 = originAt(line[k + 1]);
       ASSERT_TRUE((p0 < n || o0 < N) && (p1 < n || o1 < N)) << "step " << k << " has an end that is no point or origin";
-      if (p0 < n && k > 0) EXPECT_LT(p0, 2u) << "a detour by a point that is no hub";
-      if (p0 < n) EXPECT_TRUE(o1 < N && std::count(inside[p0].begin(), inside[p0].end(), o1)) << "step " << k;
-      else if (p1 < n) EXPECT_TRUE(std::count(inside[p1].begin(), inside[p1].end(), o0)) << "step " << k;
-      else {
+      if (p0 < n && k > 0) {
+        EXPECT_LT(p0, 2u) << "a detour by a point that is no hub";
+      }
+      if (p0 < n) {
+        EXPECT_TRUE(o1 < N && std::count(inside[p0].begin(), inside[p0].end(), o1)) << "step " << k;
+      } else if (p1 < n) {
+        EXPECT_TRUE(std::count(inside[p1].begin(), inside[p1].end(), o0)) << "step " << k;
+      } else {
         const auto& nb = graph.neighbours(o0);
         EXPECT_TRUE(std::any_of(nb.begin(), nb.end(), [&](const auto& e) { return e.first == o1; })) << "step " << k;
       }
@@ -484,7 +489,9 @@ TEST(PoseGraph, LengthsAreFloydWarshallsAndPolylinesArePathsOfThatLength) {
       } else {
         ++reachable;
         EXPECT_NEAR(exact[a * n + b], want, 1e-9 * std::max(1.0, want)) << a << " -> " << b;
-        if (a < 2 || b < 2) EXPECT_NEAR(hubbed[a * n + b], want, 1e-9 * std::max(1.0, want)) << a << " -> " << b;
+        if (a < 2 || b < 2) {
+          EXPECT_NEAR(hubbed[a * n + b], want, 1e-9 * std::max(1.0, want)) << a << " -> " << b;
+        }
         EXPECT_GE(hubbed[a * n + b], want - 1e-9 * std::max(1.0, want)) << a << " -> " << b;
         bounded_longer += hubbed[a * n + b] > want + 1e-6;
       }
