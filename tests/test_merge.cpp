@@ -202,6 +202,40 @@ TEST(Merge, PacketsBringThePeerToTheFullMerge) {
   }
 }
 
+// A packet applied in memory (applyPackets: the simulator's robots) leaves the bytes the file merge
+// gives, whether the polytopes are rebuilt from their rays or copied from another library that built
+// them; a polytope offered for another record is not used.
+TEST(Merge, InMemoryApplyEqualsTheFileMergeWithOrWithoutBuiltPolytopes) {
+  const auto sc = mergeScenes().front();
+  const Team t = makeTeam(sc, 7);
+  auto sender = frontier::EnvironmentLibrary::fromFile(t.a, "a");
+  for (std::size_t i = 0; i < sender.size(); ++i) sender.polytope(i);  // built, as a robot's own are
+  const PacketFile p = merge::makePacket(t.a, t.b.versions, t.b.header.owner);
+  ASSERT_FALSE(p.polytopes.empty());
+  const Bytes want = bytesOf(merged({t.b}, t.b.header.owner, {p}));
+  std::size_t copied = 0, wrong_offered = 0;
+  const merge::BuiltPolytopes from_sender = [&](const PolytopeRecord& r) {
+    const auto* q = sender.builtPolytope(r.robot, r.sequence);
+    copied += q != nullptr;
+    return q;
+  };
+  const merge::BuiltPolytopes wrong = [&](const PolytopeRecord&) {
+    ++wrong_offered;
+    return &sender.polytope(0);
+  };
+  for (const auto* built : {static_cast<const merge::BuiltPolytopes*>(nullptr), &from_sender, &wrong}) {
+    auto lib = frontier::EnvironmentLibrary::fromFile(t.b, "b");
+    formats::SfiRecords s = t.b.sfi;
+    const auto rep = merge::applyPackets(lib, s, {{p, "p"}}, "b", built ? *built : merge::BuiltPolytopes{});
+    EXPECT_TRUE(rep.changed);
+    LibraryFile f = lib.toFile();
+    f.sfi = s;
+    EXPECT_EQ(bytesOf(f), want) << (built == &wrong ? "offered the wrong polytopes" : built ? "copied" : "rebuilt");
+  }
+  EXPECT_GT(copied, 0u);
+  EXPECT_GT(wrong_offered, 1u);
+}
+
 TEST(Merge, RefusesWhatWouldCorruptTheLibrary) {
   const auto& sc = test::scenes().front();
   const Team t = makeTeam(sc, 7);

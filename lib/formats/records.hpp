@@ -47,6 +47,7 @@ struct SamplingPattern {
   float refine_distance = 2.0f;  // what the producer used; the decoder does not need them
   float refine_angle = 30.0f;
   std::uint32_t baseRays() const { return std::uint32_t(rings) * rays_h * rays_v; }
+  bool operator==(const SamplingPattern&) const = default;
 };
 
 // A polytope's identity, (robot, sequence), as one sortable number: robot << 32 | sequence.
@@ -66,6 +67,7 @@ struct PolytopeRecord {
   std::vector<std::uint8_t> obstacle; // per ray: 1 when the ray stopped at an occupied voxel
 
   std::uint32_t rayCount() const { return pattern.baseRays() + static_cast<std::uint32_t>(extra.size()); }
+  bool operator==(const PolytopeRecord&) const = default;
 };
 
 // Sample offsets (from the origin, metres) of every ray of `rec`, in ray order; a ray's direction

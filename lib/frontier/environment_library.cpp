@@ -405,6 +405,11 @@ std::size_t EnvironmentLibrary::refinedCells() const { return cells_->refinedCel
 
 const freespace::StarConvexPolytope& EnvironmentLibrary::polytope(std::size_t i) const { return *built(i).polytope; }
 const formats::PolytopeRecord& EnvironmentLibrary::record(std::size_t i) const { return entries_[i]->record; }
+
+const freespace::StarConvexPolytope* EnvironmentLibrary::builtPolytope(std::uint32_t robot, std::uint32_t sequence) const {
+  const auto it = index_.find(key(robot, sequence));
+  return it == index_.end() ? nullptr : entries_[it->second]->polytope.get();
+}
 bool EnvironmentLibrary::polytopeContains(std::size_t i, const Vec3& x) const { return built(i).table->contains(x); }
 
 bool EnvironmentLibrary::originWithin(const Vec3& x, double radius) const {

@@ -93,6 +93,8 @@ class EnvironmentLibrary {
   bool originWithin(const Vec3& x, double radius) const;
   // Polytope i in the order added (or read); rebuilt on first use.
   const freespace::StarConvexPolytope& polytope(std::size_t i) const;
+  // Polytope (robot, sequence) when it is held and built already; null otherwise (never builds).
+  const freespace::StarConvexPolytope* builtPolytope(std::uint32_t robot, std::uint32_t sequence) const;
   const formats::PolytopeRecord& record(std::size_t i) const;
   // Indices of all polytopes in canonical (robot, sequence) order.
   std::vector<std::size_t> canonicalOrder() const;

@@ -191,7 +191,7 @@ formats::SfiRecords mergedSfi(const frontier::EnvironmentLibrary& lib, const for
 }
 
 MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords& sfi, const std::vector<NamedPacket>& packets,
-                         const std::string& name) {
+                         const std::string& name, const BuiltPolytopes& built) {
   MergeReport rep;
   const LibraryHeader header = formats::LibraryHeader{lib.owner(), bool(lib.region()), lib.region().value_or(Box3{})};
   for (const auto& p : packets)
@@ -208,7 +208,11 @@ MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords&
     std::vector<std::pair<PolytopeRecord, std::string>> fresh;  // copied: add() may move the records lib holds
     for (const auto& [k, p] : offers.offered)
       if (!lib.holds(p.first->robot, p.first->sequence)) fresh.emplace_back(*p.first, *p.second);
-    for (const auto& [p, n] : fresh) lib.add(p, n);
+    for (const auto& [p, n] : fresh) {
+      const freespace::StarConvexPolytope* ready = built ? built(p) : nullptr;
+      if (ready && ready->record == p) lib.add(freespace::StarConvexPolytope(*ready), n);
+      else lib.add(p, n);
+    }
     lib.raiseVersions(offers.versions);
     sfi = mergedSfi(lib, sfi, name);
     rep.added = lib.size() - before;

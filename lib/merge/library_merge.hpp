@@ -13,6 +13,7 @@
 // it was. Hence merge(A, A) = A; commutativity and associativity hold for the content always,
 // and for the whole file when the inputs are merge results (their SFI is already the function of their content).
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -21,6 +22,7 @@
 #include "formats/records.hpp"
 
 namespace mmm::frontier { class EnvironmentLibrary; }
+namespace mmm::freespace { struct StarConvexPolytope; }
 
 namespace mmm::merge {
 
@@ -58,8 +60,14 @@ formats::LibraryFile mergeLibraries(const std::vector<NamedLibrary>& libraries, 
 // The same as mergeLibraries({the library lib and sfi make}, packets), applied in place to a library
 // already in memory (the simulator's robots): the polytopes it has built are kept, so the cost follows
 // what the packets bring. `lib` and `sfi` are left as they were when it throws.
+//
+// `built`, when given, may return for a record a polytope already built from it elsewhere (another
+// library in memory: the simulator's robots), copied instead of rebuilt; it must be what
+// freespace::buildPolytope makes of that record (every reader rebuilds the same polytope bit for bit),
+// and is used only when its record equals the packet's.
+using BuiltPolytopes = std::function<const freespace::StarConvexPolytope*(const formats::PolytopeRecord&)>;
 MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords& sfi, const std::vector<NamedPacket>& packets,
-                         const std::string& name);
+                         const std::string& name, const BuiltPolytopes& built = {});
 
 // The SFI a merge leaves on `lib`: recomputed from its frontiers alone (a function of the content, not
 // of the order things were seen in), with the clustering and viewpoint parameters `sfi` records; none

@@ -578,8 +578,13 @@ class Simulation {
     }
     if (inbox.empty()) return false;
     const std::string name = "robot " + std::to_string(to.id) + "'s library";
+    // A polytope arrives as its rays and is rebuilt the same, bit for bit, by every reader: the one its
+    // own robot built (it is in that robot's library) is copied instead of built once more.
+    const merge::BuiltPolytopes built = [&](const formats::PolytopeRecord& rec) -> const freespace::StarConvexPolytope* {
+      return rec.robot >= 1 && rec.robot <= robots_.size() ? robot(rec.robot).lib.builtPolytope(rec.robot, rec.sequence) : nullptr;
+    };
     auto apply = [&](const std::vector<merge::NamedPacket>& ps) {
-      const auto rep = merge::applyPackets(to.lib, to.sfi, ps, name);
+      const auto rep = merge::applyPackets(to.lib, to.sfi, ps, name, built);
       packets_ignored_ += rep.packets_ignored;
       return rep.changed;
     };
