@@ -236,6 +236,38 @@ TEST(Merge, InMemoryApplyEqualsTheFileMergeWithOrWithoutBuiltPolytopes) {
   EXPECT_GT(wrong_offered, 1u);
 }
 
+// sameMergedSfi (robots of one meeting share the SFI computation by it): true for the same polytopes
+// reached in another order, and then the SFI a merge leaves is the same; false when a polytope or
+// the parameters differ.
+TEST(Merge, SameMergedSfiOnlyForTheSameContentAndParameters) {
+  const auto sc = mergeScenes().front();
+  const Team t = makeTeam(sc, 9);
+  const auto whole = frontier::EnvironmentLibrary::fromFile(merged({t.a, t.b}, 0), "a+b");
+  auto other = frontier::EnvironmentLibrary::fromFile(t.b, "b");  // the same, reached from b's side
+  formats::SfiRecords s_other = t.b.sfi;
+  merge::applyPackets(other, s_other, {{merge::makePacket(t.a, t.b.versions), "p"}}, "b");
+  const formats::SfiRecords& s = t.a.sfi;
+  ASSERT_TRUE(s.has_clusters && s.has_viewpoints);
+  auto keys = [](const frontier::EnvironmentLibrary& l) {
+    std::vector<std::uint64_t> out;
+    for (std::size_t i = 0; i < l.size(); ++i) out.push_back(formats::polytopeKey(l.record(i).robot, l.record(i).sequence));
+    return out;
+  };
+  ASSERT_NE(keys(whole), keys(other)) << "the two hold their polytopes in the same order: nothing tested";
+  EXPECT_TRUE(merge::sameMergedSfi(whole, s, other, t.b.sfi));
+  EXPECT_EQ(merge::mergedSfi(whole, s, "a+b"), merge::mergedSfi(other, t.b.sfi, "b"));
+  const auto a = frontier::EnvironmentLibrary::fromFile(t.a, "a");
+  EXPECT_FALSE(merge::sameMergedSfi(whole, s, a, s)) << "a lacks b's polytopes";
+  auto k = s;
+  k.cluster_parameters.k += 1;
+  EXPECT_FALSE(merge::sameMergedSfi(whole, s, other, k));
+  auto v = s;
+  v.viewpoint_parameters.map_checked = 1 - v.viewpoint_parameters.map_checked;  // (a merge zeroes it: no matter)
+  EXPECT_TRUE(merge::sameMergedSfi(whole, s, other, v));
+  EXPECT_FALSE(merge::sameMergedSfi(whole, s, other, formats::SfiRecords{}));
+  EXPECT_TRUE(merge::sameMergedSfi(whole, {}, other, {}));
+}
+
 TEST(Merge, RefusesWhatWouldCorruptTheLibrary) {
   const auto& sc = test::scenes().front();
   const Team t = makeTeam(sc, 7);

@@ -190,8 +190,26 @@ formats::SfiRecords mergedSfi(const frontier::EnvironmentLibrary& lib, const for
   return freshSfi(lib, lib.frontiers(), params);
 }
 
+bool sameMergedSfi(const frontier::EnvironmentLibrary& a, const formats::SfiRecords& sa, const frontier::EnvironmentLibrary& b,
+                   const formats::SfiRecords& sb) {
+  const auto &ra = a.region(), &rb = b.region();
+  const bool same_region = ra.has_value() == rb.has_value() && (!ra || (ra->min == rb->min && ra->max == rb->max));
+  if (!same_region || a.versions() != b.versions() || a.size() != b.size() || sa.has_clusters != sb.has_clusters ||
+      sa.has_viewpoints != sb.has_viewpoints || (sa.has_clusters && !(sa.cluster_parameters == sb.cluster_parameters)))
+    return false;
+  if (sa.has_viewpoints) {
+    auto va = sa.viewpoint_parameters, vb = sb.viewpoint_parameters;
+    va.map_checked = vb.map_checked = 0;  // (a merge zeroes it)
+    if (!(va == vb)) return false;
+  }
+  // (One (robot, sequence) is one polytope everywhere: the same keys are the same polytopes.)
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (!b.holds(a.record(i).robot, a.record(i).sequence)) return false;
+  return true;
+}
+
 MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords& sfi, const std::vector<NamedPacket>& packets,
-                         const std::string& name, const BuiltPolytopes& built) {
+                         const std::string& name, const BuiltPolytopes& built, bool refresh_sfi) {
   MergeReport rep;
   const LibraryHeader header = formats::LibraryHeader{lib.owner(), bool(lib.region()), lib.region().value_or(Box3{})};
   for (const auto& p : packets)
@@ -214,7 +232,7 @@ MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords&
       else lib.add(p, n);
     }
     lib.raiseVersions(offers.versions);
-    sfi = mergedSfi(lib, sfi, name);
+    if (refresh_sfi) sfi = mergedSfi(lib, sfi, name);
     rep.added = lib.size() - before;
   }
   rep.polytopes = lib.size();

@@ -65,14 +65,21 @@ formats::LibraryFile mergeLibraries(const std::vector<NamedLibrary>& libraries, 
 // library in memory: the simulator's robots), copied instead of rebuilt; it must be what
 // freespace::buildPolytope makes of that record (every reader rebuilds the same polytope bit for bit),
 // and is used only when its record equals the packet's.
+//
+// `refresh_sfi` false leaves `sfi` as it was, for a caller that refreshes it itself (mergedSfi): once
+// for several libraries of the same content.
 using BuiltPolytopes = std::function<const freespace::StarConvexPolytope*(const formats::PolytopeRecord&)>;
 MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords& sfi, const std::vector<NamedPacket>& packets,
-                         const std::string& name, const BuiltPolytopes& built = {});
+                         const std::string& name, const BuiltPolytopes& built = {}, bool refresh_sfi = true);
 
 // The SFI a merge leaves on `lib`: recomputed from its frontiers alone (a function of the content, not
 // of the order things were seen in), with the clustering and viewpoint parameters `sfi` records; none
 // when `sfi` has none. What applyPackets does when a packet brings something.
 formats::SfiRecords mergedSfi(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi, const std::string& name);
+// Whether mergedSfi(a, sa) and mergedSfi(b, sb) are bound to be equal: the same region, versions and
+// polytopes (so the same frontiers, whatever the order), and the same SFI parameters.
+bool sameMergedSfi(const frontier::EnvironmentLibrary& a, const formats::SfiRecords& sa, const frontier::EnvironmentLibrary& b,
+                   const formats::SfiRecords& sb);
 
 // What the library `from` sends a peer that holds `peer` (its version vector): every polytope at or
 // above the peer's entry for its robot. `recipient`: the peer's robot id, when known.

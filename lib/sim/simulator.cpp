@@ -570,7 +570,7 @@ class Simulation {
 
   // What `to` receives in an exchange: the packets of this exchange, then the overtaken copies meant
   // for it. A packet the library refuses (its base not reached) is counted and left out; the others
-  // apply. Returns whether the library changed.
+  // apply. Returns whether the library changed. Its SFI is left for the exchange to refresh.
   bool receive(Robot& to, std::vector<merge::NamedPacket> inbox) {
     if (auto it = late_.find(to.id); it != late_.end()) {
       for (auto& p : it->second) inbox.push_back(std::move(p));
@@ -584,7 +584,7 @@ class Simulation {
       return rec.robot >= 1 && rec.robot <= robots_.size() ? robot(rec.robot).lib.builtPolytope(rec.robot, rec.sequence) : nullptr;
     };
     auto apply = [&](const std::vector<merge::NamedPacket>& ps) {
-      const auto rep = merge::applyPackets(to.lib, to.sfi, ps, name, built);
+      const auto rep = merge::applyPackets(to.lib, to.sfi, ps, name, built, false);
       packets_ignored_ += rep.packets_ignored;
       return rep.changed;
     };
@@ -648,8 +648,7 @@ class Simulation {
     }
     std::optional<Stopwatch> w(timings_.exchange);
     // mmm-merge HOST PACKETS... -o HOST, in place (the polytopes each robot has built are kept).
-    std::set<std::uint32_t> changed;
-    if (receive(host, std::move(in))) changed.insert(host.id);
+    receive(host, std::move(in));
     if (events_.is_open()) events_ << "exchange " << exact(t) << " " << join(g) << "\n";
     const LibraryFile merged = fileOf(host);
     for (std::size_t i = 1; i < g.size(); ++i) {
@@ -658,16 +657,22 @@ class Simulation {
       if (!transmit(pb, by_type, bytes)) continue;
       std::vector<merge::NamedPacket> back;
       deliver(pb, m.id, back, "packet from the host", by_type, bytes);
-      if (receive(m, std::move(back))) changed.insert(m.id);
+      receive(m, std::move(back));
     }
-    // A library the exchange left unchanged (it brought everything the others had, or, standing
-    // still, scanned nothing new) may hold an SFI grown scan by scan; a merge leaves a canonical one.
-    // The same content, the same SFI: everyone here holds the same bytes.
-    for (auto id : g)
-      if (!changed.count(id)) {
-        Robot& r = robot(id);
-        r.sfi = merge::mergedSfi(r.lib, r.sfi, "robot " + std::to_string(id) + "'s library");
-      }
+    // Everyone's SFI as a merge leaves it (mmm-merge): a library the exchange left unchanged (it brought
+    // everything the others had, or, standing still, scanned nothing new) may hold an SFI grown scan
+    // by scan; a merge leaves a canonical one. The same content, the same SFI: everyone here holds the
+    // same bytes. It is a function of the content (the polytopes held, the versions, the SFI's
+    // parameters), so robots holding the same content share one computation.
+    std::vector<std::uint32_t> done;
+    for (auto id : g) {
+      Robot& r = robot(id);
+      const auto same = std::find_if(done.begin(), done.end(), [&](std::uint32_t o) {
+        return merge::sameMergedSfi(robot(o).lib, robot(o).sfi, r.lib, r.sfi);
+      });
+      r.sfi = same != done.end() ? robot(*same).sfi : merge::mergedSfi(r.lib, r.sfi, "robot " + std::to_string(id) + "'s library");
+      done.push_back(id);
+    }
     w.reset();
     // Mission copies: the intersection of participants; presumed losses: the union, less who is here.
     std::set<std::uint32_t> lost;
