@@ -568,6 +568,12 @@ class Simulation {
     inbox.insert(inbox.end() - (twice ? 1 : 0), {std::move(p), name});
   }
 
+  // A polytope arrives as its rays and is rebuilt the same, bit for bit, by every reader: the one its
+  // own robot built (in that robot's library) can be copied instead of built once more.
+  const freespace::StarConvexPolytope* builtByItsRobot(const formats::PolytopeRecord& rec) const {
+    return rec.robot >= 1 && rec.robot <= robots_.size() ? robot(rec.robot).lib.builtPolytope(rec.robot, rec.sequence) : nullptr;
+  }
+
   // What `to` receives in an exchange: the packets of this exchange, then the overtaken copies meant
   // for it. A packet the library refuses (its base not reached) is counted and left out; the others
   // apply. Returns whether the library changed. Its SFI is left for the exchange to refresh.
@@ -578,11 +584,7 @@ class Simulation {
     }
     if (inbox.empty()) return false;
     const std::string name = "robot " + std::to_string(to.id) + "'s library";
-    // A polytope arrives as its rays and is rebuilt the same, bit for bit, by every reader: the one its
-    // own robot built (it is in that robot's library) is copied instead of built once more.
-    const merge::BuiltPolytopes built = [&](const formats::PolytopeRecord& rec) -> const freespace::StarConvexPolytope* {
-      return rec.robot >= 1 && rec.robot <= robots_.size() ? robot(rec.robot).lib.builtPolytope(rec.robot, rec.sequence) : nullptr;
-    };
+    const merge::BuiltPolytopes built = [&](const formats::PolytopeRecord& rec) { return builtByItsRobot(rec); };
     auto apply = [&](const std::vector<merge::NamedPacket>& ps) {
       const auto rep = merge::applyPackets(to.lib, to.sfi, ps, name, built, false);
       packets_ignored_ += rep.packets_ignored;
@@ -858,7 +860,12 @@ class Simulation {
         Stopwatch w(timings_.exchange);
         const auto got = formats::readPacketFile(formats::parseContainer(pb, "<packet>"), "<packet>");
         if (!q.stale_since) q.stale_since = q.sfi.has_clusters ? q.lib.frontiers() : std::vector<frontier::FrontierFacet>{};
-        for (const auto& rec : got.polytopes) q.lib.add(rec, "packet from robot " + std::to_string(from.id));
+        const std::string source = "packet from robot " + std::to_string(from.id);
+        for (const auto& rec : got.polytopes) {
+          const auto* ready = builtByItsRobot(rec);
+          if (ready && ready->record == rec) q.lib.add(freespace::StarConvexPolytope(*ready), source);
+          else q.lib.add(rec, source);
+        }
         q.lib.raiseVersions(got.head);
       }
       if (!q.route) chooseTargets({q.id}, t);
