@@ -508,12 +508,14 @@ std::vector<FrontierFacet> candidatesOf(const freespace::StarConvexPolytope& p, 
 }
 }  // namespace
 
-AddResult EnvironmentLibrary::add(const formats::PolytopeRecord& record, const std::string& source) {
+AddResult EnvironmentLibrary::add(const formats::PolytopeRecord& record, const std::string& source,
+                                  const freespace::StarConvexPolytope* built) {
   if (holds(record.robot, record.sequence)) {
     AddResult r;
     r.duplicate = true;
     return r;
   }
+  if (built && built->record == record) return add(freespace::StarConvexPolytope(*built), source);
   return add(freespace::buildPolytope(record, source), source);
 }
 

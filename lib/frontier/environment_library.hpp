@@ -56,8 +56,10 @@ class EnvironmentLibrary {
   formats::LibraryFile toFile() const;
 
   // Adds one polytope (rebuilt from its record). Throws DataError (naming `source`) for a
-  // degenerate record, leaving the library as it was.
-  AddResult add(const formats::PolytopeRecord& record, const std::string& source = "<polytope>");
+  // degenerate record, leaving the library as it was. `built`, when given and built from an equal
+  // record (another library's: every reader rebuilds a record bit for bit), is copied instead.
+  AddResult add(const formats::PolytopeRecord& record, const std::string& source = "<polytope>",
+                const freespace::StarConvexPolytope* built = nullptr);
   // Adds a polytope already built (the simulator has it at hand).
   AddResult add(freespace::StarConvexPolytope polytope, const std::string& source = "<polytope>");
 

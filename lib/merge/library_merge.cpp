@@ -16,6 +16,10 @@ using formats::PolytopeRecord;
 using formats::VersionVector;
 
 std::string describe(const LibraryHeader& h) { return formats::regionText(h.bounded ? std::optional<Box3>(h.region) : std::nullopt); }
+// The header a library in memory would write.
+LibraryHeader headerOf(const frontier::EnvironmentLibrary& lib) {
+  return formats::LibraryHeader{lib.owner(), bool(lib.region()), lib.region().value_or(Box3{})};
+}
 bool sameRegion(const LibraryHeader& a, const LibraryHeader& b) {
   return a.bounded == b.bounded && (!a.bounded || (a.region.min == b.region.min && a.region.max == b.region.max));
 }
@@ -192,9 +196,7 @@ formats::SfiRecords mergedSfi(const frontier::EnvironmentLibrary& lib, const for
 
 bool sameMergedSfi(const frontier::EnvironmentLibrary& a, const formats::SfiRecords& sa, const frontier::EnvironmentLibrary& b,
                    const formats::SfiRecords& sb) {
-  const auto &ra = a.region(), &rb = b.region();
-  const bool same_region = ra.has_value() == rb.has_value() && (!ra || (ra->min == rb->min && ra->max == rb->max));
-  if (!same_region || a.versions() != b.versions() || a.size() != b.size() || sa.has_clusters != sb.has_clusters ||
+  if (!sameRegion(headerOf(a), headerOf(b)) || a.versions() != b.versions() || a.size() != b.size() || sa.has_clusters != sb.has_clusters ||
       sa.has_viewpoints != sb.has_viewpoints || (sa.has_clusters && !(sa.cluster_parameters == sb.cluster_parameters)))
     return false;
   if (sa.has_viewpoints) {
@@ -211,7 +213,7 @@ bool sameMergedSfi(const frontier::EnvironmentLibrary& a, const formats::SfiReco
 MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords& sfi, const std::vector<NamedPacket>& packets,
                          const std::string& name, const BuiltPolytopes& built, bool refresh_sfi) {
   MergeReport rep;
-  const LibraryHeader header = formats::LibraryHeader{lib.owner(), bool(lib.region()), lib.region().value_or(Box3{})};
+  const LibraryHeader header = headerOf(lib);
   for (const auto& p : packets)
     if (!sameRegion(p.packet.sender, header))
       throw DataError(p.name, "its exploration region (" + describe(p.packet.sender) + ") differs from " + name + "'s (" + describe(header) +
@@ -226,11 +228,7 @@ MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords&
     std::vector<std::pair<PolytopeRecord, std::string>> fresh;  // copied: add() may move the records lib holds
     for (const auto& [k, p] : offers.offered)
       if (!lib.holds(p.first->robot, p.first->sequence)) fresh.emplace_back(*p.first, *p.second);
-    for (const auto& [p, n] : fresh) {
-      const freespace::StarConvexPolytope* ready = built ? built(p) : nullptr;
-      if (ready && ready->record == p) lib.add(freespace::StarConvexPolytope(*ready), n);
-      else lib.add(p, n);
-    }
+    for (const auto& [p, n] : fresh) lib.add(p, n, built ? built(p) : nullptr);
     lib.raiseVersions(offers.versions);
     if (refresh_sfi) sfi = mergedSfi(lib, sfi, name);
     rep.added = lib.size() - before;

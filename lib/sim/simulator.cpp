@@ -576,34 +576,31 @@ class Simulation {
 
   // What `to` receives in an exchange: the packets of this exchange, then the overtaken copies meant
   // for it. A packet the library refuses (its base not reached) is counted and left out; the others
-  // apply. Returns whether the library changed. Its SFI is left for the exchange to refresh.
-  bool receive(Robot& to, std::vector<merge::NamedPacket> inbox) {
+  // apply. Its SFI is left for the exchange to refresh.
+  void receive(Robot& to, std::vector<merge::NamedPacket> inbox) {
     if (auto it = late_.find(to.id); it != late_.end()) {
       for (auto& p : it->second) inbox.push_back(std::move(p));
       late_.erase(it);
     }
-    if (inbox.empty()) return false;
+    if (inbox.empty()) return;
     const std::string name = "robot " + std::to_string(to.id) + "'s library";
     const merge::BuiltPolytopes built = [&](const formats::PolytopeRecord& rec) { return builtByItsRobot(rec); };
     auto apply = [&](const std::vector<merge::NamedPacket>& ps) {
       const auto rep = merge::applyPackets(to.lib, to.sfi, ps, name, built, false);
       packets_ignored_ += rep.packets_ignored;
-      return rep.changed;
     };
     try {
-      return apply(inbox);
+      apply(inbox);
     } catch (const DataError&) {
       // One at a time, so that one bad packet does not keep the good ones out.
-      bool changed = false;
       for (const auto& p : inbox) {
         try {
-          changed |= apply({p});
+          apply({p});
         } catch (const DataError& e) {
           ++packets_refused_;
           packet_errors_.push_back({{"robot", to.id}, {"packet", p.name}, {"error", e.what()}});
         }
       }
-      return changed;
     }
   }
 
@@ -861,11 +858,7 @@ class Simulation {
         const auto got = formats::readPacketFile(formats::parseContainer(pb, "<packet>"), "<packet>");
         if (!q.stale_since) q.stale_since = q.sfi.has_clusters ? q.lib.frontiers() : std::vector<frontier::FrontierFacet>{};
         const std::string source = "packet from robot " + std::to_string(from.id);
-        for (const auto& rec : got.polytopes) {
-          const auto* ready = builtByItsRobot(rec);
-          if (ready && ready->record == rec) q.lib.add(freespace::StarConvexPolytope(*ready), source);
-          else q.lib.add(rec, source);
-        }
+        for (const auto& rec : got.polytopes) q.lib.add(rec, source, builtByItsRobot(rec));
         q.lib.raiseVersions(got.head);
       }
       if (!q.route) chooseTargets({q.id}, t);
