@@ -352,6 +352,7 @@ TEST(PoseGraph, ReusedGraphEqualsAFreshBuildAndBruteForce) {
     sameLengths(kept, fresh, "after scan " + std::to_string(k));
   }
   EXPECT_GT(cache.update(lib).searchesReused(), std::size_t(scans)) << "no search was answered from memory: nothing tested";
+  EXPECT_GT(cache.update(lib).searchesRepaired(), std::size_t(scans)) << "no search was repaired: nothing tested";
   const plan::PoseGraph fresh(lib);
   std::size_t edges = 0;
   for (std::size_t i = 0; i < lib.size(); ++i) {
@@ -381,6 +382,47 @@ TEST(PoseGraph, ReusedGraphEqualsAFreshBuildAndBruteForce) {
   // must notice that its polytopes moved rather than extend the old graph.
   lib = frontier::EnvironmentLibrary::fromFile(lib.toFile(), "reread");
   same(cache.update(lib), plan::PoseGraph(lib), "library replaced in place");
+}
+
+// A kept search is repaired for the polytopes added since rather than searched again; the repair must
+// give the fresh search's distances and predecessors bit for bit, ties included. Origins and points
+// on a 1 m lattice make ties everywhere (1 + 1 = 2, a direct edge of 2 against two of 1; distances
+// exactly at the 4 m reach), so the tie rules (the seed before a step, then the least (distance,
+// index)) and the reach's bound are all exercised; so are edges of length 0.
+TEST(PoseGraph, RepairedSearchesAreFreshSearchesOnALatticeOfTies) {
+  const GraphScene scene(5);
+  const auto& w = scene.w;
+  std::mt19937_64 rng(11);
+  std::vector<Vec3> lattice;
+  for (int x = 2; x <= 14; ++x)
+    for (int y = 2; y <= 12; ++y) {
+      const Vec3 p(x, y, w.start.z());
+      if (w.grid.state(p) == map::Occupancy::free) lattice.push_back(p);
+    }
+  std::shuffle(lattice.begin(), lattice.end(), rng);
+  ASSERT_GT(lattice.size(), 60u);
+  // A short sensor: most nodes within reach are then reached by steps, not as polytopes holding the point.
+  freespace::StarOptions o = scene.o;
+  o.range = 2.5;
+  const std::vector<Vec3> points(lattice.begin(), lattice.begin() + 16);
+  frontier::EnvironmentLibrary lib(1);
+  plan::PoseGraphCache cache;
+  const int scans = test::scaled(60, 30);
+  for (int k = 0; k < scans; ++k) {
+    const std::uint32_t robot = 1 + std::uint32_t(k % 2);
+    // Every seventh scan where the last one was made (a robot that looks again where it stands): an
+    // edge of length 0, after which Dijkstra's queue no longer pops in (distance, index) order.
+    const Vec3 at = lattice[std::size_t(k % 7 == 6 ? k - 1 : k)];
+    lib.add(freespace::castPolytope(w.grid, "world", at, 0, o, {robot, std::uint32_t(k), double(k)}));
+    const plan::PoseGraph& kept = cache.update(lib);
+    const plan::PoseGraph fresh(lib);
+    plan::PosePaths pk, pf;
+    const auto lk = kept.lengths(points, &pk, 1, 4.0), lf = fresh.lengths(points, &pf, 1, 4.0);
+    ASSERT_EQ(lk, lf) << "after scan " << k;
+    for (std::size_t a = 0; a < points.size(); ++a)
+      for (std::size_t b = 0; b < points.size(); ++b) ASSERT_EQ(pk.polyline(a, b), pf.polyline(a, b)) << "after scan " << k << ", " << a << " -> " << b;
+  }
+  EXPECT_GT(cache.update(lib).searchesRepaired(), std::size_t(3 * scans)) << "too few searches repaired to test the repair";
 }
 
 // Lengths and polylines between points, against Floyd-Warshall over the same edges: exact with

@@ -11,6 +11,17 @@
 
 namespace mmm::plan {
 
+// A bounded search's whole state (dense over the graph's nodes): what a fresh search leaves. A
+// node lies within the search's reach exactly when the search expanded it.
+struct PoseGraph::KeptSearch {
+  std::vector<std::size_t> attach;
+  double reach = 0;
+  std::size_t checked = 0;          // the search is the fresh one over polytopes [0, checked)
+  std::vector<double> dist;
+  std::vector<std::int64_t> prev;
+  std::uint64_t used = 0;
+};
+
 // What a kept graph remembers per point (its coordinates' bits) between calls of lengths().
 struct PoseGraph::Kept {
   using Key = std::array<std::uint64_t, 3>;
@@ -23,20 +34,10 @@ struct PoseGraph::Kept {
     std::vector<std::pair<double, std::size_t>> hits;
     std::uint64_t used = 0;
   };
-  struct Search {
-    std::vector<std::size_t> attach;
-    double reach = 0;
-    std::size_t checked = 0;                 // polytopes [0, checked) known not to change it
-    std::vector<std::uint32_t> expanded;     // sorted
-    std::vector<std::uint32_t> touched;      // nodes with a distance
-    std::vector<double> dist;                // of `touched`
-    std::vector<std::int64_t> prev;          // of `touched`
-    std::uint64_t used = 0;
-  };
   std::unordered_map<Key, Hits, Hash> hits;
-  std::unordered_map<Key, Search, Hash> searches;
+  std::unordered_map<Key, KeptSearch, Hash> searches;
   std::uint64_t call = 0;  // lengths() calls so far
-  std::size_t reused = 0;
+  std::size_t reused = 0, repaired = 0;
   // Forgets what the last call did not use.
   void newCall() {
     ++call;
@@ -44,6 +45,32 @@ struct PoseGraph::Kept {
     std::erase_if(searches, [&](const auto& e) { return e.second.used + 1 < call; });
   }
 };
+
+namespace {
+
+// One step of a search: node u, at distance du, offers node j the distance du + w. Returns whether
+// j's distance fell (j is then to be queued). The result of a search is a function of the graph
+// alone, whatever the order of its steps: a node's distance is the least of its seed (the point's
+// distance, when its polytope contains the point) and of its expanded neighbours' distances plus the
+// edge, its predecessor the seed when that is not beaten, else the neighbour giving the least, ties
+// going to the least (distance, index). (Dijkstra's queue pops in that order, so the rule gives what
+// the first strict improvement gives, except after an edge too short to change a sum in rounding:
+// a robot that looked again where it stood.) A repaired search relies on it.
+inline bool step(std::vector<double>& dist, std::vector<std::int64_t>& prev, std::uint32_t u, double du, std::uint32_t j, double w) {
+  const double v = du + w;
+  if (v < dist[j]) {
+    dist[j] = v;
+    prev[j] = u;
+    return true;
+  }
+  if (v == dist[j] && prev[j] >= 0) {
+    const auto q = std::size_t(prev[j]);
+    if (du < dist[q] || (du == dist[q] && u < q)) prev[j] = u;
+  }
+  return false;
+}
+
+}  // namespace
 
 PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib) : PoseGraph(lib, nullptr) {}
 PoseGraph::~PoseGraph() = default;
@@ -138,6 +165,7 @@ const PoseGraph& PoseGraphCache::update(const frontier::EnvironmentLibrary& lib)
 }
 
 std::size_t PoseGraph::searchesReused() const { return kept_ ? kept_->reused : 0; }
+std::size_t PoseGraph::searchesRepaired() const { return kept_ ? kept_->repaired : 0; }
 
 std::size_t PoseGraph::edges() const {
   std::size_t e = 0;
@@ -179,42 +207,78 @@ std::vector<std::size_t> PoseGraph::attached(const Vec3& p) const {
   return out;
 }
 
-void PoseGraph::searchKept(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
-                           std::vector<std::int64_t>& prev) const {
-  if (!kept_ || reach >= kNoRadius) return search(p, attach, reach, dist, prev, nullptr);
+PoseGraph::SearchView PoseGraph::searchKept(const Vec3& p, const std::vector<std::size_t>& attach, double reach,
+                                            std::vector<double>& dist, std::vector<std::int64_t>& prev) const {
+  if (!kept_ || reach >= kNoRadius) {
+    search(p, attach, reach, dist, prev);
+    return {&dist, &prev};
+  }
   auto& e = kept_->searches[Kept::key(p)];
   e.used = kept_->call;
-  bool same = e.reach == reach && e.attach == attach && e.checked > 0;
-  // A polytope added since changes the search only when it is joined to a node the search expanded.
-  for (std::size_t i = e.checked; same && i < origins_.size(); ++i)
-    for (const auto& [j, w] : adjacent_[i])
-      if (j < e.checked && std::binary_search(e.expanded.begin(), e.expanded.end(), j)) {
-        same = false;
-        break;
-      }
-  if (same) {
-    ++kept_->reused;
-    e.checked = origins_.size();
-    dist.assign(origins_.size(), kUnreachable);
-    prev.assign(origins_.size(), -2);
-    for (std::size_t k = 0; k < e.touched.size(); ++k) dist[e.touched[k]] = e.dist[k], prev[e.touched[k]] = e.prev[k];
-    return;
+  if (e.checked > 0 && e.reach == reach) {
+    if (e.checked == origins_.size() && e.attach == attach) {
+      ++kept_->reused;
+      return {&e.dist, &e.prev};
+    }
+    if (repair(e, p, attach)) {
+      ++kept_->reused;
+      ++kept_->repaired;
+      return {&e.dist, &e.prev};
+    }
   }
-  search(p, attach, reach, dist, prev, &e.expanded);
-  std::sort(e.expanded.begin(), e.expanded.end());
+  search(p, attach, reach, e.dist, e.prev);
   e.attach = attach;
   e.reach = reach;
   e.checked = origins_.size();
-  e.touched.clear();
-  e.dist.clear();
-  e.prev.clear();
-  for (std::size_t i = 0; i < dist.size(); ++i)
-    if (prev[i] != -2) e.touched.push_back(std::uint32_t(i)), e.dist.push_back(dist[i]), e.prev.push_back(prev[i]);
+  return {&e.dist, &e.prev};
+}
+
+// The polytopes added since a search (each with its edges: an extended graph gains no edge between
+// two old polytopes) only shorten its distances. A search's final state is a function of the graph
+// alone (step()'s rule), so the distances that shorten are found by a Dijkstra from the new polytopes
+// alone, by the same rule, and the result is the fresh search's, bit for bit.
+bool PoseGraph::repair(KeptSearch& e, const Vec3& p, const std::vector<std::size_t>& attach) const {
+  const std::size_t n = origins_.size(), old = e.checked;
+  if (old > n) return false;
+  // The point's containing polytopes: the old ones, then only polytopes new since.
+  std::size_t k = 0;
+  for (auto i : attach) {
+    if (i >= old) continue;
+    if (k == e.attach.size() || e.attach[k] != i) return false;
+    ++k;
+  }
+  if (k != e.attach.size()) return false;
+  e.dist.resize(n, kUnreachable);
+  e.prev.resize(n, -2);
+  using Item = std::pair<double, std::uint32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  auto relax = [&](std::uint32_t u, double du, std::uint32_t j, double w) {
+    if (step(e.dist, e.prev, u, du, j, w)) queue.push({e.dist[j], j});
+  };
+  for (auto i : attach)
+    if (i >= old) {
+      e.dist[i] = (p - origins_[i]).norm();
+      e.prev[i] = -1;
+      queue.push({e.dist[i], std::uint32_t(i)});
+    }
+  // The old expanded nodes' steps into the new polytopes (their steps among themselves are done).
+  for (std::size_t v = old; v < n; ++v)
+    for (const auto& [u, w] : adjacent_[v])
+      if (u < old && e.dist[u] <= e.reach) relax(u, e.dist[u], std::uint32_t(v), w);
+  while (!queue.empty()) {
+    const auto [d, i] = queue.top();
+    queue.pop();
+    if (d > e.dist[i]) continue;
+    if (d > e.reach) break;
+    for (const auto& [j, w] : adjacent_[i]) relax(i, d, j, w);
+  }
+  e.attach = attach;
+  e.checked = n;
+  return true;
 }
 
 void PoseGraph::search(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
-                       std::vector<std::int64_t>& prev, std::vector<std::uint32_t>* expanded) const {
-  if (expanded) expanded->clear();
+                       std::vector<std::int64_t>& prev) const {
   dist.assign(origins_.size(), kUnreachable);
   prev.assign(origins_.size(), -2);
   using Item = std::pair<double, std::uint32_t>;
@@ -229,9 +293,8 @@ void PoseGraph::search(const Vec3& p, const std::vector<std::size_t>& attach, do
     queue.pop();
     if (d > dist[i]) continue;
     if (d > reach) break;  // the rest is farther: left to the detours through the hubs
-    if (expanded) expanded->push_back(i);
     for (const auto& [j, w] : adjacent_[i])
-      if (d + w < dist[j]) dist[j] = d + w, prev[j] = i, queue.push({dist[j], j});
+      if (step(dist, prev, i, d, j, w)) queue.push({dist[j], j});
   }
 }
 
@@ -258,7 +321,7 @@ std::vector<PosePath> PoseGraph::pathsFrom(const Vec3& source, const std::vector
   const auto attach = containing(source);
   std::vector<double> dist;
   std::vector<std::int64_t> prev;
-  search(source, attach, kNoRadius, dist, prev, nullptr);
+  search(source, attach, kNoRadius, dist, prev);
   for (std::size_t b = 0; b < targets.size(); ++b) {
     std::int64_t via = -1;
     out[b].length = attach.empty() ? kUnreachable : reach(targets[b], containing(targets[b]), dist, via);
@@ -282,11 +345,11 @@ std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, PosePath
   for (std::size_t a = 0; a < n; ++a) {
     out[a * n + a] = 0;
     if (attach[a].empty()) continue;
-    searchKept(points[a], attach[a], a < hubs ? kNoRadius : radius, dist, prev);
-    if (paths && a < hubs && hubs < n) trees[a] = prev;
+    const SearchView s = searchKept(points[a], attach[a], a < hubs ? kNoRadius : radius, dist, prev);
+    if (paths && a < hubs && hubs < n) trees[a] = *s.prev;
     for (std::size_t b = a + 1; b < n; ++b) {
       std::int64_t via;
-      const double best = reach(points[b], attach[b], dist, via);
+      const double best = reach(points[b], attach[b], *s.dist, via);
       out[a * n + b] = out[b * n + a] = best;
       if (paths && best != kUnreachable) how[a * n + b] = std::int32_t(via);
     }
@@ -343,7 +406,8 @@ std::vector<Vec3> PosePaths::forward(std::size_t lo, std::size_t hi) const {
   auto& prev = trees_[lo];
   if (prev.empty()) {
     std::vector<double> dist;
-    graph_->searchKept(points_[lo], attach_[lo], lo < hubs_ ? PoseGraph::kNoRadius : radius_, dist, prev);
+    std::vector<std::int64_t> own;
+    prev = *graph_->searchKept(points_[lo], attach_[lo], lo < hubs_ ? PoseGraph::kNoRadius : radius_, dist, own).prev;
   }
   return graph_->trace(points_[lo], points_[hi], how, prev);
 }

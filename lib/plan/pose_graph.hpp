@@ -80,18 +80,18 @@ class PoseGraph {
 
   std::size_t polytopes() const { return origins_.size(); }
   // Bounded searches of lengths() answered from memory so far (a graph a PoseGraphCache keeps; for
-  // tests and benchmarks).
+  // tests and benchmarks), and of those, the ones repaired for the polytopes added since.
   std::size_t searchesReused() const;
+  std::size_t searchesRepaired() const;
   std::size_t edges() const;
   // Polytope i's neighbours (library indices, ascending) and the distances to their origins.
   const std::vector<std::pair<std::uint32_t, double>>& neighbours(std::size_t i) const { return adjacent_[i]; }
 
  private:
   // Dijkstra from `p` (joined to the polytopes `attach`) over the origins, stopping `reach` metres out;
-  // prev[i] = -1: origin i is joined to p directly, -2: not reached. `expanded`, when given: the
-  // nodes whose neighbours it went through.
+  // prev[i] = -1: origin i is joined to p directly, -2: not reached.
   void search(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
-              std::vector<std::int64_t>& prev, std::vector<std::uint32_t>* expanded) const;
+              std::vector<std::int64_t>& prev) const;
   // The shortest way on from a search to `to` (attached to `attach`): its length, and in `via` the
   // polytope it leaves the graph from (-1: none).
   double reach(const Vec3& to, const std::vector<std::size_t>& attach, const std::vector<double>& dist, std::int64_t& via) const;
@@ -105,11 +105,20 @@ class PoseGraph {
   // polytopes added since are asked.
   std::vector<std::size_t> attached(const Vec3& p) const;
   // search(), remembered per point when searches are kept (bounded searches only: those of the many
-  // super viewpoints far from the polytopes a scan adds). A remembered search is reused while no
-  // polytope added since is joined to one it expanded: its expanded nodes' lists, and so every step it
-  // takes, are the same.
-  void searchKept(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
-                  std::vector<std::int64_t>& prev) const;
+  // super viewpoints, most of them far from the polytopes a scan adds). A remembered search is
+  // repaired for the polytopes added since (repair()): the same distances and predecessors as a fresh
+  // search, at the cost of the nodes whose distance shortens. Returns the kept arrays, or `dist` and
+  // `prev` filled by a fresh search (size polytopes() each).
+  struct SearchView {
+    const std::vector<double>* dist;
+    const std::vector<std::int64_t>* prev;
+  };
+  SearchView searchKept(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
+                        std::vector<std::int64_t>& prev) const;
+  struct KeptSearch;
+  // False, and nothing done, when the search cannot be repaired (the point's containing polytopes
+  // changed other than by new ones): `e` is then to be searched afresh.
+  bool repair(KeptSearch& e, const Vec3& p, const std::vector<std::size_t>& attach) const;
   struct Kept;
   mutable std::unique_ptr<Kept> kept_;  // null unless a PoseGraphCache keeps this graph
 
