@@ -14,7 +14,7 @@ namespace mmm::plan {
 // A bounded search's whole state (dense over the graph's nodes): what a fresh search leaves. A
 // node lies within the search's reach exactly when the search expanded it.
 struct PoseGraph::KeptSearch {
-  std::vector<std::size_t> attach;
+  Attach attach;
   double reach = 0;
   std::size_t checked = 0;          // the search is the fresh one over polytopes [0, checked)
   std::vector<double> dist;
@@ -173,8 +173,8 @@ std::size_t PoseGraph::edges() const {
   return e / 2;
 }
 
-std::vector<std::pair<double, std::size_t>> PoseGraph::hitsAt(const Vec3& p, std::size_t from) const {
-  std::vector<std::pair<double, std::size_t>> hits;
+PoseGraph::Attach PoseGraph::hitsAt(const Vec3& p, std::size_t from) const {
+  Attach hits;
   // (The library's k-d tree gives a superset of the polytopes within reach; the test below is the
   // exact one, so the answer is the one a scan of every polytope gives.)
   for (const std::size_t i : lib_.polytopesNear(p, 1e-6)) {
@@ -192,8 +192,8 @@ std::vector<std::size_t> PoseGraph::containing(const Vec3& p) const {
   return out;
 }
 
-std::vector<std::size_t> PoseGraph::attached(const Vec3& p) const {
-  if (!kept_) return containing(p);
+PoseGraph::Attach PoseGraph::attached(const Vec3& p) const {
+  if (!kept_) return hitsAt(p, 0);
   auto& e = kept_->hits[Kept::key(p)];
   if (e.checked < origins_.size()) {
     const auto more = hitsAt(p, e.checked);
@@ -202,15 +202,13 @@ std::vector<std::size_t> PoseGraph::attached(const Vec3& p) const {
     e.checked = origins_.size();
   }
   e.used = kept_->call;
-  std::vector<std::size_t> out;
-  for (const auto& h : e.hits) out.push_back(h.second);
-  return out;
+  return e.hits;
 }
 
-PoseGraph::SearchView PoseGraph::searchKept(const Vec3& p, const std::vector<std::size_t>& attach, double reach,
+PoseGraph::SearchView PoseGraph::searchKept(const Vec3& p, const Attach& attach, double reach,
                                             std::vector<double>& dist, std::vector<std::int64_t>& prev) const {
   if (!kept_ || reach >= kNoRadius) {
-    search(p, attach, reach, dist, prev);
+    search(attach, reach, dist, prev);
     return {&dist, &prev};
   }
   auto& e = kept_->searches[Kept::key(p)];
@@ -220,13 +218,13 @@ PoseGraph::SearchView PoseGraph::searchKept(const Vec3& p, const std::vector<std
       ++kept_->reused;
       return {&e.dist, &e.prev};
     }
-    if (repair(e, p, attach)) {
+    if (repair(e, attach)) {
       ++kept_->reused;
       ++kept_->repaired;
       return {&e.dist, &e.prev};
     }
   }
-  search(p, attach, reach, e.dist, e.prev);
+  search(attach, reach, e.dist, e.prev);
   e.attach = attach;
   e.reach = reach;
   e.checked = origins_.size();
@@ -237,14 +235,14 @@ PoseGraph::SearchView PoseGraph::searchKept(const Vec3& p, const std::vector<std
 // two old polytopes) only shorten its distances. A search's final state is a function of the graph
 // alone (step()'s rule), so the distances that shorten are found by a Dijkstra from the new polytopes
 // alone, by the same rule, and the result is the fresh search's, bit for bit.
-bool PoseGraph::repair(KeptSearch& e, const Vec3& p, const std::vector<std::size_t>& attach) const {
+bool PoseGraph::repair(KeptSearch& e, const Attach& attach) const {
   const std::size_t n = origins_.size(), old = e.checked;
   if (old > n) return false;
   // The point's containing polytopes: the old ones, then only polytopes new since.
   std::size_t k = 0;
-  for (auto i : attach) {
-    if (i >= old) continue;
-    if (k == e.attach.size() || e.attach[k] != i) return false;
+  for (const auto& h : attach) {
+    if (h.second >= old) continue;
+    if (k == e.attach.size() || e.attach[k] != h) return false;
     ++k;
   }
   if (k != e.attach.size()) return false;
@@ -255,11 +253,11 @@ bool PoseGraph::repair(KeptSearch& e, const Vec3& p, const std::vector<std::size
   auto relax = [&](std::uint32_t u, double du, std::uint32_t j, double w) {
     if (step(e.dist, e.prev, u, du, j, w)) queue.push({e.dist[j], j});
   };
-  for (auto i : attach)
+  for (const auto& [d, i] : attach)
     if (i >= old) {
-      e.dist[i] = (p - origins_[i]).norm();
+      e.dist[i] = d;
       e.prev[i] = -1;
-      queue.push({e.dist[i], std::uint32_t(i)});
+      queue.push({d, std::uint32_t(i)});
     }
   // The old expanded nodes' steps into the new polytopes (their steps among themselves are done).
   for (std::size_t v = old; v < n; ++v)
@@ -277,16 +275,16 @@ bool PoseGraph::repair(KeptSearch& e, const Vec3& p, const std::vector<std::size
   return true;
 }
 
-void PoseGraph::search(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
+void PoseGraph::search(const Attach& attach, double reach, std::vector<double>& dist,
                        std::vector<std::int64_t>& prev) const {
   dist.assign(origins_.size(), kUnreachable);
   prev.assign(origins_.size(), -2);
   using Item = std::pair<double, std::uint32_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
-  for (auto i : attach) {
-    dist[i] = (p - origins_[i]).norm();
+  for (const auto& [d, i] : attach) {
+    dist[i] = d;
     prev[i] = -1;
-    queue.push({dist[i], std::uint32_t(i)});
+    queue.push({d, std::uint32_t(i)});
   }
   while (!queue.empty()) {
     const auto [d, i] = queue.top();
@@ -298,12 +296,12 @@ void PoseGraph::search(const Vec3& p, const std::vector<std::size_t>& attach, do
   }
 }
 
-double PoseGraph::reach(const Vec3& to, const std::vector<std::size_t>& attach, const std::vector<double>& dist, std::int64_t& via) const {
+double PoseGraph::reach(const Attach& attach, const std::vector<double>& dist, std::int64_t& via) const {
   double best = kUnreachable;
   via = -1;
-  for (auto i : attach) {
-    const double d = dist[i] + (to - origins_[i]).norm();
-    if (d < best) best = d, via = std::int64_t(i);
+  for (const auto& [d, i] : attach) {
+    const double total = dist[i] + d;
+    if (total < best) best = total, via = std::int64_t(i);
   }
   return best;
 }
@@ -318,13 +316,13 @@ std::vector<Vec3> PoseGraph::trace(const Vec3& from, const Vec3& to, std::int64_
 
 std::vector<PosePath> PoseGraph::pathsFrom(const Vec3& source, const std::vector<Vec3>& targets) const {
   std::vector<PosePath> out(targets.size());
-  const auto attach = containing(source);
+  const auto attach = hitsAt(source, 0);
   std::vector<double> dist;
   std::vector<std::int64_t> prev;
-  search(source, attach, kNoRadius, dist, prev);
+  search(attach, kNoRadius, dist, prev);
   for (std::size_t b = 0; b < targets.size(); ++b) {
     std::int64_t via = -1;
-    out[b].length = attach.empty() ? kUnreachable : reach(targets[b], containing(targets[b]), dist, via);
+    out[b].length = attach.empty() ? kUnreachable : reach(hitsAt(targets[b], 0), dist, via);
     if (out[b].length != kUnreachable) out[b].polyline = trace(source, targets[b], via, prev);
   }
   return out;
@@ -334,7 +332,7 @@ std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, PosePath
   hubs = std::min(hubs, points.size());
   const std::size_t n = points.size();
   if (kept_) kept_->newCall();
-  std::vector<std::vector<std::size_t>> attach(n);
+  std::vector<Attach> attach(n);
   for (std::size_t a = 0; a < n; ++a) attach[a] = attached(points[a]);
   std::vector<double> out(n * n, kUnreachable);
   std::vector<std::int32_t> how(paths ? n * n : 0, -1);
@@ -349,7 +347,7 @@ std::vector<double> PoseGraph::lengths(const std::vector<Vec3>& points, PosePath
     if (paths && a < hubs && hubs < n) trees[a] = *s.prev;
     for (std::size_t b = a + 1; b < n; ++b) {
       std::int64_t via;
-      const double best = reach(points[b], attach[b], *s.dist, via);
+      const double best = reach(attach[b], *s.dist, via);
       out[a * n + b] = out[b * n + a] = best;
       if (paths && best != kUnreachable) how[a * n + b] = std::int32_t(via);
     }

@@ -38,7 +38,7 @@ class PosePaths {
   std::vector<Vec3> forward(std::size_t lo, std::size_t hi) const;  // lo < hi, reachable
   const PoseGraph* graph_ = nullptr;
   std::vector<Vec3> points_;
-  std::vector<std::vector<std::size_t>> attach_;
+  std::vector<std::vector<std::pair<double, std::size_t>>> attach_;  // each point's PoseGraph::Attach
   std::vector<double> lengths_;
   std::size_t hubs_ = 0;
   double radius_ = 0;
@@ -88,22 +88,24 @@ class PoseGraph {
   const std::vector<std::pair<std::uint32_t, double>>& neighbours(std::size_t i) const { return adjacent_[i]; }
 
  private:
-  // Dijkstra from `p` (joined to the polytopes `attach`) over the origins, stopping `reach` metres out;
-  // prev[i] = -1: origin i is joined to p directly, -2: not reached.
-  void search(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
-              std::vector<std::int64_t>& prev) const;
-  // The shortest way on from a search to `to` (attached to `attach`): its length, and in `via` the
+  // A point's polytopes: (distance from the point to the origin, polytope index) of every polytope
+  // containing it, nearest first.
+  using Attach = std::vector<std::pair<double, std::size_t>>;
+  // Dijkstra from a point (joined to the polytopes `attach`) over the origins, stopping `reach` metres
+  // out; prev[i] = -1: origin i is joined to the point directly, -2: not reached.
+  void search(const Attach& attach, double reach, std::vector<double>& dist, std::vector<std::int64_t>& prev) const;
+  // The shortest way on from a search to a point (attached to `attach`): its length, and in `via` the
   // polytope it leaves the graph from (-1: none).
-  double reach(const Vec3& to, const std::vector<std::size_t>& attach, const std::vector<double>& dist, std::int64_t& via) const;
+  double reach(const Attach& attach, const std::vector<double>& dist, std::int64_t& via) const;
   // The polyline from `from` through the search tree `prev` back from polytope `via` to `to`.
   std::vector<Vec3> trace(const Vec3& from, const Vec3& to, std::int64_t via, const std::vector<std::int64_t>& prev) const;
   friend class PosePaths;
 
   // The polytopes containing p with their origins' distances, sorted (containing()'s order).
-  std::vector<std::pair<double, std::size_t>> hitsAt(const Vec3& p, std::size_t from) const;
+  Attach hitsAt(const Vec3& p, std::size_t from) const;
   // containing(p) for lengths(): remembered per point when searches are kept, and then only the
   // polytopes added since are asked.
-  std::vector<std::size_t> attached(const Vec3& p) const;
+  Attach attached(const Vec3& p) const;
   // search(), remembered per point when searches are kept (bounded searches only: those of the many
   // super viewpoints, most of them far from the polytopes a scan adds). A remembered search is
   // repaired for the polytopes added since (repair()): the same distances and predecessors as a fresh
@@ -113,12 +115,12 @@ class PoseGraph {
     const std::vector<double>* dist;
     const std::vector<std::int64_t>* prev;
   };
-  SearchView searchKept(const Vec3& p, const std::vector<std::size_t>& attach, double reach, std::vector<double>& dist,
+  SearchView searchKept(const Vec3& p, const Attach& attach, double reach, std::vector<double>& dist,
                         std::vector<std::int64_t>& prev) const;
   struct KeptSearch;
   // False, and nothing done, when the search cannot be repaired (the point's containing polytopes
   // changed other than by new ones): `e` is then to be searched afresh.
-  bool repair(KeptSearch& e, const Vec3& p, const std::vector<std::size_t>& attach) const;
+  bool repair(KeptSearch& e, const Attach& attach) const;
   struct Kept;
   mutable std::unique_ptr<Kept> kept_;  // null unless a PoseGraphCache keeps this graph
 
