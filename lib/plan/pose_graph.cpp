@@ -207,7 +207,7 @@ PoseGraph::Attach PoseGraph::attached(const Vec3& p) const {
 
 PoseGraph::SearchView PoseGraph::searchKept(const Vec3& p, const Attach& attach, double reach,
                                             std::vector<double>& dist, std::vector<std::int64_t>& prev) const {
-  if (!kept_ || reach >= kNoRadius) {
+  if (!kept_) {
     search(attach, reach, dist, prev);
     return {&dist, &prev};
   }

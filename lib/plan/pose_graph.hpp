@@ -79,8 +79,8 @@ class PoseGraph {
   std::vector<PosePath> pathsFrom(const Vec3& source, const std::vector<Vec3>& targets) const;
 
   std::size_t polytopes() const { return origins_.size(); }
-  // Bounded searches of lengths() answered from memory so far (a graph a PoseGraphCache keeps; for
-  // tests and benchmarks), and of those, the ones repaired for the polytopes added since.
+  // Searches of lengths() answered from memory so far (a graph a PoseGraphCache keeps; for tests and
+  // benchmarks), and of those, the ones repaired for the polytopes added since.
   std::size_t searchesReused() const;
   std::size_t searchesRepaired() const;
   std::size_t edges() const;
@@ -106,11 +106,11 @@ class PoseGraph {
   // containing(p) for lengths(): remembered per point when searches are kept, and then only the
   // polytopes added since are asked.
   Attach attached(const Vec3& p) const;
-  // search(), remembered per point when searches are kept (bounded searches only: those of the many
-  // super viewpoints, most of them far from the polytopes a scan adds). A remembered search is
-  // repaired for the polytopes added since (repair()): the same distances and predecessors as a fresh
-  // search, at the cost of the nodes whose distance shortens. Returns the kept arrays, or `dist` and
-  // `prev` filled by a fresh search (size polytopes() each).
+  // search(), remembered per point when searches are kept (the super viewpoints' and the meeting
+  // point's: most of them far from the polytopes a scan adds). A remembered search is repaired for
+  // the polytopes added since (repair()): the same distances and predecessors as a fresh search, at
+  // the cost of the nodes whose distance shortens. Returns the kept arrays, or `dist` and `prev`
+  // filled by a fresh search (size polytopes() each).
   struct SearchView {
     const std::vector<double>* dist;
     const std::vector<std::int64_t>* prev;
