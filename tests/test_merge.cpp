@@ -203,7 +203,7 @@ TEST(Merge, PacketsBringThePeerToTheFullMerge) {
 }
 
 // A packet applied in memory (applyPackets: the simulator's robots) leaves the bytes the file merge
-// gives, whether the polytopes are rebuilt from their rays or copied from another library that built
+// gives, whether the polytopes are rebuilt from their rays or shared with another library that built
 // them; a polytope offered for another record is not used.
 TEST(Merge, InMemoryApplyEqualsTheFileMergeWithOrWithoutBuiltPolytopes) {
   const auto sc = mergeScenes().front();
@@ -215,13 +215,13 @@ TEST(Merge, InMemoryApplyEqualsTheFileMergeWithOrWithoutBuiltPolytopes) {
   const Bytes want = bytesOf(merged({t.b}, t.b.header.owner, {p}));
   std::size_t copied = 0, wrong_offered = 0;
   const merge::BuiltPolytopes from_sender = [&](const PolytopeRecord& r) {
-    const auto* q = sender.builtPolytope(r.robot, r.sequence);
-    copied += q != nullptr;
+    auto q = sender.builtPolytope(r.robot, r.sequence);
+    copied += q.polytope != nullptr;
     return q;
   };
   const merge::BuiltPolytopes wrong = [&](const PolytopeRecord&) {
     ++wrong_offered;
-    return &sender.polytope(0);
+    return sender.builtPolytope(sender.record(0).robot, sender.record(0).sequence);
   };
   for (const auto* built : {static_cast<const merge::BuiltPolytopes*>(nullptr), &from_sender, &wrong}) {
     auto lib = frontier::EnvironmentLibrary::fromFile(t.b, "b");
@@ -230,7 +230,7 @@ TEST(Merge, InMemoryApplyEqualsTheFileMergeWithOrWithoutBuiltPolytopes) {
     EXPECT_TRUE(rep.changed);
     LibraryFile f = lib.toFile();
     f.sfi = s;
-    EXPECT_EQ(bytesOf(f), want) << (built == &wrong ? "offered the wrong polytopes" : built ? "copied" : "rebuilt");
+    EXPECT_EQ(bytesOf(f), want) << (built == &wrong ? "offered the wrong polytopes" : built ? "shared" : "rebuilt");
   }
   EXPECT_GT(copied, 0u);
   EXPECT_GT(wrong_offered, 1u);

@@ -24,8 +24,8 @@ struct EnvironmentLibrary::Entry {
   double max_radius = 0;  // as buildPolytope computes it, from the record alone
   std::string source;     // where it came from, for errors found when it is rebuilt
   // Null until first needed; once built, it is also in the CellCache.
-  std::unique_ptr<freespace::StarConvexPolytope> polytope;
-  std::unique_ptr<MeshTable> table;                         // reads *polytope
+  std::shared_ptr<const freespace::StarConvexPolytope> polytope;
+  std::shared_ptr<const MeshTable> table;
   std::vector<FrontierFacet> frontiers;                     // live, ascending facet index
   bool from_file = false;  // its frontier records came from a file: check them when rebuilt
 };
@@ -380,7 +380,7 @@ bool EnvironmentLibrary::anyNear(const Vec3& x, double extra, Visit&& visit) con
 const EnvironmentLibrary::Entry& EnvironmentLibrary::built(std::size_t i) const {
   Entry& e = *entries_[i];
   if (!e.polytope) {
-    auto p = std::make_unique<freespace::StarConvexPolytope>(freespace::buildPolytope(e.record, e.source));
+    auto p = std::make_shared<const freespace::StarConvexPolytope>(freespace::buildPolytope(e.record, e.source));
     if (e.from_file) {
       for (const auto& f : e.frontiers) {
         bool ok = f.facet < p->facets.size();
@@ -393,7 +393,7 @@ const EnvironmentLibrary::Entry& EnvironmentLibrary::built(std::size_t i) const 
                                         ", facet " + std::to_string(f.facet) + ") does not match its polytope's facets");
       }
     }
-    e.table = std::make_unique<MeshTable>(*p);
+    e.table = std::make_shared<const MeshTable>(*p);
     e.polytope = std::move(p);
     cells_->add(std::uint32_t(i), *e.polytope, *e.table);
     --uncached_;
@@ -406,9 +406,11 @@ std::size_t EnvironmentLibrary::refinedCells() const { return cells_->refinedCel
 const freespace::StarConvexPolytope& EnvironmentLibrary::polytope(std::size_t i) const { return *built(i).polytope; }
 const formats::PolytopeRecord& EnvironmentLibrary::record(std::size_t i) const { return entries_[i]->record; }
 
-const freespace::StarConvexPolytope* EnvironmentLibrary::builtPolytope(std::uint32_t robot, std::uint32_t sequence) const {
+BuiltPolytope EnvironmentLibrary::builtPolytope(std::uint32_t robot, std::uint32_t sequence) const {
   const auto it = index_.find(key(robot, sequence));
-  return it == index_.end() ? nullptr : entries_[it->second]->polytope.get();
+  if (it == index_.end()) return {};
+  const Entry& e = *entries_[it->second];
+  return {e.polytope, e.table};
 }
 bool EnvironmentLibrary::polytopeContains(std::size_t i, const Vec3& x) const { return built(i).table->contains(x); }
 
@@ -508,30 +510,36 @@ std::vector<FrontierFacet> candidatesOf(const freespace::StarConvexPolytope& p, 
 }
 }  // namespace
 
-AddResult EnvironmentLibrary::add(const formats::PolytopeRecord& record, const std::string& source,
-                                  const freespace::StarConvexPolytope* built) {
+AddResult EnvironmentLibrary::add(const formats::PolytopeRecord& record, const std::string& source, const BuiltPolytope& built) {
   if (holds(record.robot, record.sequence)) {
     AddResult r;
     r.duplicate = true;
     return r;
   }
-  if (built && built->record == record) return add(freespace::StarConvexPolytope(*built), source);
+  if (built.polytope && built.table && built.polytope->record == record) return add(built, source);
   return add(freespace::buildPolytope(record, source), source);
 }
 
 AddResult EnvironmentLibrary::add(freespace::StarConvexPolytope polytope, const std::string& source) {
-  AddResult result;
-  const std::uint32_t robot = polytope.record.robot, sequence = polytope.record.sequence;
-  if (holds(robot, sequence)) {
-    result.duplicate = true;
-    return result;
+  if (holds(polytope.record.robot, polytope.record.sequence)) {
+    AddResult r;
+    r.duplicate = true;
+    return r;
   }
+  auto p = std::make_shared<const freespace::StarConvexPolytope>(std::move(polytope));
+  auto table = std::make_shared<const MeshTable>(*p);
+  return add(BuiltPolytope{std::move(p), std::move(table)}, source);
+}
+
+AddResult EnvironmentLibrary::add(BuiltPolytope built, const std::string& source) {
+  AddResult result;
+  const std::uint32_t robot = built.polytope->record.robot, sequence = built.polytope->record.sequence;
   auto e = std::make_unique<Entry>();
-  e->record = polytope.record;
-  e->max_radius = polytope.max_radius;
+  e->record = built.polytope->record;
+  e->max_radius = built.polytope->max_radius;
   e->source = source;
-  e->polytope = std::make_unique<freespace::StarConvexPolytope>(std::move(polytope));
-  e->table = std::make_unique<MeshTable>(*e->polytope);
+  e->polytope = std::move(built.polytope);
+  e->table = std::move(built.table);
   const auto& P = *e->polytope;
   result.facets = P.facets.size();
 

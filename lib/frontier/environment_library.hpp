@@ -39,6 +39,13 @@ struct AddResult {
   std::size_t deleted = 0;         // old live frontiers the new polytope covers
 };
 
+// A polytope and its MeshTable as a library holds them: immutable once built, so libraries holding
+// the same polytope (robots that met) can share them.
+struct BuiltPolytope {
+  std::shared_ptr<const freespace::StarConvexPolytope> polytope;
+  std::shared_ptr<const MeshTable> table;
+};
+
 class EnvironmentLibrary {
  public:
   // An empty library of robot `owner` with the exploration region `region` (none: unbounded).
@@ -57,9 +64,8 @@ class EnvironmentLibrary {
 
   // Adds one polytope (rebuilt from its record). Throws DataError (naming `source`) for a
   // degenerate record, leaving the library as it was. `built`, when given and built from an equal
-  // record (another library's: every reader rebuilds a record bit for bit), is copied instead.
-  AddResult add(const formats::PolytopeRecord& record, const std::string& source = "<polytope>",
-                const freespace::StarConvexPolytope* built = nullptr);
+  // record (another library's: every reader rebuilds a record bit for bit), is shared instead.
+  AddResult add(const formats::PolytopeRecord& record, const std::string& source = "<polytope>", const BuiltPolytope& built = {});
   // Adds a polytope already built (the simulator has it at hand).
   AddResult add(freespace::StarConvexPolytope polytope, const std::string& source = "<polytope>");
 
@@ -95,8 +101,9 @@ class EnvironmentLibrary {
   bool originWithin(const Vec3& x, double radius) const;
   // Polytope i in the order added (or read); rebuilt on first use.
   const freespace::StarConvexPolytope& polytope(std::size_t i) const;
-  // Polytope (robot, sequence) when it is held and built already; null otherwise (never builds).
-  const freespace::StarConvexPolytope* builtPolytope(std::uint32_t robot, std::uint32_t sequence) const;
+  // Polytope (robot, sequence) with its MeshTable when it is held and built already; empty otherwise
+  // (never builds).
+  BuiltPolytope builtPolytope(std::uint32_t robot, std::uint32_t sequence) const;
   const formats::PolytopeRecord& record(std::size_t i) const;
   // Indices of all polytopes in canonical (robot, sequence) order.
   std::vector<std::size_t> canonicalOrder() const;
@@ -107,6 +114,7 @@ class EnvironmentLibrary {
   class CellCache;
   static std::uint64_t key(std::uint32_t robot, std::uint32_t sequence) { return formats::polytopeKey(robot, sequence); }
   const Entry& built(std::size_t i) const;
+  AddResult add(BuiltPolytope built, const std::string& source);
   // contains(x) without `except`; `learn`: let the query count toward refining its cell.
   bool inAny(const Vec3& x, bool learn) const;
   // Polytopes whose own radius reaches x; calls visit(i) nearest-first until it returns true.

@@ -228,7 +228,7 @@ MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords&
     std::vector<std::pair<PolytopeRecord, std::string>> fresh;  // copied: add() may move the records lib holds
     for (const auto& [k, p] : offers.offered)
       if (!lib.holds(p.first->robot, p.first->sequence)) fresh.emplace_back(*p.first, *p.second);
-    for (const auto& [p, n] : fresh) lib.add(p, n, built ? built(p) : nullptr);
+    for (const auto& [p, n] : fresh) lib.add(p, n, built ? built(p) : frontier::BuiltPolytope{});
     lib.raiseVersions(offers.versions);
     if (refresh_sfi) sfi = mergedSfi(lib, sfi, name);
     rep.added = lib.size() - before;

@@ -21,7 +21,10 @@
 #include "formats/packet.hpp"
 #include "formats/records.hpp"
 
-namespace mmm::frontier { class EnvironmentLibrary; }
+namespace mmm::frontier {
+class EnvironmentLibrary;
+struct BuiltPolytope;
+}  // namespace mmm::frontier
 namespace mmm::freespace { struct StarConvexPolytope; }
 
 namespace mmm::merge {
@@ -61,14 +64,14 @@ formats::LibraryFile mergeLibraries(const std::vector<NamedLibrary>& libraries, 
 // already in memory (the simulator's robots): the polytopes it has built are kept, so the cost follows
 // what the packets bring. `lib` and `sfi` are left as they were when it throws.
 //
-// `built`, when given, may return for a record a polytope already built from it elsewhere (another
-// library in memory: the simulator's robots), copied instead of rebuilt; it must be what
-// freespace::buildPolytope makes of that record (every reader rebuilds the same polytope bit for bit),
-// and is used only when its record equals the packet's.
+// `built`, when given, may return for a record a polytope already built from it elsewhere, with its
+// MeshTable (another library in memory: the simulator's robots), shared instead of rebuilt; it must
+// be what freespace::buildPolytope makes of that record (every reader rebuilds the same polytope bit
+// for bit), and is used only when its record equals the packet's.
 //
 // `refresh_sfi` false leaves `sfi` as it was, for a caller that refreshes it itself (mergedSfi): once
 // for several libraries of the same content.
-using BuiltPolytopes = std::function<const freespace::StarConvexPolytope*(const formats::PolytopeRecord&)>;
+using BuiltPolytopes = std::function<frontier::BuiltPolytope(const formats::PolytopeRecord&)>;
 MergeReport applyPackets(frontier::EnvironmentLibrary& lib, formats::SfiRecords& sfi, const std::vector<NamedPacket>& packets,
                          const std::string& name, const BuiltPolytopes& built = {}, bool refresh_sfi = true);
 

@@ -569,9 +569,11 @@ class Simulation {
   }
 
   // A polytope arrives as its rays and is rebuilt the same, bit for bit, by every reader: the one its
-  // own robot built (in that robot's library) can be copied instead of built once more.
-  const freespace::StarConvexPolytope* builtByItsRobot(const formats::PolytopeRecord& rec) const {
-    return rec.robot >= 1 && rec.robot <= robots_.size() ? robot(rec.robot).lib.builtPolytope(rec.robot, rec.sequence) : nullptr;
+  // own robot built (in that robot's library), with its MeshTable, can be shared instead of built
+  // once more.
+  frontier::BuiltPolytope builtByItsRobot(const formats::PolytopeRecord& rec) const {
+    if (rec.robot < 1 || rec.robot > robots_.size()) return {};
+    return robot(rec.robot).lib.builtPolytope(rec.robot, rec.sequence);
   }
 
   // What `to` receives in an exchange: the packets of this exchange, then the overtaken copies meant
