@@ -231,6 +231,14 @@ TEST(Merge, InMemoryApplyEqualsTheFileMergeWithOrWithoutBuiltPolytopes) {
     LibraryFile f = lib.toFile();
     f.sfi = s;
     EXPECT_EQ(bytesOf(f), want) << (built == &wrong ? "offered the wrong polytopes" : built ? "shared" : "rebuilt");
+    // Shared, not copied: the sender's own polytope and MeshTable objects, exactly when this record's
+    // own polytope was offered.
+    for (const auto& rec : p.polytopes) {
+      const auto mine = lib.builtPolytope(rec.robot, rec.sequence), theirs = sender.builtPolytope(rec.robot, rec.sequence);
+      ASSERT_TRUE(mine.polytope && mine.table);
+      const bool offered = built == &from_sender || (built == &wrong && rec == sender.record(0));
+      EXPECT_EQ(mine.polytope == theirs.polytope && mine.table == theirs.table, offered);
+    }
   }
   EXPECT_GT(copied, 0u);
   EXPECT_GT(wrong_offered, 1u);

@@ -11,8 +11,8 @@
 
 namespace mmm::plan {
 
-// A bounded search's whole state (dense over the graph's nodes): what a fresh search leaves. A
-// node lies within the search's reach exactly when the search expanded it.
+// A search's whole state (dense over the graph's nodes): what a fresh search leaves. A node lies
+// within the search's reach exactly when the search expanded it.
 struct PoseGraph::KeptSearch {
   Attach attach;
   double reach = 0;
