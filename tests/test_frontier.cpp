@@ -219,30 +219,6 @@ TEST_P(LibraryOnTrajectories, SurvivorsEqualBruteForceAndAgreeWithCgal) {
 }
 INSTANTIATE_TEST_SUITE_P(Scenes, LibraryOnTrajectories, ::testing::Range(0, 8));
 
-// revision() (what a caller keeping the frontier list checks): a new number at each add and version
-// raise, none for a duplicate or a query; libraries made apart never share one.
-TEST(Library, RevisionChangesExactlyWhenTheLibraryDoes) {
-  const auto& sc = test::scenes()[0];
-  const auto recs = trajectory(sc, 77, 3, 1);
-  ASSERT_GE(recs.size(), 2u);
-  EnvironmentLibrary lib(4), other(4);
-  EXPECT_NE(lib.revision(), other.revision());
-  std::set<std::uint64_t> seen = {lib.revision(), other.revision()};
-  for (const auto& r : recs) {
-    ASSERT_FALSE(lib.add(r).duplicate);
-    EXPECT_TRUE(seen.insert(lib.revision()).second);
-  }
-  const auto now = lib.revision();
-  EXPECT_TRUE(lib.add(recs[0]).duplicate);
-  lib.contains(recs[1].origin);
-  (void)lib.frontiers();
-  EXPECT_EQ(lib.revision(), now);
-  lib.raiseVersions({formats::VersionEntry{9, 3}});
-  EXPECT_TRUE(seen.insert(lib.revision()).second);
-  const auto reread = EnvironmentLibrary::fromFile(lib.toFile(), "reread");
-  EXPECT_TRUE(seen.insert(reread.revision()).second);
-}
-
 TEST(Library, AnyOrderAndAnyGroupingGiveTheSameBytes) {
   const auto& sc = test::scenes()[0];
   auto recs = trajectory(sc, 77, 7, 1);

@@ -1,7 +1,6 @@
 #include "frontier/environment_library.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <array>
 #include <cmath>
 #include <stdexcept>
@@ -360,14 +359,8 @@ class EnvironmentLibrary::OriginIndex {
   Tree tree_;
 };
 
-namespace {
-std::atomic<std::uint64_t> revisions{0};
-std::uint64_t nextRevision() { return ++revisions; }
-}  // namespace
-
 EnvironmentLibrary::EnvironmentLibrary(std::uint32_t owner, std::optional<Box3> region, FrontierRule rule)
-    : owner_(owner), rule_(std::move(rule)), origins_(std::make_unique<OriginIndex>()), cells_(std::make_unique<CellCache>()),
-      revision_(nextRevision()) {
+    : owner_(owner), rule_(std::move(rule)), origins_(std::make_unique<OriginIndex>()), cells_(std::make_unique<CellCache>()) {
   rule_.region = std::move(region);
 }
 EnvironmentLibrary::~EnvironmentLibrary() = default;
@@ -575,12 +568,11 @@ AddResult EnvironmentLibrary::add(BuiltPolytope built, const std::string& source
   cells_->add(std::uint32_t(idx), *e->polytope, *e->table);
   entries_.push_back(std::move(e));
   index_.emplace(key(robot, sequence), idx);
-  raiseVersions({formats::VersionEntry{robot, sequence + 1}});  // (a new revision too)
+  raiseVersions({formats::VersionEntry{robot, sequence + 1}});
   return result;
 }
 
 void EnvironmentLibrary::raiseVersions(const formats::VersionVector& v) {
-  revision_ = nextRevision();
   for (const auto& e : v) {
     auto it = std::lower_bound(versions_.begin(), versions_.end(), e.robot,
                                [](const formats::VersionEntry& x, std::uint32_t r) { return x.robot < r; });

@@ -83,10 +83,6 @@ class EnvironmentLibrary {
   const std::optional<Box3>& region() const { return rule_.region; }
   const FrontierRule& rule() const { return rule_; }
   const formats::VersionVector& versions() const { return versions_; }
-  // A number that changes whenever the library does (each add or raiseVersions), unique in the
-  // process: what a caller keeping something derived from the library (the frontier list its SFI was
-  // refreshed from) checks before reusing it.
-  std::uint64_t revision() const { return revision_; }
   std::size_t size() const { return entries_.size(); }
   std::size_t frontierCount() const;
   // Live frontier facets in canonical order.
@@ -134,7 +130,6 @@ class EnvironmentLibrary {
   std::unique_ptr<CellCache> cells_;
   mutable std::size_t uncached_ = 0;  // polytopes read from a file whose mesh is not built yet
   double max_radius_ = 0;     // the largest polytope radius held
-  std::uint64_t revision_;
 };
 
 }  // namespace mmm::frontier

@@ -248,11 +248,7 @@ bool PoseGraph::repair(KeptSearch& e, const Attach& attach) const {
   if (k != e.attach.size()) return false;
   e.dist.resize(n, kUnreachable);
   e.prev.resize(n, -2);
-  using Item = std::pair<double, std::uint32_t>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
-  auto relax = [&](std::uint32_t u, double du, std::uint32_t j, double w) {
-    if (step(e.dist, e.prev, u, du, j, w)) queue.push({e.dist[j], j});
-  };
+  Queue queue;
   for (const auto& [d, i] : attach)
     if (i >= old) {
       e.dist[i] = d;
@@ -262,14 +258,8 @@ bool PoseGraph::repair(KeptSearch& e, const Attach& attach) const {
   // The old expanded nodes' steps into the new polytopes (their steps among themselves are done).
   for (std::size_t v = old; v < n; ++v)
     for (const auto& [u, w] : adjacent_[v])
-      if (u < old && e.dist[u] <= e.reach) relax(u, e.dist[u], std::uint32_t(v), w);
-  while (!queue.empty()) {
-    const auto [d, i] = queue.top();
-    queue.pop();
-    if (d > e.dist[i]) continue;
-    if (d > e.reach) break;
-    for (const auto& [j, w] : adjacent_[i]) relax(i, d, j, w);
-  }
+      if (u < old && e.dist[u] <= e.reach && step(e.dist, e.prev, u, e.dist[u], std::uint32_t(v), w)) queue.push({e.dist[v], std::uint32_t(v)});
+  settle(queue, e.reach, e.dist, e.prev);
   e.attach = attach;
   e.checked = n;
   return true;
@@ -279,13 +269,16 @@ void PoseGraph::search(const Attach& attach, double reach, std::vector<double>& 
                        std::vector<std::int64_t>& prev) const {
   dist.assign(origins_.size(), kUnreachable);
   prev.assign(origins_.size(), -2);
-  using Item = std::pair<double, std::uint32_t>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  Queue queue;
   for (const auto& [d, i] : attach) {
     dist[i] = d;
     prev[i] = -1;
     queue.push({d, std::uint32_t(i)});
   }
+  settle(queue, reach, dist, prev);
+}
+
+void PoseGraph::settle(Queue& queue, double reach, std::vector<double>& dist, std::vector<std::int64_t>& prev) const {
   while (!queue.empty()) {
     const auto [d, i] = queue.top();
     queue.pop();

@@ -6,6 +6,8 @@
 // Shortest paths (Dijkstra) give lengths in metres and polylines through known free space.
 #include <cstdint>
 #include <cstddef>
+#include <functional>
+#include <queue>
 #include <memory>
 #include <vector>
 
@@ -94,6 +96,10 @@ class PoseGraph {
   // Dijkstra from a point (joined to the polytopes `attach`) over the origins, stopping `reach` metres
   // out; prev[i] = -1: origin i is joined to the point directly, -2: not reached.
   void search(const Attach& attach, double reach, std::vector<double>& dist, std::vector<std::int64_t>& prev) const;
+  // Dijkstra's loop, shared by search() and repair(): pops `queue` and steps from every node popped
+  // within `reach`.
+  using Queue = std::priority_queue<std::pair<double, std::uint32_t>, std::vector<std::pair<double, std::uint32_t>>, std::greater<>>;
+  void settle(Queue& queue, double reach, std::vector<double>& dist, std::vector<std::int64_t>& prev) const;
   // The shortest way on from a search to a point (attached to `attach`): its length, and in `via` the
   // polytope it leaves the graph from (-1: none).
   double reach(const Attach& attach, const std::vector<double>& dist, std::int64_t& via) const;

@@ -93,18 +93,6 @@ struct Robot {
   // Polytopes from peers since its SFI was last brought up to date: the frontiers then (the SFI is
   // updated when it is next needed, not on every packet).
   std::optional<std::vector<frontier::FrontierFacet>> stale_since;
-  // The frontier list its SFI was last refreshed from, and the library's revision then: while that
-  // is still the library's revision, the list is the library's frontiers (no copy needed).
-  std::vector<frontier::FrontierFacet> sfi_frontiers;
-  std::uint64_t sfi_revision = 0;
-  // The library's frontiers now (taking the kept list when it is still current).
-  std::vector<frontier::FrontierFacet> takeFrontiers() {
-    if (sfi_revision == lib.revision()) {
-      sfi_revision = 0;
-      return std::move(sfi_frontiers);
-    }
-    return lib.frontiers();
-  }
   double distance = 0, alone = 0, alive_time = 0;
   std::size_t scans = 0;
 };
@@ -253,7 +241,7 @@ class Simulation {
     if (events_.is_open()) events_ << "scan " << r.id << " " << seq << " " << exact(t) << " " << exact(r.position) << "\n";
     Box3 box;
     for (const auto& v : poly.vertices) box.extend(v);
-    const auto before = r.stale_since ? std::move(*r.stale_since) : r.sfi.has_clusters ? r.takeFrontiers() : std::vector<frontier::FrontierFacet>{};
+    const auto before = r.stale_since ? *r.stale_since : r.sfi.has_clusters ? r.lib.frontiers() : std::vector<frontier::FrontierFacet>{};
     r.stale_since.reset();
     std::optional<Stopwatch> w(timings_.library);
     const auto added = r.lib.add(std::move(poly), "robot " + std::to_string(r.id));
@@ -273,13 +261,11 @@ class Simulation {
 
   void refreshSfi(Robot& r, const std::vector<frontier::FrontierFacet>& before) {
     Stopwatch w(timings_.sfi);
-    auto after = r.lib.frontiers();
+    const auto after = r.lib.frontiers();
     sfi::reconcile(r.sfi, before, after);
     sfi::updateClusters(r.sfi, after, sfi::ClusteringOptions{}, sfi::Eigensolver::automatic);
     const sfi::LibraryFreeSpace known(r.lib);
     sfi::updateViewpoints(r.sfi, known, sfi::ViewpointOptions{}, z_min_, z_max_);
-    r.sfi_frontiers = std::move(after);
-    r.sfi_revision = r.lib.revision();
   }
 
   // mmm-plan lonely toward the first mission held (the baselines: a new target).
@@ -872,7 +858,7 @@ class Simulation {
       {
         Stopwatch w(timings_.exchange);
         const auto got = formats::readPacketFile(formats::parseContainer(pb, "<packet>"), "<packet>");
-        if (!q.stale_since) q.stale_since = q.sfi.has_clusters ? q.takeFrontiers() : std::vector<frontier::FrontierFacet>{};
+        if (!q.stale_since) q.stale_since = q.sfi.has_clusters ? q.lib.frontiers() : std::vector<frontier::FrontierFacet>{};
         const std::string source = "packet from robot " + std::to_string(from.id);
         for (const auto& rec : got.polytopes) q.lib.add(rec, source, builtByItsRobot(rec));
         q.lib.raiseVersions(got.head);
