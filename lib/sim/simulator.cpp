@@ -241,7 +241,7 @@ class Simulation {
     if (events_.is_open()) events_ << "scan " << r.id << " " << seq << " " << exact(t) << " " << exact(r.position) << "\n";
     Box3 box;
     for (const auto& v : poly.vertices) box.extend(v);
-    const auto before = r.stale_since ? *r.stale_since : r.sfi.has_clusters ? r.lib.frontiers() : std::vector<frontier::FrontierFacet>{};
+    const auto before = r.stale_since ? std::move(*r.stale_since) : r.sfi.has_clusters ? r.lib.frontiers() : std::vector<frontier::FrontierFacet>{};
     r.stale_since.reset();
     std::optional<Stopwatch> w(timings_.library);
     const auto added = r.lib.add(std::move(poly), "robot " + std::to_string(r.id));
