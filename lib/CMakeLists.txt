@@ -20,7 +20,7 @@ target_link_libraries(mmm_formats PUBLIC mmm_core PRIVATE ZLIB::ZLIB)
 
 # The point-cloud readers are our own (pcd_reader.cpp, ply_reader.cpp): PCL's trust their headers
 # and crash on inputs our fuzzers found. PCL stays in the tests, as the second reader of real clouds.
-add_library(mmm_map STATIC map/voxel_grid.cpp map/map_io.cpp map/octomap_io.cpp map/pointcloud_io.cpp map/pcd_reader.cpp map/ply_reader.cpp)
+add_library(mmm_map STATIC map/voxel_grid.cpp map/flood_free.cpp map/map_io.cpp map/octomap_io.cpp map/pointcloud_io.cpp map/pcd_reader.cpp map/ply_reader.cpp)
 add_library(mmm::map ALIAS mmm_map)
 target_link_libraries(mmm_map PUBLIC mmm_core PRIVATE octomap octomath)
 target_include_directories(mmm_map SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

@@ -16,6 +16,7 @@
 #include "core/error.hpp"
 #include "core/file_io.hpp"
 #include "map/detail.hpp"
+#include "map/flood_free.hpp"
 #include "map/map_io.hpp"
 #include "support.hpp"
 #include "world/world.hpp"
@@ -127,6 +128,69 @@ TEST(Inflate, AgreesWithBruteForce) {
               near = g.at(j) == Occupancy::occupied && (g.centre(i) - g.centre(j)).norm() <= 0.25 + 1e-9;
         ASSERT_EQ(inf.at(i), near ? Occupancy::occupied : g.at(i)) << i.transpose();
       }
+}
+
+// The reference for floodFree: union-find over every pair of free face neighbours (no fill order at all).
+std::vector<std::uint8_t> componentByUnionFind(const VoxelGrid& g, const Index3& seed) {
+  std::vector<std::size_t> parent(g.voxelCount());
+  for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = i;
+  auto find = [&](std::size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  Index3 i;
+  for (i.z() = 0; i.z() < g.dims().z(); ++i.z())
+    for (i.y() = 0; i.y() < g.dims().y(); ++i.y())
+      for (i.x() = 0; i.x() < g.dims().x(); ++i.x()) {
+        if (g.at(i) != Occupancy::free) continue;
+        for (int a = 0; a < 3; ++a) {
+          Index3 j = i;
+          ++j[a];
+          if (g.at(j) == Occupancy::free) parent[find(g.linear(i))] = find(g.linear(j));
+        }
+      }
+  std::vector<std::uint8_t> out(g.voxelCount(), 0);
+  if (g.at(seed) != Occupancy::free) return out;
+  const std::size_t root = find(g.linear(seed));
+  for (std::size_t k = 0; k < out.size(); ++k) out[k] = g.cells()[k] == std::uint8_t(Occupancy::free) && find(k) == root;
+  return out;
+}
+
+TEST(FloodFree, EqualsUnionFindComponentsOnRandomGrids) {
+  // Around the site-percolation threshold of 6-connected voxels (free share about 0.31) the
+  // components are large and tangled; thin grids have rows of one voxel.
+  std::size_t checked = 0, largest = 0;
+  const Index3 shapes[] = {Index3(23, 17, 9), Index3(1, 30, 20), Index3(40, 1, 3), Index3(9, 11, 1), Index3(64, 3, 2)};
+  for (std::uint64_t seed = 1; seed <= 8; ++seed)
+    for (const Index3& dims : shapes)
+      for (const double non_free : {0.3, 0.6, 0.69, 0.75}) {
+        const VoxelGrid g = randomGrid(seed * 31 + std::uint64_t(non_free * 100), dims, non_free * 0.7, non_free * 0.3);
+        std::mt19937_64 rng(seed);
+        for (int t = 0; t < 4; ++t) {
+          Index3 s;
+          for (int a = 0; a < 3; ++a) s[a] = int(rng() % std::uint64_t(dims[a]));
+          std::size_t n = 0;
+          const auto got = map::floodFree(g, s, &n);
+          const auto want = componentByUnionFind(g, s);
+          ASSERT_EQ(got, want) << "seed " << seed << " dims " << dims.transpose() << " start " << s.transpose();
+          EXPECT_EQ(n, std::size_t(std::count(want.begin(), want.end(), 1)));
+          largest = std::max(largest, n);
+          ++checked;
+        }
+      }
+  EXPECT_EQ(checked, 640u);
+  EXPECT_GT(largest, 1000u);  // the fills did have tangled components to follow
+  // A seed outside the grid, or on a voxel that is not free, reaches nothing.
+  const VoxelGrid g = randomGrid(5, Index3(8, 8, 8), 0.2, 0.1);
+  std::size_t n = 7;
+  const auto outside = map::floodFree(g, Index3(-1, 0, 0), &n);
+  EXPECT_EQ(std::count(outside.begin(), outside.end(), 1), 0);
+  EXPECT_EQ(n, 0u);
+  Index3 blocked(0, 0, 0);
+  while (g.at(blocked) == Occupancy::free) ++blocked.x();
+  const auto none = map::floodFree(g, blocked, &n);
+  EXPECT_EQ(std::count(none.begin(), none.end(), 1), 0);
+  EXPECT_EQ(n, 0u);
 }
 
 TEST(OctomapInput, GridMatchesOctomapsOwnTreeOnTheRealScan) {

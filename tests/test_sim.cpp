@@ -106,7 +106,48 @@ mmm::sim::SimOptions options(std::size_t robots, const Vec3& start, std::uint64_
 }
 
 TEST(Coverage, CountsReachableClearCellsAndMarksByBruteForce) {
-  // A closed 6 x 5 x 3 room with one pillar: the reference by brute force over every voxel.
+  // Closed 6 x 5 x 3 rooms with a pillar or more: the reference by brute force over every voxel.
+  // Cells of 0.5 m centre on voxel centres (a ball's offsets of exactly r voxels count); 0.4 and 0.3 m
+  // cells do not.
+  struct Case {
+    int obstacles;
+    std::uint64_t seed;
+    double cell, clearance, z_min = 0, z_max = 2;
+  };
+  // The last case's top cells lie exactly r voxels below the ceiling, its bottom ones r above the floor.
+  for (const Case& k : {Case{1, 4, 0.5, 0.3}, Case{8, 5, 0.4, 0.3}, Case{8, 6, 0.5, 0.2}, Case{6, 7, 0.3, 0.45},
+                        Case{10, 8, 0.5, 0.3}, Case{3, 9, 0.5, 0.5, 0.2, 3}}) {
+    mmm::world::WorldSpec spec;
+    spec.size = Vec3(6, 5, 3);
+    spec.obstacles = k.obstacles;
+    spec.seed = k.seed;
+    spec.start_clear = 1;
+    const auto w = mmm::world::generateWorld(spec);
+    mmm::sim::CoverageOptions co;
+    co.z_min = k.z_min, co.z_max = k.z_max, co.cell = k.cell, co.clearance = k.clearance;
+    const mmm::sim::CoverageGrid cov(w.grid, w.start, co);
+    std::size_t expect = 0;
+    for (int iz = 0; k.z_min + (iz + 1) * co.cell <= std::min(3.0, k.z_max) + 1e-9; ++iz)
+      for (int iy = 0; (iy + 1) * co.cell <= 5 + 1e-9; ++iy)
+        for (int ix = 0; (ix + 1) * co.cell <= 6 + 1e-9; ++ix) {
+          const Vec3 c = (Vec3(ix, iy, iz).array() + 0.5).matrix() * co.cell + Vec3(0, 0, k.z_min);
+          if (w.grid.state(c) != mmm::map::Occupancy::free) continue;
+          // Every voxel within a window wider than the ball (the room's walls close it: the window
+          // never needs to leave the grid).
+          bool clear = true;
+          const mmm::map::Index3 at = w.grid.indexOf(c);
+          const int r = int(co.clearance / w.grid.resolution()) + 2;
+          for (int z = at.z() - r; z <= at.z() + r && clear; ++z)
+            for (int y = at.y() - r; y <= at.y() + r && clear; ++y)
+              for (int x = at.x() - r; x <= at.x() + r && clear; ++x) {
+                const mmm::map::Index3 v(x, y, z);
+                if (w.grid.at(v) != mmm::map::Occupancy::free && (w.grid.centre(v) - c).norm() <= co.clearance + 1e-9) clear = false;
+              }
+          expect += clear;  // the room is one connected space (mmm-world fills pockets)
+        }
+    EXPECT_EQ(cov.reachableCells(), expect) << k.obstacles << " obstacles, cell " << k.cell << ", clearance " << k.clearance;
+    ASSERT_GT(expect, 100u);
+  }
   mmm::world::WorldSpec spec;
   spec.size = Vec3(6, 5, 3);
   spec.obstacles = 1;
@@ -115,23 +156,7 @@ TEST(Coverage, CountsReachableClearCellsAndMarksByBruteForce) {
   const auto w = mmm::world::generateWorld(spec);
   mmm::sim::CoverageOptions co;
   co.z_min = 0, co.z_max = 2;
-  const mmm::sim::CoverageGrid cov(w.grid, w.start, co);
-  std::size_t expect = 0;
-  for (double z = co.cell / 2; z < 2; z += co.cell)
-    for (double y = co.cell / 2; y < 5; y += co.cell)
-      for (double x = co.cell / 2; x < 6; x += co.cell) {
-        const Vec3 c(x, y, z);
-        if (w.grid.state(c) != mmm::map::Occupancy::free) continue;
-        bool clear = true;
-        for (std::size_t i = 0; i < w.grid.voxelCount() && clear; ++i) {
-          const mmm::map::Index3 v(int(i % std::size_t(w.grid.dims().x())), int(i / std::size_t(w.grid.dims().x()) % std::size_t(w.grid.dims().y())),
-                                   int(i / (std::size_t(w.grid.dims().x()) * std::size_t(w.grid.dims().y()))));
-          if (w.grid.at(v) != mmm::map::Occupancy::free && (w.grid.centre(v) - c).norm() <= co.clearance + 1e-9) clear = false;
-        }
-        expect += clear;  // the room is one connected space (mmm-world fills pockets)
-      }
-  EXPECT_EQ(cov.reachableCells(), expect);
-  ASSERT_GT(expect, 100u);
+  const std::size_t expect = mmm::sim::CoverageGrid(w.grid, w.start, co).reachableCells();
   // Marking by a ball: the cells counted are exactly the reachable ones whose centre is in it.
   mmm::sim::CoverageGrid marked(w.grid, w.start, co);
   const Vec3 c(3, 2.5, 1);

@@ -2,36 +2,11 @@
 
 #include <bit>
 #include <cmath>
-#include <deque>
 
 #include "core/error.hpp"
+#include "map/flood_free.hpp"
 
 namespace mmm::sim {
-
-namespace {
-
-// Free voxels 6-connected to `start` (a byte per voxel).
-std::vector<std::uint8_t> reachableMask(const map::VoxelGrid& g, const Vec3& start) {
-  std::vector<std::uint8_t> seen(g.voxelCount(), 0);
-  const map::Index3 s = g.indexOf(start);
-  if (g.at(s) != map::Occupancy::free) return seen;
-  std::deque<map::Index3> todo{s};
-  seen[g.linear(s)] = 1;
-  static const int step[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-  while (!todo.empty()) {
-    const map::Index3 v = todo.front();
-    todo.pop_front();
-    for (const auto& d : step) {
-      const map::Index3 n(v.x() + d[0], v.y() + d[1], v.z() + d[2]);
-      if (!g.inGrid(n) || g.at(n) != map::Occupancy::free) continue;
-      auto& m = seen[g.linear(n)];
-      if (!m) m = 1, todo.push_back(n);
-    }
-  }
-  return seen;
-}
-
-}  // namespace
 
 CoverageGrid::CoverageGrid(const map::VoxelGrid& truth, const Vec3& start, const CoverageOptions& o) : cell_(o.cell) {
   if (!(o.cell > 0) || !(o.clearance >= 0) || !(o.z_max > o.z_min)) throw UsageError("coverage: bad cell, clearance or band");
@@ -45,14 +20,33 @@ CoverageGrid::CoverageGrid(const map::VoxelGrid& truth, const Vec3& start, const
   counted_.assign(n, 0);
   seen_.assign(n, 0);
   first_.assign(n, 0);
-  const auto reach = reachableMask(truth, start);
+  const auto reach = map::floodFree(truth, truth.indexOf(start));
   const int r = int(std::ceil(o.clearance / truth.resolution() - 1e-9));
+  const Eigen::Vector3i vd = truth.dims();
+  const std::uint8_t* cells = truth.cells().data();
+  auto cubeFree = [&](const map::Index3& v) {
+    if ((v.array() - r < 0).any() || (v.array() + r >= vd.array()).any()) return false;
+    for (int z = v.z() - r; z <= v.z() + r; ++z)
+      for (int y = v.y() - r; y <= v.y() + r; ++y) {
+        const std::uint8_t* row = cells + truth.linear(map::Index3(v.x() - r, y, z));
+        for (int x = 0; x <= 2 * r; ++x)
+          if (row[x] != std::uint8_t(map::Occupancy::free)) return false;
+      }
+    return true;
+  };
   for (int k = 0; k < dims_.z(); ++k)
     for (int j = 0; j < dims_.y(); ++j)
       for (int i = 0; i < dims_.x(); ++i) {
         const Vec3 c = origin_ + (Vec3(i, j, k).array() + 0.5).matrix() * cell_;
         const map::Index3 v = truth.indexOf(c);
         if (!truth.inGrid(v) || !reach[truth.linear(v)]) continue;
+        // The clearance ball lies in the cube of voxels v +- r: a cube all free (the common case, away
+        // from obstacles) is clear at once; otherwise the ball decides, voxel centre by voxel centre.
+        if (cubeFree(v)) {
+          counted_[std::size_t(i) + std::size_t(dims_.x()) * (std::size_t(j) + std::size_t(dims_.y()) * std::size_t(k))] = 1;
+          ++reachable_;
+          continue;
+        }
         bool clear = true;
         for (int dz = -r; dz <= r && clear; ++dz)
           for (int dy = -r; dy <= r && clear; ++dy)

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "map/flood_free.hpp"
 
 namespace mmm::world {
 namespace {
@@ -24,30 +25,6 @@ class Rng {
  private:
   std::mt19937_64 e_;
 };
-
-// Visits free voxels 6-connected to `seed`; marks them in `seen`.
-std::size_t flood(const VoxelGrid& g, const Index3& seed, std::vector<std::uint8_t>& seen) {
-  seen.assign(g.voxelCount(), 0);
-  if (g.at(seed) != Occupancy::free) return 0;
-  std::vector<Index3> stack{seed};
-  seen[g.linear(seed)] = 1;
-  std::size_t n = 0;
-  static const Index3 nb[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-  while (!stack.empty()) {
-    const Index3 c = stack.back();
-    stack.pop_back();
-    ++n;
-    for (const Index3& d : nb) {
-      const Index3 q = c + d;
-      if (!g.inGrid(q)) continue;
-      const std::size_t l = g.linear(q);
-      if (seen[l] || g.cells()[l] != std::uint8_t(Occupancy::free)) continue;
-      seen[l] = 1;
-      stack.push_back(q);
-    }
-  }
-  return n;
-}
 
 }  // namespace
 
@@ -142,8 +119,7 @@ World generateWorld(const WorldSpec& spec) {
   }
 
   // All free space reachable from the start: pockets sealed off by obstacles become solid.
-  std::vector<std::uint8_t> seen;
-  flood(g, g.indexOf(w.start), seen);
+  const std::vector<std::uint8_t> seen = map::floodFree(g, g.indexOf(w.start));
   for (std::size_t i = 0; i < g.voxelCount(); ++i)
     if (g.cells()[i] == std::uint8_t(Occupancy::free) && !seen[i]) {
       g.cells()[i] = std::uint8_t(Occupancy::occupied);
@@ -153,8 +129,9 @@ World generateWorld(const WorldSpec& spec) {
 }
 
 std::size_t reachableFreeVoxels(const map::VoxelGrid& grid, const Vec3& start) {
-  std::vector<std::uint8_t> seen;
-  return flood(grid, grid.indexOf(start), seen);
+  std::size_t n = 0;
+  map::floodFree(grid, grid.indexOf(start), &n);
+  return n;
 }
 
 }  // namespace mmm::world
