@@ -160,6 +160,27 @@ void ViewpointPerCluster(benchmark::State& state) {
 }
 BENCHMARK(ViewpointPerCluster)->Unit(benchmark::kMillisecond);
 
+// Grouping viewpoints into super viewpoints (each SFI refresh does it): n viewpoints at random over
+// 100 x 100 m at robot height, one cluster each, the default radius of 3 m.
+void GroupSuperViewpoints(benchmark::State& state) {
+  const std::size_t n = std::size_t(state.range(0));
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0, 100);
+  std::vector<formats::ClusterRecord> clusters(n);
+  std::vector<formats::ViewpointRecord> viewpoints(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    clusters[i].id = std::uint32_t(i);
+    clusters[i].area = 1 + float(i % 7);
+    viewpoints[i].cluster = std::uint32_t(i);
+    viewpoints[i].position = Vec3(u(rng), u(rng), 1.0);
+  }
+  std::size_t groups = 0;
+  for (auto _ : state) groups = sfi::groupSuperViewpoints(viewpoints, clusters, formats::ViewpointParameters{}.svp_radius).size();
+  state.counters["super_viewpoints"] = double(groups);
+  state.SetItemsProcessed(std::int64_t(state.iterations() * n));
+}
+BENCHMARK(GroupSuperViewpoints)->Arg(300)->Arg(1000)->Arg(3000)->Unit(benchmark::kMicrosecond);
+
 // A whole SFI refresh after one new polytope: reconcile, incremental clustering, viewpoints for
 // the clusters that need one, super viewpoints. Each iteration adds the next polytope of the
 // exploration (not timed: that is mmm-frontier's work) to a library that starts at 2 x 200.

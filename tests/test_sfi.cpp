@@ -577,39 +577,68 @@ TEST(Viewpoints, SuperViewpointsPartitionTheClustersWithViewpoints) {
 }
 
 // The grid grouping against the plain quadratic rule: seeds in (x, y, z, cluster) order, each
-// taking every ungrouped viewpoint within the radius.
+// taking every ungrouped viewpoint within the radius, its area the sum of theirs in that order.
+// Random positions, then positions on a lattice of half metres (distances of exactly the radius,
+// points on the grid's cell boundaries); viewpoints in cluster order and shuffled; some clusters
+// missing (area 0).
 TEST(Viewpoints, SuperViewpointGroupingEqualsTheQuadraticRule) {
-  std::mt19937_64 rng(12);
-  std::uniform_real_distribution<double> u(0, 20);
-  std::vector<formats::ViewpointRecord> v(600);
-  std::vector<formats::ClusterRecord> clusters(600);
-  for (std::uint32_t i = 0; i < v.size(); ++i) {
-    v[i].cluster = i;
-    v[i].position = Vec3(u(rng), u(rng), u(rng) / 10);
-    clusters[i].id = i;
-    clusters[i].area = float(u(rng));
-  }
-  for (const double radius : {0.0, 0.7, 2.5, 30.0}) {
-    auto grid = v;
-    const auto svp = sfi::groupSuperViewpoints(grid, clusters, radius);
-    auto ref = v;
-    std::vector<std::size_t> order(ref.size());
-    std::iota(order.begin(), order.end(), std::size_t(0));
-    std::sort(order.begin(), order.end(), [&](auto a, auto b) {
-      return std::make_tuple(ref[a].position.x(), ref[a].position.y(), ref[a].position.z(), ref[a].cluster) <
-             std::make_tuple(ref[b].position.x(), ref[b].position.y(), ref[b].position.z(), ref[b].cluster);
-    });
-    for (auto& x : ref) x.super_viewpoint = formats::kNoId;
-    std::uint32_t next = 0;
-    for (auto a : order) {
-      if (ref[a].super_viewpoint != formats::kNoId) continue;
-      for (auto b : order)
-        if (ref[b].super_viewpoint == formats::kNoId && (ref[b].position - ref[a].position).norm() <= radius) ref[b].super_viewpoint = next;
-      ++next;
+  for (const bool lattice : {false, true})
+    for (const bool shuffled : {false, true}) {
+      std::mt19937_64 rng(12);
+      std::uniform_real_distribution<double> u(0, 20);
+      std::vector<formats::ViewpointRecord> v(600);
+      std::vector<formats::ClusterRecord> clusters;
+      for (std::uint32_t i = 0; i < v.size(); ++i) {
+        v[i].cluster = i;
+        v[i].position = lattice ? Vec3(std::floor(u(rng)) / 2, std::floor(u(rng)) / 2, std::floor(u(rng) / 10) / 2)
+                                : Vec3(u(rng), u(rng), u(rng) / 10);
+        v[i].direction = {float(i), 0.f, 1.f};
+        formats::ClusterRecord c;
+        c.id = i;
+        c.area = float(u(rng));
+        if (i % 13 != 5) clusters.push_back(c);
+      }
+      if (shuffled) std::shuffle(v.begin(), v.end(), rng);
+      for (const double radius : {0.0, 0.5, 0.7, 2.5, 30.0}) {
+        auto grid = v;
+        const auto svp = sfi::groupSuperViewpoints(grid, clusters, radius);
+        auto ref = v;
+        std::vector<std::size_t> order(ref.size());
+        std::iota(order.begin(), order.end(), std::size_t(0));
+        std::sort(order.begin(), order.end(), [&](auto a, auto b) {
+          return std::make_tuple(ref[a].position.x(), ref[a].position.y(), ref[a].position.z(), ref[a].cluster) <
+                 std::make_tuple(ref[b].position.x(), ref[b].position.y(), ref[b].position.z(), ref[b].cluster);
+        });
+        for (auto& x : ref) x.super_viewpoint = formats::kNoId;
+        std::vector<formats::SuperViewpointRecord> want;
+        for (auto a : order) {
+          if (ref[a].super_viewpoint != formats::kNoId) continue;
+          formats::SuperViewpointRecord s;
+          s.id = std::uint32_t(want.size());
+          s.position = ref[a].position;
+          s.direction = ref[a].direction;
+          for (auto b : order)
+            if (ref[b].super_viewpoint == formats::kNoId && (ref[b].position - ref[a].position).norm() <= radius) {
+              ref[b].super_viewpoint = s.id;
+              ++s.clusters;
+              for (const auto& c : clusters)
+                if (c.id == ref[b].cluster) s.area += c.area;
+            }
+          want.push_back(s);
+        }
+        ASSERT_EQ(svp.size(), want.size()) << radius;
+        for (std::size_t i = 0; i < want.size(); ++i) {
+          EXPECT_EQ(svp[i].position, want[i].position) << radius;
+          EXPECT_EQ(svp[i].direction, want[i].direction) << radius;
+          EXPECT_EQ(svp[i].clusters, want[i].clusters) << radius;
+          EXPECT_EQ(svp[i].area, want[i].area) << radius;  // the same sum in the same order, bit for bit
+        }
+        for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(grid[i].super_viewpoint, ref[i].super_viewpoint) << radius;
+        if (lattice && radius == 0.5) {
+          EXPECT_LT(svp.size(), v.size() / 2);
+        }  // the lattice's neighbours at exactly 0.5 m were grouped
+      }
     }
-    EXPECT_EQ(svp.size(), next) << radius;
-    for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(grid[i].super_viewpoint, ref[i].super_viewpoint) << radius;
-  }
 }
 
 // --- SFI chunks ------------------------------------------------------------------------------

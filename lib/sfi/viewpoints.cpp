@@ -6,7 +6,6 @@
 #include <functional>
 #include <numeric>
 #include <tuple>
-#include <unordered_map>
 
 #include "frontier/environment_library.hpp"
 #include "map/voxel_grid.hpp"
@@ -220,62 +219,69 @@ bool generateViewpoint(const formats::ClusterRecord& cluster, const FreeSpace& f
 std::vector<formats::SuperViewpointRecord> groupSuperViewpoints(std::vector<formats::ViewpointRecord>& viewpoints,
                                                                 const std::vector<formats::ClusterRecord>& clusters,
                                                                 double radius) {
-  std::vector<std::size_t> order(viewpoints.size());
-  std::iota(order.begin(), order.end(), std::size_t(0));
-  std::sort(order.begin(), order.end(), [&](auto a, auto b) {
-    const auto& p = viewpoints[a].position;
-    const auto& q = viewpoints[b].position;
-    return std::tie(p.x(), p.y(), p.z(), viewpoints[a].cluster) < std::tie(q.x(), q.y(), q.z(), viewpoints[b].cluster);
-  });
-  auto areaOf = [&](std::uint32_t id) {
-    const std::size_t i = formats::clusterIndex(clusters, id);
-    return i < clusters.size() ? clusters[i].area : 0.f;
+  // Seeds are taken in order of (position, cluster): the result does not depend on the viewpoints'
+  // order. (Each robot regroups after every scan, so the copies below are kept compact: the sort
+  // and the sphere tests run over them, not over the records.)
+  struct Item {
+    Vec3 p;
+    std::uint32_t cluster, index;  // index: into `viewpoints` (breaks ties of invalid duplicate records)
+    float area;
+    bool taken;
   };
-  for (auto& v : viewpoints) v.super_viewpoint = formats::kNoId;
-  // A hash grid of cells `radius` wide: the viewpoints within radius of a seed lie in the 27 cells
-  // around the seed's.
-  const double cell = std::max(radius, 1e-3);
-  struct Key {
-    std::int64_t x, y, z;
-    bool operator==(const Key&) const = default;
-  };
-  struct Hash {
-    std::size_t operator()(const Key& k) const {
-      return std::size_t(k.x) * 73856093u ^ std::size_t(k.y) * 19349663u ^ std::size_t(k.z) * 83492791u;
+  std::vector<Item> items(viewpoints.size());
+  // The clusters' areas: one merge when the viewpoints run by cluster id (updateViewpoints keeps
+  // them so), a bisection each otherwise.
+  const bool by_cluster = std::is_sorted(viewpoints.begin(), viewpoints.end(), [](const auto& a, const auto& b) { return a.cluster < b.cluster; });
+  std::size_t c = 0;
+  for (std::size_t i = 0; i < viewpoints.size(); ++i) {
+    const std::uint32_t id = viewpoints[i].cluster;
+    if (by_cluster) {
+      while (c < clusters.size() && clusters[c].id < id) ++c;
+    } else {
+      c = formats::clusterIndex(clusters, id);
     }
+    items[i] = Item{viewpoints[i].position, id, std::uint32_t(i), c < clusters.size() && clusters[c].id == id ? clusters[c].area : 0.f, false};
+    viewpoints[i].super_viewpoint = formats::kNoId;
+  }
+  std::sort(items.begin(), items.end(), [](const Item& a, const Item& b) {
+    return std::tie(a.p.x(), a.p.y(), a.p.z(), a.cluster, a.index) < std::tie(b.p.x(), b.p.y(), b.p.z(), b.cluster, b.index);
+  });
+  // Columns of cells `radius` wide in x and y, all heights: the viewpoints within radius of a seed
+  // lie in the 3 x 3 columns around the seed's. Sorted by (column x, column y, rank), three of those
+  // columns lie side by side, one stretch of the array for each x.
+  const double cell = std::max(radius, 1e-3);
+  struct Column {
+    std::int64_t x, y;
+    std::size_t rank;  // place in `items`
+    bool operator<(const Column& e) const { return std::tie(x, y, rank) < std::tie(e.x, e.y, e.rank); }
   };
-  auto keyOf = [&](const Vec3& p) {
-    return Key{std::int64_t(std::floor(p.x() / cell)), std::int64_t(std::floor(p.y() / cell)), std::int64_t(std::floor(p.z() / cell))};
-  };
-  std::unordered_map<Key, std::vector<std::size_t>, Hash> grid;
-  std::vector<std::size_t> rank(viewpoints.size());
-  for (std::size_t i = 0; i < order.size(); ++i) rank[order[i]] = i;
-  for (std::size_t a : order) grid[keyOf(viewpoints[a].position)].push_back(a);  // each cell in `order`
+  std::vector<Column> columns(items.size());
+  for (std::size_t i = 0; i < items.size(); ++i)
+    columns[i] = Column{std::int64_t(std::floor(items[i].p.x() / cell)), std::int64_t(std::floor(items[i].p.y() / cell)), i};
+  std::sort(columns.begin(), columns.end());
+  std::vector<std::size_t> column_of(items.size());
+  for (std::size_t e = 0; e < columns.size(); ++e) column_of[columns[e].rank] = e;
   std::vector<formats::SuperViewpointRecord> out;
   std::vector<std::size_t> members;
-  for (std::size_t a : order) {
-    if (viewpoints[a].super_viewpoint != formats::kNoId) continue;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (items[i].taken) continue;
     formats::SuperViewpointRecord s;
     s.id = std::uint32_t(out.size());
-    s.position = viewpoints[a].position;
-    s.direction = viewpoints[a].direction;
-    const Key k = keyOf(s.position);
+    s.position = items[i].p;
+    s.direction = viewpoints[items[i].index].direction;
+    const Column& k = columns[column_of[i]];
     members.clear();
-    for (std::int64_t dz = -1; dz <= 1; ++dz)
-      for (std::int64_t dy = -1; dy <= 1; ++dy)
-        for (std::int64_t dx = -1; dx <= 1; ++dx) {
-          const auto it = grid.find(Key{k.x + dx, k.y + dy, k.z + dz});
-          if (it == grid.end()) continue;
-          for (std::size_t b : it->second)
-            if (viewpoints[b].super_viewpoint == formats::kNoId && (viewpoints[b].position - s.position).norm() <= radius)
-              members.push_back(b);
-        }
-    // In `order`, so that the area adds up the same way whatever the grid.
-    std::sort(members.begin(), members.end(), [&](auto x, auto y) { return rank[x] < rank[y]; });
-    for (std::size_t b : members) {
-      viewpoints[b].super_viewpoint = s.id;
+    for (std::int64_t dx = -1; dx <= 1; ++dx)
+      for (auto e = std::lower_bound(columns.begin(), columns.end(), Column{k.x + dx, k.y - 1, 0});
+           e != columns.end() && e->x == k.x + dx && e->y <= k.y + 1; ++e)
+        if (!items[e->rank].taken && (items[e->rank].p - s.position).norm() <= radius) members.push_back(e->rank);
+    // In rank order, so that the area adds up the same way whatever the grid.
+    std::sort(members.begin(), members.end());
+    for (std::size_t m : members) {
+      items[m].taken = true;
+      viewpoints[items[m].index].super_viewpoint = s.id;
       ++s.clusters;
-      s.area += areaOf(viewpoints[b].cluster);
+      s.area += items[m].area;
     }
     out.push_back(s);
   }
