@@ -251,6 +251,19 @@ TEST(Library, AnyOrderAndAnyGroupingGiveTheSameBytes) {
   old.has_frontiers = false;
   const auto recomputed = EnvironmentLibrary::fromFile(old, "old");
   EXPECT_EQ(recomputed.frontiers(), ref.frontiers());
+  // Polytopes in any order in memory: the same canonical content; the same polytope twice: refused.
+  auto reversed = ref.toFile();
+  std::reverse(reversed.polytopes.begin(), reversed.polytopes.end());
+  EXPECT_EQ(formats::writeLibraryFile(EnvironmentLibrary::fromFile(reversed, "reversed").toFile()), want);
+  auto twice = ref.toFile();
+  twice.polytopes.push_back(twice.polytopes[1]);
+  try {
+    EnvironmentLibrary::fromFile(twice, "twice.mmm");
+    ADD_FAILURE() << "a library holding one polytope twice was read";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("twice.mmm"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("second polytope"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Library, ContainsMatchesBruteForce) {

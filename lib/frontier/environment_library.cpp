@@ -407,9 +407,9 @@ const freespace::StarConvexPolytope& EnvironmentLibrary::polytope(std::size_t i)
 const formats::PolytopeRecord& EnvironmentLibrary::record(std::size_t i) const { return entries_[i]->record; }
 
 BuiltPolytope EnvironmentLibrary::builtPolytope(std::uint32_t robot, std::uint32_t sequence) const {
-  const auto it = index_.find(key(robot, sequence));
-  if (it == index_.end()) return {};
-  const Entry& e = *entries_[it->second];
+  const std::size_t* i = entryOf(key(robot, sequence));
+  if (!i) return {};
+  const Entry& e = *entries_[*i];
   return {e.polytope, e.table};
 }
 bool EnvironmentLibrary::polytopeContains(std::size_t i, const Vec3& x) const { return built(i).table->contains(x); }
@@ -430,6 +430,11 @@ std::vector<std::size_t> EnvironmentLibrary::polytopesNear(const Vec3& x, double
   return out;
 }
 
+const std::size_t* EnvironmentLibrary::entryOf(std::uint64_t k) const {
+  const auto it = std::lower_bound(index_.begin(), index_.end(), k, [](const auto& e, std::uint64_t v) { return e.first < v; });
+  return it != index_.end() && it->first == k ? &it->second : nullptr;
+}
+
 std::vector<std::size_t> EnvironmentLibrary::canonicalOrder() const {
   std::vector<std::size_t> out;
   out.reserve(index_.size());
@@ -446,7 +451,7 @@ std::size_t EnvironmentLibrary::frontierCount() const {
 std::vector<FrontierFacet> EnvironmentLibrary::frontiers() const {
   std::vector<FrontierFacet> out;
   out.reserve(frontierCount());
-  for (const auto i : canonicalOrder()) out.insert(out.end(), entries_[i]->frontiers.begin(), entries_[i]->frontiers.end());
+  for (const auto& [k, i] : index_) out.insert(out.end(), entries_[i]->frontiers.begin(), entries_[i]->frontiers.end());
   return out;
 }
 
@@ -456,8 +461,8 @@ bool EnvironmentLibrary::contains(const Vec3& x, std::optional<std::pair<std::ui
     // Every polytope built (as when a file's frontiers are recomputed): the cell cache, unless the
     // query's cell is certain only by the polytope left out.
     if (uncached_ == 0) {
-      const auto it = index_.find(skip);
-      const std::uint32_t i = it == index_.end() ? kNoPolytope : std::uint32_t(it->second);
+      const std::size_t* at = entryOf(skip);
+      const std::uint32_t i = at ? std::uint32_t(*at) : kNoPolytope;
       const auto r = cells_->containsExcept(x, i == kNoPolytope ? nullptr : entries_[i]->table.get(), i);
       if (r) return *r;
     }
@@ -567,7 +572,8 @@ AddResult EnvironmentLibrary::add(BuiltPolytope built, const std::string& source
   max_radius_ = std::max(max_radius_, e->max_radius);
   cells_->add(std::uint32_t(idx), *e->polytope, *e->table);
   entries_.push_back(std::move(e));
-  index_.emplace(key(robot, sequence), idx);
+  const std::uint64_t k = key(robot, sequence);
+  index_.insert(std::lower_bound(index_.begin(), index_.end(), k, [](const auto& x, std::uint64_t v) { return x.first < v; }), {k, idx});
   raiseVersions({formats::VersionEntry{robot, sequence + 1}});
   return result;
 }
@@ -593,15 +599,25 @@ EnvironmentLibrary EnvironmentLibrary::fromFile(formats::LibraryFile file, const
     e->from_file = file.has_frontiers;
     e->record = std::move(rec);
     const std::size_t idx = lib.entries_.size();
-    lib.index_.emplace(key(e->record.robot, e->record.sequence), idx);
+    lib.index_.emplace_back(key(e->record.robot, e->record.sequence), idx);
     lib.origins_->add(e->record.origin);
     lib.max_radius_ = std::max(lib.max_radius_, e->max_radius);
     ++lib.uncached_;
     lib.entries_.push_back(std::move(e));
   }
+  std::sort(lib.index_.begin(), lib.index_.end());
+  const auto twice = std::adjacent_find(lib.index_.begin(), lib.index_.end(), [](const auto& x, const auto& y) { return x.first == y.first; });
+  if (twice != lib.index_.end()) {
+    const auto& rec = lib.entries_[twice->second]->record;
+    throw DataError(name, "second polytope with robot " + std::to_string(rec.robot) + " and sequence " + std::to_string(rec.sequence));
+  }
   if (file.has_frontiers) {
     // Sorted (a file read is already), so each polytope's frontiers arrive in facet order.
-    for (const auto& f : file.frontiers) lib.entries_[lib.index_.at(key(f.robot, f.sequence))]->frontiers.push_back(f);
+    for (const auto& f : file.frontiers) {
+      const std::size_t* i = lib.entryOf(key(f.robot, f.sequence));
+      if (!i) throw DataError(name, "a frontier of (robot " + std::to_string(f.robot) + ", sequence " + std::to_string(f.sequence) + ") has no polytope");
+      lib.entries_[*i]->frontiers.push_back(f);
+    }
   } else {
     // Format 1.0 kept no frontiers: the live set by its definition (every polytope built first, so
     // that the queries go through the cell cache).

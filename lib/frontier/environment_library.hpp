@@ -14,10 +14,10 @@
 // grid) only when a query first needs them; deletion finds the polytopes whose frontiers a new
 // polytope can reach by the same k-d tree.
 #include <cstdint>
-#include <map>
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/geometry.hpp"
@@ -87,7 +87,7 @@ class EnvironmentLibrary {
   std::size_t frontierCount() const;
   // Live frontier facets in canonical order.
   std::vector<FrontierFacet> frontiers() const;
-  bool holds(std::uint32_t robot, std::uint32_t sequence) const { return index_.count(key(robot, sequence)) != 0; }
+  bool holds(std::uint32_t robot, std::uint32_t sequence) const { return entryOf(key(robot, sequence)) != nullptr; }
 
   // Cells of the query cache refined into sub-cells so far (for tests and benchmarks).
   std::size_t refinedCells() const;
@@ -113,6 +113,8 @@ class EnvironmentLibrary {
   class OriginIndex;
   class CellCache;
   static std::uint64_t key(std::uint32_t robot, std::uint32_t sequence) { return formats::polytopeKey(robot, sequence); }
+  // The entry of key k in index_, or null.
+  const std::size_t* entryOf(std::uint64_t k) const;
   const Entry& built(std::size_t i) const;
   AddResult add(BuiltPolytope built, const std::string& source);
   // contains(x) without `except`; `learn`: let the query count toward refining its cell.
@@ -125,7 +127,9 @@ class EnvironmentLibrary {
   FrontierRule rule_;
   formats::VersionVector versions_;
   std::vector<std::unique_ptr<Entry>> entries_;
-  std::map<std::uint64_t, std::size_t> index_;  // (robot, sequence) -> entry
+  // (robot, sequence) -> entry, ascending by key: the canonical order, walked at every frontiers()
+  // and toFile() (a std::map's nodes were a pointer chase per polytope).
+  std::vector<std::pair<std::uint64_t, std::size_t>> index_;
   std::unique_ptr<OriginIndex> origins_;
   std::unique_ptr<CellCache> cells_;
   mutable std::size_t uncached_ = 0;  // polytopes read from a file whose mesh is not built yet
