@@ -78,7 +78,16 @@ std::vector<Vec3> probePoints(const StarConvexPolytope& p, std::mt19937_64& rng,
     if (m.norm() > 1e-3)
       for (double s : {0.5e-9, 1e-9, 1.5e-9, 2e-9, 4e-9}) out.push_back(p.origin + m * (1 - s / m.norm()));
     out.push_back(p.vertices[f[0]]);
+    // Straight above and below a vertex: the floor's and the ceiling's vertices among them, where
+    // a test of the polytope's height range (the library's) decides before any MeshTable.
+    for (double s : {-1e-3, -1e-6, -1e-9, 1e-9, 1e-6, 1e-3}) out.push_back(p.vertices[f[0]] + Vec3(0, 0, s));
   }
+  // The lowest and highest vertex, and points uniform in a box 0.2 m taller than the polytope at each end.
+  for (const auto& v : p.vertices)
+    if (v.z() == box.min.z() || v.z() == box.max.z())
+      for (double s : {-1e-3, -1e-6, -1e-7, -1e-9, 0.0, 1e-9, 1e-7, 1e-6, 1e-3}) out.push_back(v + Vec3(0, 0, s));
+  for (std::size_t i = 0; i < n_uniform / 4; ++i)
+    out.push_back(box.min - Vec3(0, 0, 0.2) + (box.max - box.min + Vec3(0, 0, 0.4)).cwiseProduct(Vec3(u(rng), u(rng), u(rng))));
   out.push_back(p.origin);
   for (int sx : {-1, 0, 1})
     for (int sy : {-1, 0, 1})

@@ -69,7 +69,7 @@ class EnvironmentLibrary::CellCache {
     if (!c.refined && learn && ++c.queries >= kRefineAfter) refine(v, cellOf(s));
     if (!c.refined) {
       for (const Boundary& b : c.boundary)
-        if (b.table->contains(x)) return true;
+        if (b.spans(x.z()) && b.table->contains(x)) return true;
       return false;
     }
     const InOut& m = masks_[std::size_t(v) * kSub + std::size_t(sz)];
@@ -77,7 +77,7 @@ class EnvironmentLibrary::CellCache {
     if (m.in & bit) return true;
     if (m.out & bit) return false;
     for (const Boundary& b : c.boundary)
-      if ((b.touched.layer[std::size_t(sz)] & bit) && b.table->contains(x)) return true;
+      if ((b.touched.layer[std::size_t(sz)] & bit) && b.spans(x.z()) && b.table->contains(x)) return true;
     return false;
   }
 
@@ -92,7 +92,7 @@ class EnvironmentLibrary::CellCache {
     if (v == kNone) return false;
     if (v & kInside) return (v & ~kInside) == skip_index ? std::nullopt : std::optional<bool>(true);
     for (const Boundary& b : cells_[v].boundary)
-      if (b.table != skip && b.table->contains(x)) return true;
+      if (b.table != skip && b.spans(x.z()) && b.table->contains(x)) return true;
     return false;
   }
 
@@ -102,6 +102,9 @@ class EnvironmentLibrary::CellCache {
     Box3 box;
     for (const auto& f : p.facets)
       for (auto v : f) box.extend(p.vertices[v]);
+    // The polytope's height range, widened by 1 micrometre (as the cells' boxes are) and rounded
+    // outward to float: a point beyond it is outside by far more than any rounding of MeshTable's.
+    const float z_lo = std::nextafter(float(box.min.z() - 1e-6), -HUGE_VALF), z_hi = std::nextafter(float(box.max.z() + 1e-6), HUGE_VALF);
     Sub lo_s{}, hi_s{};
     if (!subOf(box.min - Vec3::Constant(1e-6), lo_s) || !subOf(box.max + Vec3::Constant(1e-6), hi_s)) return;  // beyond any map
     const Key lo = cellOf(lo_s), hi = cellOf(hi_s);
@@ -172,7 +175,7 @@ class EnvironmentLibrary::CellCache {
             const float d = float((p.origin - centre).squaredNorm());
             auto pos = c.boundary.end();
             while (pos != c.boundary.begin() && (pos - 1)->distance2 > d) --pos;
-            c.boundary.insert(pos, Boundary{&t, m, d});
+            c.boundary.insert(pos, Boundary{&t, m, d, z_lo, z_hi});
             unrefine(c);
           } else if (t.contains(centre)) {
             // No facet near the cell and its centre inside: all of it is inside.
@@ -198,6 +201,11 @@ class EnvironmentLibrary::CellCache {
     const MeshTable* table;
     SubMask touched;
     float distance2;  // from the cell's centre to the polytope's origin, squared: the list's order (kept here, not read through the table)
+    // The polytope's height range (its vertices', widened): a point above or below it is outside
+    // without a MeshTable query. Every polytope's floor and ceiling lie in the same layers of
+    // sub-cells, so the points there that no polytope holds would otherwise ask every one.
+    float z_lo, z_hi;
+    bool spans(double z) const { return z >= z_lo && z <= z_hi; }
   };
   struct Cell {
     std::vector<Boundary> boundary;  // the polytopes whose facets touch the cell, nearest origin first
