@@ -34,6 +34,16 @@ CoverageGrid::CoverageGrid(const map::VoxelGrid& truth, const Vec3& start, const
       }
     return true;
   };
+  auto ballFree = [&](const map::Index3& v, const Vec3& c) {
+    for (int dz = -r; dz <= r; ++dz)
+      for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx) {
+          const map::Index3 u(v.x() + dx, v.y() + dy, v.z() + dz);
+          // Within the clearance ball (voxel centres), everything must be free.
+          if ((truth.centre(u) - c).norm() <= o.clearance + 1e-9 && truth.at(u) != map::Occupancy::free) return false;
+        }
+    return true;
+  };
   for (int k = 0; k < dims_.z(); ++k)
     for (int j = 0; j < dims_.y(); ++j)
       for (int i = 0; i < dims_.x(); ++i) {
@@ -42,21 +52,7 @@ CoverageGrid::CoverageGrid(const map::VoxelGrid& truth, const Vec3& start, const
         if (!truth.inGrid(v) || !reach[truth.linear(v)]) continue;
         // The clearance ball lies in the cube of voxels v +- r: a cube all free (the common case, away
         // from obstacles) is clear at once; otherwise the ball decides, voxel centre by voxel centre.
-        if (cubeFree(v)) {
-          counted_[std::size_t(i) + std::size_t(dims_.x()) * (std::size_t(j) + std::size_t(dims_.y()) * std::size_t(k))] = 1;
-          ++reachable_;
-          continue;
-        }
-        bool clear = true;
-        for (int dz = -r; dz <= r && clear; ++dz)
-          for (int dy = -r; dy <= r && clear; ++dy)
-            for (int dx = -r; dx <= r && clear; ++dx) {
-              const map::Index3 u(v.x() + dx, v.y() + dy, v.z() + dz);
-              // Within the clearance ball (voxel centres), everything must be free.
-              if ((truth.centre(u) - c).norm() > o.clearance + 1e-9) continue;
-              clear = truth.at(u) == map::Occupancy::free;
-            }
-        if (!clear) continue;
+        if (!cubeFree(v) && !ballFree(v, c)) continue;
         counted_[std::size_t(i) + std::size_t(dims_.x()) * (std::size_t(j) + std::size_t(dims_.y()) * std::size_t(k))] = 1;
         ++reachable_;
       }
