@@ -438,8 +438,12 @@ std::vector<std::size_t> EnvironmentLibrary::polytopesNear(const Vec3& x, double
   return out;
 }
 
+std::vector<std::pair<std::uint64_t, std::size_t>>::const_iterator EnvironmentLibrary::slotOf(std::uint64_t k) const {
+  return std::lower_bound(index_.begin(), index_.end(), k, [](const auto& e, std::uint64_t v) { return e.first < v; });
+}
+
 const std::size_t* EnvironmentLibrary::entryOf(std::uint64_t k) const {
-  const auto it = std::lower_bound(index_.begin(), index_.end(), k, [](const auto& e, std::uint64_t v) { return e.first < v; });
+  const auto it = slotOf(k);
   return it != index_.end() && it->first == k ? &it->second : nullptr;
 }
 
@@ -581,7 +585,7 @@ AddResult EnvironmentLibrary::add(BuiltPolytope built, const std::string& source
   cells_->add(std::uint32_t(idx), *e->polytope, *e->table);
   entries_.push_back(std::move(e));
   const std::uint64_t k = key(robot, sequence);
-  index_.insert(std::lower_bound(index_.begin(), index_.end(), k, [](const auto& x, std::uint64_t v) { return x.first < v; }), {k, idx});
+  index_.insert(slotOf(k), {k, idx});
   raiseVersions({formats::VersionEntry{robot, sequence + 1}});
   return result;
 }
@@ -648,7 +652,7 @@ formats::LibraryFile EnvironmentLibrary::toFile() const {
   if (rule_.region) f.header.region = *rule_.region;
   else f.header.region.min = f.header.region.max = Vec3::Zero();
   f.versions = versions_;
-  for (const auto i : canonicalOrder()) f.polytopes.push_back(entries_[i]->record);
+  for (const auto& [k, i] : index_) f.polytopes.push_back(entries_[i]->record);
   f.frontiers = frontiers();
   f.has_frontiers = true;
   return f;

@@ -113,7 +113,8 @@ class EnvironmentLibrary {
   class OriginIndex;
   class CellCache;
   static std::uint64_t key(std::uint32_t robot, std::uint32_t sequence) { return formats::polytopeKey(robot, sequence); }
-  // The entry of key k in index_, or null.
+  // Where key k is or would go in index_; the entry of key k, or null.
+  std::vector<std::pair<std::uint64_t, std::size_t>>::const_iterator slotOf(std::uint64_t k) const;
   const std::size_t* entryOf(std::uint64_t k) const;
   const Entry& built(std::size_t i) const;
   AddResult add(BuiltPolytope built, const std::string& source);

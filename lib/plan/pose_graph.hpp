@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <cstddef>
 #include <functional>
-#include <queue>
 #include <memory>
+#include <queue>
 #include <vector>
 
 #include "core/geometry.hpp"
