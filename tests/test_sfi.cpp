@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <numeric>
@@ -550,6 +551,97 @@ TEST(Viewpoints, FromTheLibraryAloneAreFreeInTheGroundTruth) {
                                   (cl.centre - v.position).norm() - sfi::kSegmentTail).stop != map::Occupancy::occupied);
     }
   }
+}
+
+// viewpointReach bounds everything a search asks of its free space (what lets a robot skip a failed
+// search when nothing grew that near), and tightly. Free space that refuses every candidate makes
+// the search try them all; then one that takes every point but refuses every segment.
+TEST(Viewpoints, EverythingASearchAsksLiesWithinItsReach) {
+  struct Recorder final : sfi::FreeSpace {
+    Vec3 centre;
+    bool points_free = false;
+    mutable double farthest = 0;
+    bool isFree(const Vec3& x, double clearance) const override {
+      farthest = std::max(farthest, (x - centre).norm() + clearance);
+      return points_free;
+    }
+    bool segmentFree(const Vec3& a, const Vec3& b, double) const override {
+      farthest = std::max({farthest, (a - centre).norm(), (b - centre).norm()});
+      return false;
+    }
+  };
+  const auto c = viewpointCase(test::scenes()[1], 91);
+  ASSERT_FALSE(c.sfi.clusters.empty());
+  for (const auto& o : {sfi::ViewpointOptions{}, [] {
+         sfi::ViewpointOptions w;
+         w.clearance = 0.6f, w.r_min = 2.5f, w.r_max = 3.5f;
+         return w;
+       }()}) {
+    const double reach = sfi::viewpointReach(o);
+    for (bool points_free : {false, true}) {
+      double farthest = 0;
+      for (const auto& cl : c.sfi.clusters) {
+        Recorder r;
+        r.centre = cl.centre;
+        r.points_free = points_free;
+        formats::ViewpointRecord v;
+        EXPECT_FALSE(sfi::generateViewpoint(cl, r, o, -1e3, 1e3, v));
+        farthest = std::max(farthest, r.farthest);
+      }
+      EXPECT_LE(farthest, reach);
+      EXPECT_GT(farthest, reach - 1e-3) << "the reach is not tight";
+    }
+  }
+}
+
+// A robot remembers the clusters whose viewpoint search failed and searches again only when its
+// library grew near them: the SFI is the same as searching every time, scan after scan. The
+// counts show both sides were exercised: searches skipped, and failed clusters that later found
+// a viewpoint (the library grew near them, so they had to be searched again).
+TEST(Viewpoints, RememberedFailuresGiveTheSameSfiAsSearchingAgain) {
+  std::size_t remembered = 0, recovered = 0, steps = 0;
+  for (std::size_t s = 0; s < 3; ++s) {
+    const auto& sc = test::scenes()[s];
+    const auto recs = test::trajectory(sc, 171 + s, 18, 0);
+    frontier::EnvironmentLibrary lib;
+    formats::SfiRecords with, without;
+    sfi::ViewpointFailures failures;
+    std::vector<frontier::FrontierFacet> before;
+    std::vector<formats::ClusterRecord> failed_before;  // without memory: clusters that found none
+    // Wide clearance and far candidates: in these small rooms many clusters then find no viewpoint.
+    sfi::ViewpointOptions o;
+    o.clearance = 0.6f;
+    o.r_min = 2.5f, o.r_opt = 3.0f, o.r_max = 3.5f;
+    for (const auto& r : recs) {
+      lib.add(r);
+      const auto after = lib.frontiers();
+      for (auto* x : {&with, &without}) {
+        sfi::reconcile(*x, before, after);
+        sfi::updateClusters(*x, after, sfi::ClusteringOptions{});
+      }
+      const sfi::LibraryFreeSpace known(lib);
+      remembered += sfi::updateViewpoints(with, known, o, -1e3, 1e3, &failures).remembered;
+      EXPECT_EQ(sfi::updateViewpoints(without, known, o, -1e3, 1e3).remembered, 0u);
+      ASSERT_TRUE(with == without) << "scene " << s << ", after polytope " << r.sequence;
+      for (const auto& c : without.clusters) {
+        const bool has = std::any_of(without.viewpoints.begin(), without.viewpoints.end(), [&](const auto& v) { return v.cluster == c.id; });
+        const bool failed = std::find(failed_before.begin(), failed_before.end(), c) != failed_before.end();
+        recovered += has && failed;
+      }
+      failed_before.clear();
+      for (const auto& c : without.clusters)
+        if (std::none_of(without.viewpoints.begin(), without.viewpoints.end(), [&](const auto& v) { return v.cluster == c.id; }))
+          failed_before.push_back(c);
+      before = after;
+      ++steps;
+    }
+  }
+  EXPECT_GT(remembered, 0u);
+  EXPECT_GT(recovered, 0u);
+  RecordProperty("remembered_searches", std::to_string(remembered));
+  RecordProperty("failed_then_found", std::to_string(recovered));
+  std::printf("failed searches remembered: %zu; clusters that failed and later found a viewpoint: %zu (%zu scans)\n", remembered,
+              recovered, steps);
 }
 
 TEST(Viewpoints, SuperViewpointsPartitionTheClustersWithViewpoints) {

@@ -123,8 +123,21 @@ ClusterUpdate updateClusters(formats::SfiRecords& sfi, const std::vector<Frontie
 }
 
 ViewpointUpdate updateViewpoints(formats::SfiRecords& sfi, const FreeSpace& free, const ViewpointOptions& o, double z_min,
-                                 double z_max) {
+                                 double z_max, ViewpointFailures* failures) {
   ViewpointUpdate u;
+  if (failures && !(failures->parameters == o && failures->z_min == z_min && failures->z_max == z_max)) {
+    *failures = ViewpointFailures{o, z_min, z_max, {}};
+  }
+  const double reach = viewpointReach(o);
+  // The failures of clusters still held (the list and the clusters both by id), for this update.
+  std::vector<std::pair<formats::ClusterRecord, std::size_t>> still;
+  std::size_t next_failure = 0;
+  auto failedBefore = [&](const formats::ClusterRecord& c) -> const std::pair<formats::ClusterRecord, std::size_t>* {
+    if (!failures) return nullptr;
+    auto& f = failures->failed;
+    while (next_failure < f.size() && f[next_failure].first.id < c.id) ++next_failure;
+    return next_failure < f.size() && f[next_failure].first == c ? &f[next_failure] : nullptr;
+  };
   if (!sfi.has_viewpoints || !(sfi.viewpoint_parameters == o)) {
     u.full = true;
     sfi.viewpoints.clear();
@@ -141,13 +154,22 @@ ViewpointUpdate updateViewpoints(formats::SfiRecords& sfi, const FreeSpace& free
       out.push_back(sfi.viewpoints[have]);
       continue;
     }
+    if (const auto* f = failedBefore(c); f && !free.grewNear(c.centre, reach, f->second)) {
+      ++u.remembered;
+      still.push_back(*f);
+      continue;
+    }
     ++u.generated;
     formats::ViewpointRecord v;
+    const std::size_t revision = free.revision();
     if (generateViewpoint(c, free, o, z_min, z_max, v, &u.candidates)) {
       ++u.found;
       out.push_back(v);
+    } else {
+      still.push_back({c, revision});
     }
   }
+  if (failures) failures->failed = std::move(still);
   sfi.viewpoints = std::move(out);
   u.without = sfi.clusters.size() - sfi.viewpoints.size();
   sfi.super_viewpoints = groupSuperViewpoints(sfi.viewpoints, sfi.clusters, o.svp_radius);

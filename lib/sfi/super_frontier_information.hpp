@@ -43,13 +43,26 @@ ClusterUpdate updateClusters(formats::SfiRecords& sfi, const std::vector<Frontie
 struct ViewpointUpdate {
   bool full = false;            // every cluster's viewpoint generated anew
   std::size_t generated = 0;    // clusters whose viewpoint was searched in this update
+  std::size_t remembered = 0;   // clusters left without one because their search failed before and nothing changed near them
   std::size_t found = 0;        // of those, with a valid viewpoint
   std::size_t without = 0;      // clusters with no valid viewpoint, after the update
   std::size_t candidates = 0;   // candidates tested
 };
-// Needs sfi.has_clusters. `z_min, z_max`: the height band candidates must stay in.
+// The clusters whose viewpoint search failed, kept between updates by a caller whose free space only
+// grows (a robot's own library): a search fails again, candidate for candidate, unless free space
+// grew within viewpointReach of the cluster's centre (its candidates' tests are all "is this inside
+// some polytope", and polytopes are only added). In the 3-robot large run about nine tenths of all
+// candidates tested were in searches that failed, most of them again and again.
+struct ViewpointFailures {
+  formats::ViewpointParameters parameters;
+  double z_min = 0, z_max = 0;
+  std::vector<std::pair<formats::ClusterRecord, std::size_t>> failed;  // the cluster, free.revision() then; by cluster id
+};
+
+// Needs sfi.has_clusters. `z_min, z_max`: the height band candidates must stay in. `failures`: see
+// ViewpointFailures; the result is the same with it or without.
 ViewpointUpdate updateViewpoints(formats::SfiRecords& sfi, const FreeSpace& free, const ViewpointOptions& o, double z_min,
-                                 double z_max);
+                                 double z_max, ViewpointFailures* failures = nullptr);
 
 // Drops viewpoints whose cluster is gone and regroups the super viewpoints (after clusters changed).
 void refreshSuperViewpoints(formats::SfiRecords& sfi);

@@ -50,6 +50,14 @@ bool LibraryFreeSpace::segmentFree(const Vec3& viewpoint, const Vec3& target, do
   return true;
 }
 
+std::size_t LibraryFreeSpace::revision() const { return lib_.size(); }
+
+bool LibraryFreeSpace::grewNear(const Vec3& centre, double radius, std::size_t since) const {
+  // Polytopes are numbered in the order added: those from `since` on are new.
+  const auto near = lib_.polytopesNear(centre, radius);
+  return std::any_of(near.begin(), near.end(), [&](std::size_t i) { return i >= since; });
+}
+
 bool MapFreeSpace::isFree(const Vec3& x, double clearance) const {
   const double res = grid_.resolution();
   const map::Index3 lo = grid_.indexOf(x - Vec3::Constant(clearance)), hi = grid_.indexOf(x + Vec3::Constant(clearance));
@@ -163,6 +171,14 @@ class Ring {
 };
 
 }  // namespace
+
+double viewpointReach(const ViewpointOptions& o) {
+  double dz = 0;
+  for (double h : kHeights) dz = std::max(dz, std::abs(h));
+  // Candidates lie on rings of radius at most r_max at heights centre + dz; segments run from them
+  // to the centre; clearance balls reach `clearance` beyond (1e-6: rounding of the ring points).
+  return std::hypot(std::max(o.r_max, o.r_min), dz) + std::max(0.0, double(o.clearance)) + 1e-6;
+}
 
 bool generateViewpoint(const formats::ClusterRecord& cluster, const FreeSpace& free, const ViewpointOptions& o,
                        double z_min, double z_max, formats::ViewpointRecord& out, std::size_t* tried) {

@@ -34,6 +34,14 @@ class FreeSpace {
   // The segment from `viewpoint` to `target` is free; `target` is a frontier's centre, on the
   // boundary of the known space, so the last `tail` metres before it need not be known.
   virtual bool segmentFree(const Vec3& viewpoint, const Vec3& target, double tail) const = 0;
+  // Optional, for free space that only grows (a library gains polytopes, never loses one): a count
+  // that rises as it grows, and whether it may have grown within `radius` of `centre` since it
+  // stood at `since`. The defaults say it may always have: nothing is taken as still failing.
+  virtual std::size_t revision() const { return 0; }
+  virtual bool grewNear(const Vec3& centre, double radius, std::size_t since) const {
+    (void)centre, (void)radius, (void)since;
+    return true;
+  }
 };
 
 // Known free space of a library: a point is free when it lies inside one of its polytopes; with
@@ -44,6 +52,10 @@ class LibraryFreeSpace final : public FreeSpace {
   explicit LibraryFreeSpace(const frontier::EnvironmentLibrary& lib) : lib_(lib) {}
   bool isFree(const Vec3& x, double clearance) const override;
   bool segmentFree(const Vec3& viewpoint, const Vec3& target, double tail) const override;
+  // The polytopes held; grown near `centre` when a polytope added since could hold a point within
+  // `radius` of it (its origin within its own radius plus `radius`).
+  std::size_t revision() const override;
+  bool grewNear(const Vec3& centre, double radius, std::size_t since) const override;
 
  private:
   const frontier::EnvironmentLibrary& lib_;
@@ -74,6 +86,10 @@ std::vector<ViewpointCandidate> viewpointCandidates(const Vec3& centre, const Ve
 // The candidate spacing, for tests: radial step (m) and azimuth step (radians).
 inline constexpr double kRadialStep = 0.25, kAzimuthStep = 5.0 * 3.14159265358979323846 / 180.0;
 inline constexpr double kSegmentTail = 0.3;  // metres before the cluster centre that need not be known
+
+// How far from a cluster's centre generateViewpoint looks (candidates, their clearance balls and
+// segments to the centre), metres.
+double viewpointReach(const ViewpointOptions& o);
 
 // The best valid viewpoint of a cluster, or none. `tried` (when given) counts candidates tested.
 bool generateViewpoint(const formats::ClusterRecord& cluster, const FreeSpace& free, const ViewpointOptions& o,

@@ -98,6 +98,7 @@ struct Robot {
   // next scan's `before` without copying every frontier again.
   std::vector<frontier::FrontierFacet> frontiers;
   std::size_t frontiers_at = SIZE_MAX;
+  sfi::ViewpointFailures viewpoint_failures;  // its library only grows: failed searches are not run again for nothing
   double distance = 0, alone = 0, alive_time = 0;
   std::size_t scans = 0;
 };
@@ -270,7 +271,7 @@ class Simulation {
     sfi::reconcile(r.sfi, before, after);
     sfi::updateClusters(r.sfi, after, sfi::ClusteringOptions{}, sfi::Eigensolver::automatic);
     const sfi::LibraryFreeSpace known(r.lib);
-    sfi::updateViewpoints(r.sfi, known, sfi::ViewpointOptions{}, z_min_, z_max_);
+    sfi::updateViewpoints(r.sfi, known, sfi::ViewpointOptions{}, z_min_, z_max_, &r.viewpoint_failures);
     r.frontiers = std::move(after);
     r.frontiers_at = r.lib.size();
   }
