@@ -169,6 +169,22 @@ std::set<Key> keysOf(const std::vector<frontier::FrontierFacet>& fs) {
   return s;
 }
 
+// A polytope's seen space the long way: the mesh rebuilt from the record, then every obstacle vertex
+// moved out along the line from the origin through it (not along the ray's sampled direction, as
+// seenPolytope does; the two agree but for rounding) by `margin`. A ray cut to zero length has no
+// such line: its vertex is then put on its sampled direction.
+freespace::StarConvexPolytope brutalSeen(const formats::PolytopeRecord& rec, double margin) {
+  auto p = freespace::buildPolytope(rec);
+  const auto offsets = formats::sampleOffsets(rec);
+  for (std::size_t i = 0; i + 1 < p.vertices.size(); ++i) {
+    if (!p.obstacle[i]) continue;
+    const Vec3 d = p.vertices[i] - p.origin;
+    const double r = d.norm();
+    p.vertices[i] = p.origin + (r > 0 ? Vec3(d / r) : Vec3(offsets[i].normalized())) * (r + margin);
+  }
+  return p;
+}
+
 class LibraryOnTrajectories : public ::testing::TestWithParam<int> {};
 
 TEST_P(LibraryOnTrajectories, SurvivorsEqualBruteForceAndAgreeWithCgal) {
@@ -183,8 +199,14 @@ TEST_P(LibraryOnTrajectories, SurvivorsEqualBruteForceAndAgreeWithCgal) {
     for (const auto& r : recs) lib.add(r);
     const auto live = keysOf(lib.frontiers());
 
+    // The references test each other polytope's seen space (its obstacle rays lengthened by the
+    // rule's seen margin), built here from the record, not taken from the library.
+    std::vector<freespace::StarConvexPolytope> seen;
     std::vector<std::unique_ptr<CgalPolytope>> cgal;
-    for (std::size_t i = 0; i < lib.size(); ++i) cgal.push_back(std::make_unique<CgalPolytope>(lib.polytope(i)));
+    for (std::size_t i = 0; i < lib.size(); ++i) {
+      seen.push_back(brutalSeen(lib.record(i), lib.rule().seen_margin));
+      cgal.push_back(std::make_unique<CgalPolytope>(seen.back()));
+    }
     std::set<Key> want;
     for (std::size_t i = 0; i < lib.size(); ++i) {
       const auto& p = lib.polytope(i);
@@ -198,7 +220,7 @@ TEST_P(LibraryOnTrajectories, SurvivorsEqualBruteForceAndAgreeWithCgal) {
         std::vector<std::size_t> cgal_says;
         for (std::size_t j = 0; j < lib.size(); ++j) {
           if (j == i) continue;
-          brute = brute || frontier::insideByBruteForce(lib.polytope(j), c);
+          brute = brute || frontier::insideByBruteForce(seen[j], c);
           if (cgal[j]->inside(c)) {
             by_cgal = true;
             cgal_says.push_back(j);
@@ -439,6 +461,48 @@ TEST(Library, PillarShadowStaysFrontierUntilSeenBehind) {
   const auto res = lib.add(r2);
   EXPECT_GE(res.deleted, shadow);
   for (const auto& f : lib.frontiers()) EXPECT_FALSE(inShadow(f.centre)) << f.centre.transpose() << " still a frontier";
+}
+
+// A wall seen edge-on leaves frontier facets along it: the rays stop two voxels short of the wall,
+// which along a grazing ray is only millimetres from it, closer than a polytope facing the wall
+// ever reaches. Deletion by seen space (the obstacle rays lengthened by that margin) removes them
+// once a polytope faces that stretch of wall; deletion by the polytopes alone left them for good.
+TEST(Library, WallSeenEdgeOnIsNoFrontierOnceFaced) {
+  map::VoxelGrid g(Vec3(-3, -4, 0), 0.1, map::Index3(260, 60, 30), map::Occupancy::free);
+  for (int k = 0; k < g.dims().z(); ++k)
+    for (int j = 0; j < g.dims().y(); ++j)
+      for (int i = 0; i < g.dims().x(); ++i) {
+        const map::Index3 ix(i, j, k);
+        if (g.centre(ix).y() > 1.0) g.set(ix, map::Occupancy::occupied);  // the wall, from y = 1 m
+      }
+  // Facets along the wall (within 0.35 m of it) on the stretch the second polytope faces, within its
+  // vertical field of view (+-15 degrees: +-0.27 m on the wall 1 m away).
+  auto alongFacedWall = [](const Vec3& c) { return c.y() > 0.65 && c.x() > 5.5 && c.x() < 9 && std::abs(c.z() - 1.5) < 0.2; };
+  freespace::StarOptions o;  // mmm-star's defaults: rays stop 0.2 m short
+  const auto along = freespace::castPolytope(g, "wall-world", Vec3(0, 0, 1.5), 0, o, {0, 0, 0});
+  const auto facing = freespace::castPolytope(g, "wall-world", Vec3(7, 0, 1.5), 0, o, {0, 1, 1});
+  frontier::FrontierRule polytopes_only;
+  polytopes_only.seen_margin = 0;
+  std::size_t edge_on = 0;
+  for (const frontier::FrontierRule& rule : {frontier::FrontierRule{}, polytopes_only}) {
+    EnvironmentLibrary lib(0, std::nullopt, rule);
+    lib.add(along);
+    std::size_t before = 0;
+    for (const auto& f : lib.frontiers()) before += alongFacedWall(f.centre);
+    lib.add(facing);
+    std::size_t after = 0;
+    for (const auto& f : lib.frontiers()) after += f.robot == 0 && f.sequence == 0 && alongFacedWall(f.centre);
+    if (rule.seen_margin > 0) {
+      edge_on = before;
+      EXPECT_GT(before, 5u) << "the first polytope sees that stretch of wall edge-on";
+      EXPECT_EQ(after, 0u) << "frontiers along a wall a polytope faced";
+    } else {
+      EXPECT_EQ(before, edge_on);
+      EXPECT_GT(after, before / 2) << "the polytopes alone should have kept most of them";
+    }
+    std::cout << "seen margin " << rule.seen_margin << ": " << before << " frontiers along the wall, " << after
+              << " left once it was faced\n";
+  }
 }
 
 // --- Bad library files -----------------------------------------------------------------------

@@ -217,7 +217,7 @@ TEST(Simulator, SameSeedSameRunJsonByteForByte) {
 }
 
 TEST(Simulator, ALostRobotIsPresumedLostAndTheOtherGoesOn) {
-  const auto w = smallWorld(12, 24, 10, false);  // whole: in a smaller world robot 1 is done before the rendezvous
+  const auto w = smallWorld(12, 28, 10, false);  // whole: in a smaller world robot 1 is done before the rendezvous
   auto o = options(2, w.start, 3);
   o.failures.push_back({2, 8.0});
   o.meeting_timeout = 10;
@@ -282,13 +282,13 @@ TEST(Simulator, DuplicatedAndOvertakenPacketsChangeNothingButTheBytes) {
 }
 
 TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
-  const auto w = smallWorld(12, 24, 10, false);
+  const auto w = smallWorld(12, 28, 10, false);
   auto o = options(2, w.start, 3);
   o.meeting_timeout = 10;
-  // (Without delays the second meeting is due at 173.9 s; the robots meet early, at 115 s.)
+  // (Without delays the second meeting is due at 131.4 s; the robots meet early, at 19 s.)
   if (mmm::test::testScale() >= 1) {  // (the sanitizer pass checks the second case alone)
-    // Robot 2 stands still from 60 s to 160 s: it comes late, within the timeout; robot 1 waits for it.
-    o.delays.push_back({2, 60, 100});
+    // Robot 2 stands still from 10 s to 116 s: it comes late, within the timeout; robot 1 waits for it.
+    o.delays.push_back({2, 10, 106});
     const json waited = mmm::sim::simulate(w.grid, "w", o);
     EXPECT_TRUE(waited["finished"].get<bool>()) << waited["end"];
     ASSERT_GE(waited["meetings"].size(), 2u);
@@ -299,9 +299,9 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
     EXPECT_TRUE(late["presumed_lost"].empty());
     checkRun(w.grid, waited, o.comm_range, "held up 100 s", false);
   }
-  // Until 190 s: past the timeout. Robot 1 gives it up at its rendezvous and explores on alone by
+  // Until 146 s: past the timeout. Robot 1 gives it up at its rendezvous and explores on alone by
   // missions to itself; robot 2, moving again, is not lost for good.
-  o.delays = {{2, 60, 130}};
+  o.delays = {{2, 10, 136}};
   const json given_up = mmm::sim::simulate(w.grid, "w", o);
   EXPECT_TRUE(given_up["finished"].get<bool>()) << given_up["end"];
   ASSERT_GE(given_up["meetings"].size(), 2u);
@@ -313,7 +313,7 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
   EXPECT_EQ(given_up["robots"][0]["presumes_lost"], json::array({2}));
   EXPECT_TRUE(given_up["robots"][1]["alive"].get<bool>());
   const auto& tr = given_up["robots"][1]["trajectory"];
-  EXPECT_GT(tr.back()[0].get<double>(), 190.0) << "robot 2 never moved again";
+  EXPECT_GT(tr.back()[0].get<double>(), 146.0) << "robot 2 never moved again";
   checkRun(w.grid, given_up, o.comm_range, "held up 130 s", false);
 }
 

@@ -71,6 +71,20 @@ StarConvexPolytope polytopeFromHull(const formats::PolytopeRecord& rec, const st
   return P;
 }
 
+StarConvexPolytope seenPolytope(const StarConvexPolytope& p, double margin) {
+  StarConvexPolytope s = p;
+  const auto& rec = p.record;
+  const auto offsets = formats::sampleOffsets(rec);
+  for (std::size_t i = 0; i < offsets.size(); ++i) {
+    if (!rec.obstacle[i]) continue;
+    // Along the ray's own direction (a ray cut to zero length has no other).
+    const double d = double(rec.range[i]) * rec.quantum + margin;
+    s.vertices[i] = rec.origin + offsets[i].normalized() * d;
+    s.max_radius = std::max(s.max_radius, d);
+  }
+  return s;
+}
+
 StarConvexPolytope buildPolytope(const formats::PolytopeRecord& rec, const std::string& file) {
   const auto offsets = formats::sampleOffsets(rec, file);
   return polytopeFromHull(rec, offsets, convexHullFacets(flippedPoints(rec, offsets)), file);

@@ -50,6 +50,12 @@ StarConvexPolytope buildPolytope(const formats::PolytopeRecord& record, const st
 // flipRadius: r above (100 x the longest ray). flipRay: ray i's flipped point for that r.
 // polytopeFromHull: the mesh from hull facets over the flipped points (ray indices, the origin as N).
 double flipRadius(const formats::PolytopeRecord& record);
+// The space polytope `p` saw: every obstacle ray lengthened by `margin` (mmm-star stops a ray that
+// much short of the voxel it hit, so that facets keep clear of voxelised walls; the space between
+// was seen all the same). The same facets, the same directions, so still star-convex about the
+// origin, and it holds `p`. For `margin` <= the margin the rays were cast with, it ends within one
+// range quantum of the voxels they hit.
+StarConvexPolytope seenPolytope(const StarConvexPolytope& p, double margin);
 Vec3 flipRay(const formats::PolytopeRecord& record, const Vec3& offset, std::size_t i, double radius);
 std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& record, const std::vector<Vec3>& offsets);
 StarConvexPolytope polytopeFromHull(const formats::PolytopeRecord& record, const std::vector<Vec3>& offsets,

@@ -26,6 +26,8 @@ struct EnvironmentLibrary::Entry {
   // Null until first needed; once built, it is also in the CellCache.
   std::shared_ptr<const freespace::StarConvexPolytope> polytope;
   std::shared_ptr<const MeshTable> table;
+  std::shared_ptr<const freespace::StarConvexPolytope> seen;  // built with the polytope
+  std::shared_ptr<const MeshTable> seen_table;
   std::vector<FrontierFacet> frontiers;                     // live, ascending facet index
   bool from_file = false;  // its frontier records came from a file: check them when rebuilt
 };
@@ -402,6 +404,8 @@ const EnvironmentLibrary::Entry& EnvironmentLibrary::built(std::size_t i) const 
       }
     }
     e.table = std::make_shared<const MeshTable>(*p);
+    e.seen = std::make_shared<const freespace::StarConvexPolytope>(freespace::seenPolytope(*p, rule_.seen_margin));
+    e.seen_table = std::make_shared<const MeshTable>(*e.seen);
     e.polytope = std::move(p);
     cells_->add(std::uint32_t(i), *e.polytope, *e.table);
     --uncached_;
@@ -412,13 +416,14 @@ const EnvironmentLibrary::Entry& EnvironmentLibrary::built(std::size_t i) const 
 std::size_t EnvironmentLibrary::refinedCells() const { return cells_->refinedCells(); }
 
 const freespace::StarConvexPolytope& EnvironmentLibrary::polytope(std::size_t i) const { return *built(i).polytope; }
+const freespace::StarConvexPolytope& EnvironmentLibrary::seenPolytope(std::size_t i) const { return *built(i).seen; }
 const formats::PolytopeRecord& EnvironmentLibrary::record(std::size_t i) const { return entries_[i]->record; }
 
 BuiltPolytope EnvironmentLibrary::builtPolytope(std::uint32_t robot, std::uint32_t sequence) const {
   const std::size_t* i = entryOf(key(robot, sequence));
   if (!i) return {};
   const Entry& e = *entries_[*i];
-  return {e.polytope, e.table};
+  return {e.polytope, e.table, e.seen, e.seen_table, rule_.seen_margin};
 }
 bool EnvironmentLibrary::polytopeContains(std::size_t i, const Vec3& x) const { return built(i).table->contains(x); }
 
@@ -494,6 +499,24 @@ bool EnvironmentLibrary::inAny(const Vec3& x, bool learn) const {
   return cells_->contains(x, learn);
 }
 
+bool EnvironmentLibrary::inAnySeen(const Vec3& x, std::size_t skip) const {
+  // A seen space holds its polytope: a point inside a polytope other than `skip` (the cell cache
+  // answers) needs no more. Otherwise the seen spaces near x: each reaches at most seen_margin
+  // beyond its polytope's radius.
+  if (skip == SIZE_MAX ? inAny(x, false) : contains(x, std::make_pair(entries_[skip]->record.robot, entries_[skip]->record.sequence)))
+    return true;
+  return anyNear(x, rule_.seen_margin + 1e-6, [&](std::size_t i) { return i != skip && built(i).seen_table->contains(x); });
+}
+
+bool EnvironmentLibrary::seenContains(const Vec3& x, std::optional<std::pair<std::uint32_t, std::uint32_t>> except) const {
+  std::size_t skip = SIZE_MAX;
+  if (except) {
+    const std::size_t* at = entryOf(key(except->first, except->second));
+    if (at) skip = *at;
+  }
+  return inAnySeen(x, skip);
+}
+
 bool EnvironmentLibrary::containsByBruteForce(const Vec3& x,
                                               std::optional<std::pair<std::uint32_t, std::uint32_t>> except) const {
   const std::uint64_t skip = except ? key(except->first, except->second) : ~std::uint64_t(0);
@@ -545,7 +568,10 @@ AddResult EnvironmentLibrary::add(freespace::StarConvexPolytope polytope, const 
   }
   auto p = std::make_shared<const freespace::StarConvexPolytope>(std::move(polytope));
   auto table = std::make_shared<const MeshTable>(*p);
-  return add(BuiltPolytope{std::move(p), std::move(table)}, source);
+  BuiltPolytope b;
+  b.polytope = std::move(p);
+  b.table = std::move(table);
+  return add(std::move(b), source);
 }
 
 AddResult EnvironmentLibrary::add(BuiltPolytope built, const std::string& source) {
@@ -557,20 +583,28 @@ AddResult EnvironmentLibrary::add(BuiltPolytope built, const std::string& source
   e->source = source;
   e->polytope = std::move(built.polytope);
   e->table = std::move(built.table);
+  if (built.seen && built.seen_table && built.seen_margin == rule_.seen_margin) {
+    e->seen = std::move(built.seen);
+    e->seen_table = std::move(built.seen_table);
+  } else {
+    e->seen = std::make_shared<const freespace::StarConvexPolytope>(freespace::seenPolytope(*e->polytope, rule_.seen_margin));
+    e->seen_table = std::make_shared<const MeshTable>(*e->seen);
+  }
   const auto& P = *e->polytope;
   result.facets = P.facets.size();
 
-  // New frontiers inside a polytope already held die at birth. (Everything that can throw, such as
+  // New frontiers in the seen space of a polytope already held die at birth. (Everything that can throw, such as
   // rebuilding a neighbour read from a file, happens before the library changes.)
   auto candidates = candidatesOf(P, rule_);
   result.candidates = candidates.size();
   for (auto& f : candidates)
-    if (!inAny(f.centre, false)) e->frontiers.push_back(f);
+    if (!inAnySeen(f.centre, SIZE_MAX)) e->frontiers.push_back(f);
   result.added = e->frontiers.size();
 
-  // Old frontiers inside the new polytope are deleted: only polytopes whose reach overlaps it can own one.
-  const MeshTable& table = *e->table;
-  anyNear(P.origin, P.max_radius + 1e-6, [&](std::size_t i) {
+  // Old frontiers in the new polytope's seen space are deleted: only polytopes whose reach overlaps
+  // it can own one.
+  const MeshTable& table = *e->seen_table;
+  anyNear(P.origin, e->seen->max_radius + 1e-6, [&](std::size_t i) {
     auto& fs = entries_[i]->frontiers;
     const std::size_t before = fs.size();
     fs.erase(std::remove_if(fs.begin(), fs.end(), [&](const FrontierFacet& f) { return table.contains(f.centre); }),
@@ -638,7 +672,7 @@ EnvironmentLibrary EnvironmentLibrary::fromFile(formats::LibraryFile file, const
     for (std::size_t i = 0; i < lib.entries_.size(); ++i) {
       const auto& rec = lib.entries_[i]->record;
       for (auto& f : candidatesOf(lib.polytope(i), lib.rule_))
-        if (!lib.contains(f.centre, std::make_pair(rec.robot, rec.sequence))) live[i].push_back(f);
+        if (!lib.seenContains(f.centre, std::make_pair(rec.robot, rec.sequence))) live[i].push_back(f);
     }
     for (std::size_t i = 0; i < live.size(); ++i) lib.entries_[i]->frontiers = std::move(live[i]);
   }

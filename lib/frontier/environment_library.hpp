@@ -1,10 +1,11 @@
 #pragma once
 // The Environment Library of one robot (paper Fig. 2, III-B): the star-convex polytopes it holds,
 // from itself and from others, its live frontier facets, and a version vector of what it holds from
-// which robot. Adding a polytope deletes the old frontiers whose centre lies inside it and the new
-// frontiers whose centre lies inside any polytope already held (DESIGN.md section 4), so the live
-// set is: every facet the frontier rule keeps, of every polytope, whose centre lies inside no other
-// polytope of the library. That set does not depend on the order polytopes arrive in.
+// which robot. Adding a polytope deletes the old frontiers whose centre lies in its seen space and
+// the new frontiers whose centre lies in the seen space of any polytope already held (DESIGN.md
+// section 4, with seen spaces for polytopes: README, "mmm-frontier"), so the live set is: every facet
+// the frontier rule keeps, of every polytope, whose centre lies in no other polytope's seen space.
+// That set does not depend on the order polytopes arrive in.
 //
 // Point queries go through each polytope's MeshTable: the polytopes tried are those whose surface
 // passes through the query's cell of a 1 m grid (a cell inside a polytope, away from its surface,
@@ -13,6 +14,11 @@
 // origins within their own maximum radius. Polytopes read from a file are rebuilt (hull, MeshTable,
 // grid) only when a query first needs them; deletion finds the polytopes whose frontiers a new
 // polytope can reach by the same k-d tree.
+//
+// Deletion asks about the space each polytope saw (freespace::seenPolytope: its obstacle rays
+// lengthened by the rule's seen_margin, the margin mmm-star stops them short by), not the polytope
+// itself: a frontier is live when its centre lies in no other polytope's seen space. Free-space
+// queries (contains(), viewpoints, paths) ask about the polytopes.
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -44,6 +50,10 @@ struct AddResult {
 struct BuiltPolytope {
   std::shared_ptr<const freespace::StarConvexPolytope> polytope;
   std::shared_ptr<const MeshTable> table;
+  // Its seen space for the margin `seen_margin` (shared only between libraries with that margin).
+  std::shared_ptr<const freespace::StarConvexPolytope> seen;
+  std::shared_ptr<const MeshTable> seen_table;
+  double seen_margin = 0;
 };
 
 class EnvironmentLibrary {
@@ -78,6 +88,8 @@ class EnvironmentLibrary {
   bool contains(const Vec3& x, std::optional<std::pair<std::uint32_t, std::uint32_t>> except = std::nullopt) const;
   // The same by brute force: every tetrahedron of every polytope (the reference for tests).
   bool containsByBruteForce(const Vec3& x, std::optional<std::pair<std::uint32_t, std::uint32_t>> except = std::nullopt) const;
+  // Whether x lies in the seen space of any polytope other than `except` (the deletion test).
+  bool seenContains(const Vec3& x, std::optional<std::pair<std::uint32_t, std::uint32_t>> except = std::nullopt) const;
 
   std::uint32_t owner() const { return owner_; }
   const std::optional<Box3>& region() const { return rule_.region; }
@@ -101,6 +113,8 @@ class EnvironmentLibrary {
   bool originWithin(const Vec3& x, double radius) const;
   // Polytope i in the order added (or read); rebuilt on first use.
   const freespace::StarConvexPolytope& polytope(std::size_t i) const;
+  // Its seen space (the deletion test's; rule().seen_margin).
+  const freespace::StarConvexPolytope& seenPolytope(std::size_t i) const;
   // Polytope (robot, sequence) with its MeshTable when it is held and built already; empty otherwise
   // (never builds).
   BuiltPolytope builtPolytope(std::uint32_t robot, std::uint32_t sequence) const;
@@ -120,6 +134,8 @@ class EnvironmentLibrary {
   AddResult add(BuiltPolytope built, const std::string& source);
   // contains(x) without `except`; `learn`: let the query count toward refining its cell.
   bool inAny(const Vec3& x, bool learn) const;
+  // Whether x lies in the seen space of a polytope other than index `skip` (or any, for SIZE_MAX).
+  bool inAnySeen(const Vec3& x, std::size_t skip) const;
   // Polytopes whose own radius reaches x; calls visit(i) nearest-first until it returns true.
   template <class Visit>
   bool anyNear(const Vec3& x, double extra, Visit&& visit) const;

@@ -16,6 +16,12 @@ struct FrontierRule {
   double d_thr = 2.0;           // an edge longer than this spans a depth discontinuity, metres
   double steep_angle = 80.0;    // a facet whose normal is this far from the ray to its centre is seen edge-on, degrees
   double cap_abs_nz = 0.8;      // |n_z| above this: a cap of the sampled band
+  // Deletion tests a frontier's centre against each polytope's seen space (seenPolytope): its
+  // obstacle rays lengthened by this much, metres. mmm-star stops rays two voxels (0.2 m on a 0.1 m
+  // map) short of what they hit; a wall seen edge-on then leaves facets closer to it than any
+  // polytope that faced it reaches, frontiers that nothing deleted (BENCHMARKS.md, issue 8). 0.25:
+  // those two voxels and 5 cm (so at most 5 cm into a wall on such a map).
+  double seen_margin = 0.25;
   std::optional<Box3> region;   // exploration region; none: unbounded
 };
 
