@@ -93,11 +93,6 @@ struct Robot {
   // Polytopes from peers since its SFI was last brought up to date: the frontiers then (the SFI is
   // updated when it is next needed, not on every packet).
   std::optional<std::vector<frontier::FrontierFacet>> stale_since;
-  // lib.frontiers() as the last SFI refresh saw it, valid while the library holds `frontiers_at`
-  // polytopes (only an add changes the frontier set, and every add but a duplicate grows it): the
-  // next scan's `before` without copying every frontier again.
-  std::vector<frontier::FrontierFacet> frontiers;
-  std::size_t frontiers_at = SIZE_MAX;
   sfi::ViewpointFailures viewpoint_failures;  // its library only grows: failed searches are not run again for nothing
   double distance = 0, alone = 0, alive_time = 0;
   std::size_t scans = 0;
@@ -247,7 +242,7 @@ class Simulation {
     if (events_.is_open()) events_ << "scan " << r.id << " " << seq << " " << exact(t) << " " << exact(r.position) << "\n";
     Box3 box;
     for (const auto& v : poly.vertices) box.extend(v);
-    const auto before = r.stale_since ? std::move(*r.stale_since) : r.sfi.has_clusters ? takeFrontiers(r) : std::vector<frontier::FrontierFacet>{};
+    const auto before = r.stale_since ? std::move(*r.stale_since) : r.sfi.has_clusters ? r.lib.frontiers() : std::vector<frontier::FrontierFacet>{};
     r.stale_since.reset();
     std::optional<Stopwatch> w(timings_.library);
     const auto added = r.lib.add(std::move(poly), "robot " + std::to_string(r.id));
@@ -267,21 +262,11 @@ class Simulation {
 
   void refreshSfi(Robot& r, const std::vector<frontier::FrontierFacet>& before) {
     Stopwatch w(timings_.sfi);
-    auto after = r.lib.frontiers();
+    const auto after = r.lib.frontiers();
     sfi::reconcile(r.sfi, before, after);
     sfi::updateClusters(r.sfi, after, sfi::ClusteringOptions{}, sfi::Eigensolver::automatic);
     const sfi::LibraryFreeSpace known(r.lib);
     sfi::updateViewpoints(r.sfi, known, sfi::ViewpointOptions{}, z_min_, z_max_, &r.viewpoint_failures);
-    r.frontiers = std::move(after);
-    r.frontiers_at = r.lib.size();
-  }
-
-  // r.lib.frontiers(), from what the last refresh kept when the library has not grown since (it is
-  // taken: the next call copies again unless a refresh kept a new one).
-  static std::vector<frontier::FrontierFacet> takeFrontiers(Robot& r) {
-    if (r.frontiers_at != r.lib.size()) return r.lib.frontiers();
-    r.frontiers_at = SIZE_MAX;
-    return std::move(r.frontiers);
   }
 
   // mmm-plan lonely toward the first mission held (the baselines: a new target).
@@ -874,7 +859,7 @@ class Simulation {
       {
         Stopwatch w(timings_.exchange);
         const auto got = formats::readPacketFile(formats::parseContainer(pb, "<packet>"), "<packet>");
-        if (!q.stale_since) q.stale_since = q.sfi.has_clusters ? takeFrontiers(q) : std::vector<frontier::FrontierFacet>{};
+        if (!q.stale_since) q.stale_since = q.sfi.has_clusters ? q.lib.frontiers() : std::vector<frontier::FrontierFacet>{};
         const std::string source = "packet from robot " + std::to_string(from.id);
         for (const auto& rec : got.polytopes) q.lib.add(rec, source, builtByItsRobot(rec));
         q.lib.raiseVersions(got.head);
