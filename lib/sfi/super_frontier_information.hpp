@@ -51,8 +51,8 @@ struct ViewpointUpdate {
 // The clusters whose viewpoint search failed, kept between updates by a caller whose free space only
 // grows (a robot's own library): a search fails again, candidate for candidate, unless free space
 // grew within viewpointReach of the cluster's centre (its candidates' tests are all "is this inside
-// some polytope", and polytopes are only added). In the 3-robot large run about nine tenths of all
-// candidates tested were in searches that failed, most of them again and again.
+// some polytope", and polytopes are only added). In 500 s of the 3-robot large run nine tenths of
+// all candidates tested were in searches that failed, most of them again and again.
 struct ViewpointFailures {
   formats::ViewpointParameters parameters;
   double z_min = 0, z_max = 0;
