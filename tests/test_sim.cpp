@@ -297,7 +297,7 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
     EXPECT_GT(late["time"].get<double>(), late["mission_time"].get<double>());
     EXPECT_LT(late["time"].get<double>(), late["mission_time"].get<double>() + o.meeting_timeout);
     EXPECT_TRUE(late["presumed_lost"].empty());
-    checkRun(w.grid, waited, o.comm_range, "held up 100 s", false);
+    checkRun(w.grid, waited, o.comm_range, "held up 106 s", false);
   }
   // Until 146 s: past the timeout. Robot 1 gives it up at its rendezvous and explores on alone by
   // missions to itself; robot 2, moving again, is not lost for good.
@@ -314,7 +314,7 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
   EXPECT_TRUE(given_up["robots"][1]["alive"].get<bool>());
   const auto& tr = given_up["robots"][1]["trajectory"];
   EXPECT_GT(tr.back()[0].get<double>(), 146.0) << "robot 2 never moved again";
-  checkRun(w.grid, given_up, o.comm_range, "held up 130 s", false);
+  checkRun(w.grid, given_up, o.comm_range, "held up 136 s", false);
 }
 
 TEST(Simulator, OneRobotExploresAloneByMissionsToItself) {
