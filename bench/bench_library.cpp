@@ -131,6 +131,21 @@ void BM_MeshTableBuild(benchmark::State& state) {
 }
 BENCHMARK(BM_MeshTableBuild)->Unit(benchmark::kMicrosecond);
 
+// The seen space's table, as add() builds it: afresh (0), or from the polytope's own table, whose
+// cells and entries it takes over (1).
+void BM_SeenMeshTableBuild(benchmark::State& state) {
+  const auto& p = exploration().polytopes[0];
+  const auto seen = freespace::seenPolytope(p, frontier::FrontierRule{}.seen_margin);
+  const frontier::MeshTable plain(p);
+  const bool from_cells = state.range(0) == 1;
+  for (auto _ : state) {
+    if (from_cells) benchmark::DoNotOptimize(frontier::MeshTable(seen, plain));
+    else benchmark::DoNotOptimize(frontier::MeshTable(seen));
+  }
+  state.SetLabel(from_cells ? "from the polytope's cells" : "afresh");
+}
+BENCHMARK(BM_SeenMeshTableBuild)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
 // The update time per added polytope (the mesh already built, as in the simulator), as the library
 // grows: the median of the adds in a window of 20 around each size.
 void BM_GrowLibrary(benchmark::State& state) {

@@ -132,6 +132,69 @@ TEST(MeshTable, EqualsBruteForceAtEveryResolution) {
   EXPECT_LT(inside, queries * 9 / 10);
 }
 
+// A seen space's table takes its polytope's cells and entries (the same cones) and computes only the
+// radii; its answers must be the seen mesh's by brute force, also where the two meshes differ (between
+// the polytope's surface and the seen one's), and where the cones are not the same after all it must
+// build afresh.
+TEST(MeshTable, ASeenSpaceTableFromThePolytopesCellsEqualsBruteForce) {
+  std::mt19937_64 rng(7);
+  std::size_t queries = 0, between = 0, fresh = 0;
+  // Where the brute force's own cone tests leave a gap: along a vertex's direction, which rounding
+  // may put outside every cone through that vertex (the planes through a line, computed, miss it by
+  // 1e-16 rad); a MeshTable's radii fill such a gap. A point 1 m inside the seen mesh along one of
+  // the polytope's vertices (they are probe points) shows it, and so does a fresh table.
+  std::size_t gaps = 0;
+  auto onAVertexDirection = [](const StarConvexPolytope& p, const Vec3& x) {
+    const Vec3 d = (x - p.origin).normalized();
+    for (const auto& v : p.vertices)
+      if (v != p.origin && d.cross((v - p.origin).normalized()).norm() < 1e-12) return true;
+    return false;
+  };
+  auto expectBruteForce = [&](const StarConvexPolytope& p, const MeshTable& t, const std::vector<Vec3>& points,
+                              const std::string& what) {
+    for (const auto& x : points) {
+      ++queries;
+      if (t.contains(x) == frontier::insideByBruteForce(p, x)) continue;
+      ASSERT_TRUE(onAVertexDirection(p, x)) << what << " at " << x.transpose();
+      EXPECT_TRUE(t.contains(x)) << what << " at " << x.transpose() << ": a gap filled the other way";
+      ++gaps;
+    }
+  };
+  for (const auto& sc : test::scenes())
+    for (const auto& p : scenePolytopes(sc, 1)) {
+      const MeshTable plain(p);
+      for (double margin : {0.25, 1.0}) {
+        const StarConvexPolytope seen = freespace::seenPolytope(p, margin);
+        const MeshTable t(seen, plain);
+        EXPECT_EQ(t.entryCount(), plain.entryCount()) << sc.name << ": the cells were not taken over";
+        auto points = probePoints(seen, rng, std::size_t(test::scaled(2000, 200)));
+        for (const auto& x : probePoints(p, rng, 0)) points.push_back(x);  // the polytope's own surface
+        for (const auto& x : points) between += !frontier::insideByBruteForce(p, x) && frontier::insideByBruteForce(seen, x);
+        expectBruteForce(seen, t, points, sc.name + " margin " + std::to_string(margin));
+      }
+      // Not the same cones: the polytope turned by 0.05 rad about its origin (every vertex off its
+      // direction), and one vertex at the origin (its facets have no volume there and have it in p).
+      for (int k = 0; k < 2; ++k) {
+        StarConvexPolytope other = p;
+        if (k == 0) {
+          const Eigen::Matrix3d turn = Eigen::AngleAxisd(0.05, Vec3::UnitZ()).toRotationMatrix();
+          for (auto& x : other.vertices) x = p.origin + turn * (x - p.origin);
+        } else {
+          other.vertices[p.facets[p.facets.size() / 2][0]] = p.origin;
+        }
+        const MeshTable base(other);
+        const MeshTable t(p, base);
+        ++fresh;
+        EXPECT_EQ(t.entryCount(), MeshTable(p, base.resolution()).entryCount()) << sc.name << " case " << k;
+        expectBruteForce(p, t, probePoints(p, rng, std::size_t(test::scaled(1000, 100))), sc.name + " case " + std::to_string(k));
+      }
+    }
+  std::cout << queries << " queries, " << between << " between a polytope's surface and its seen space's, " << fresh
+            << " tables built afresh, " << gaps << " in the brute force's gaps along a vertex's direction\n";
+  EXPECT_GT(between, queries / 50);  // a table that kept the polytope's radii would fail there
+  EXPECT_LT(gaps, queries / 1000);
+}
+
 TEST(MeshTable, AgreesWithCgalExceptWithinOneMicrometreOfTheSurface) {
   std::mt19937_64 rng(6);
   std::size_t near = 0, total = 0;

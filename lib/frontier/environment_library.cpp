@@ -405,7 +405,7 @@ const EnvironmentLibrary::Entry& EnvironmentLibrary::built(std::size_t i) const 
     }
     e.table = std::make_shared<const MeshTable>(*p);
     e.seen = std::make_shared<const freespace::StarConvexPolytope>(freespace::seenPolytope(*p, rule_.seen_margin));
-    e.seen_table = std::make_shared<const MeshTable>(*e.seen);
+    e.seen_table = std::make_shared<const MeshTable>(*e.seen, *e.table);  // the same cones
     e.polytope = std::move(p);
     cells_->add(std::uint32_t(i), *e.polytope, *e.table);
     --uncached_;
@@ -588,7 +588,7 @@ AddResult EnvironmentLibrary::add(BuiltPolytope built, const std::string& source
     e->seen_table = std::move(built.seen_table);
   } else {
     e->seen = std::make_shared<const freespace::StarConvexPolytope>(freespace::seenPolytope(*e->polytope, rule_.seen_margin));
-    e->seen_table = std::make_shared<const MeshTable>(*e->seen);
+    e->seen_table = std::make_shared<const MeshTable>(*e->seen, *e->table);  // the same cones
   }
   const auto& P = *e->polytope;
   result.facets = P.facets.size();

@@ -133,11 +133,56 @@ struct BuildScratch {
   std::vector<std::uint32_t> fill;
   std::vector<Vec3> corner;
 };
+BuildScratch& buildScratch() {
+  static thread_local BuildScratch scratch;
+  return scratch;
+}
 }  // namespace
 
 MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : origin_(p.origin), p_(&p) {
+  measureFacets(p);
+  res_ = resolution > 0 ? resolution : std::clamp(int(std::ceil(std::sqrt(double(buildScratch().valid.size()) / 12.0))), 1, 256);
+  listEntries(p);
+  setRadii();
+}
+
+MeshTable::MeshTable(const freespace::StarConvexPolytope& p, const MeshTable& same_cones) : origin_(p.origin), p_(&p) {
+  const freespace::StarConvexPolytope& q = *same_cones.p_;
+  bool same = p.origin == q.origin && p.facets == q.facets && p.vertices.size() == q.vertices.size();
+  // Each vertex on its old direction, to 1e-12 rad (far inside the footprints' margin kEps). A
+  // vertex at the origin has none; the facets through it have no volume, which the check below sees.
+  for (std::size_t i = 0; same && i < p.vertices.size(); ++i) {
+    const Vec3 a = p.vertices[i] - p.origin, b = q.vertices[i] - q.origin;
+    const double a2 = a.squaredNorm(), b2 = b.squaredNorm();
+    if (a2 > 0 && b2 > 0) same = a.dot(b) > 0 && a.cross(b).squaredNorm() <= 1e-24 * a2 * b2;
+  }
+  if (same) {
+    measureFacets(p);
+    // The entries list the facets with volume; where one differs in sign (a vertex moved off the
+    // origin, or rounding at a flat facet), p's cones are not q's.
+    const auto& valid = buildScratch().valid;
+    std::size_t k = 0;
+    for (std::uint32_t i = 0; same && i < q.facets.size(); ++i) {
+      const auto& f = q.facets[i];
+      const Vec3 a = q.vertices[f[0]] - q.origin, b = q.vertices[f[1]] - q.origin, c = q.vertices[f[2]] - q.origin;
+      const bool listed = k < valid.size() && valid[k] == i;
+      same = hasVolume(a, b, c) == listed;
+      k += listed;
+    }
+  }
+  if (!same) {
+    *this = MeshTable(p, same_cones.res_);
+    return;
+  }
+  res_ = same_cones.res_;
+  cells_ = same_cones.cells_;
+  entries_ = same_cones.entries_;
+  setRadii();
+}
+
+void MeshTable::measureFacets(const freespace::StarConvexPolytope& p) {
   const Vec3& o = p.origin;
-  static thread_local BuildScratch scratch;
+  auto& scratch = buildScratch();
   auto& valid = scratch.valid;
   valid.clear();
   auto& bounds = scratch.bounds;
@@ -159,8 +204,12 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
     fb.farthest = std::sqrt(std::max({a.squaredNorm(), b.squaredNorm(), c.squaredNorm()}));
     fb.well_shaped = wellShaped(a, b, c, det);
   }
-  res_ = resolution > 0 ? resolution : std::clamp(int(std::ceil(std::sqrt(double(valid.size()) / 12.0))), 1, 256);
   reach2_ = (p.max_radius + 1e-6) * (p.max_radius + 1e-6);
+}
+
+void MeshTable::listEntries(const freespace::StarConvexPolytope& p) {
+  const Vec3& o = p.origin;
+  auto& scratch = buildScratch();
   const double h = 2.0 / res_;
   // int() truncates toward zero where floor would go down, but only in (-1, 0), which clamps to 0
   // either way; std::floor is a library call without SSE4.1 (6% of the build).
@@ -198,7 +247,7 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
     }
   };
 
-  for (const std::uint32_t i : valid) {
+  for (const std::uint32_t i : scratch.valid) {
     const auto& fc = p.facets[i];
     const std::array<Vec3, 3> v{p.vertices[fc[0]] - o, p.vertices[fc[1]] - o, p.vertices[fc[2]] - o};
     facet = i;
@@ -270,6 +319,12 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, int resolution) : o
   for (std::size_t c = 0; c < cells; ++c) cells_[c].begin = fill[c], cells_[c].count = fill[c + 1] - fill[c];
   entries_.resize(pairs.size());
   for (const auto& e : pairs) entries_[fill[e.cell]++] = Entry{e.facet, e.box[0], e.box[1], e.box[2], e.box[3]};
+}
+
+void MeshTable::setRadii() {
+  auto& scratch = buildScratch();
+  const auto& bounds = scratch.bounds;
+  const double h = 2.0 / res_;
 
   // Per cell, squared radii that decide most queries without a tetrahedron. A cell's directions lie
   // in a spherical cap (centre k, angular radius rho); for a facet with unit normal n at plane

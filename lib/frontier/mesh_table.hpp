@@ -46,6 +46,13 @@ class MeshTable {
   // origin, vertices and facets at query time). `resolution`: cells per cube-face side; 0 picks
   // about one cell per two facets (BENCHMARKS.md, "MeshTable resolution").
   explicit MeshTable(const freespace::StarConvexPolytope& p, int resolution = 0);
+  // The table of `p` when `p` is `same_cones`'s polytope with vertices moved only along their own
+  // directions from the same origin (freespace::seenPolytope): the facets' cones, so the cells'
+  // entries, are the same, and only each cell's radii are computed anew (a third of a build).
+  // Checked, not assumed: otherwise (another origin, other facets, a vertex off its direction, a
+  // facet's volume changed in sign) this is MeshTable(p, same_cones.resolution()). Answers exactly
+  // as insideByBruteForce(p, x) either way. `same_cones` need not outlive the result.
+  MeshTable(const freespace::StarConvexPolytope& p, const MeshTable& same_cones);
   // Moves keep the vectors' storage, which the query's pointers name; a copy would not.
   MeshTable(MeshTable&&) noexcept = default;
   MeshTable& operator=(MeshTable&&) noexcept = default;
@@ -86,6 +93,11 @@ class MeshTable {
     std::uint8_t su, sv;
   };
   CellPosition position(const Vec3& d) const;
+  // The build's three steps (mesh_table.cpp): each facet's bounds and the facets with volume; the
+  // cells' entries (needs res_); each cell's radii and decisive flag (needs both).
+  void measureFacets(const freespace::StarConvexPolytope& p);
+  void listEntries(const freespace::StarConvexPolytope& p);
+  void setRadii();
   // t: a face coordinate in cells ((u + 1) res / 2); subCells(t) = int(256 t) its sub-cell along the
   // face, and subCellOf(s, col) that sub-cell's place in cell col. Both are monotone in t, so a
   // footprint box quantised by them holds every direction quantised by them that the footprint holds.
