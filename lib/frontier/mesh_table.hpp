@@ -3,7 +3,8 @@
 // tests instead of one per facet. The unit sphere of directions from the polytope's origin is
 // rasterised as a cube map (six faces of res x res cells: no poles and no azimuth seam, unlike a
 // latitude-longitude grid); each cell lists every facet whose cone (origin + facet) meets the cell,
-// found conservatively, so the answer is exactly the brute-force answer over every tetrahedron.
+// found conservatively, so the answer is the brute-force answer over every tetrahedron (but in the
+// brute force's own rounding gaps: see contains).
 #include <algorithm>
 #include <cstdint>
 #include <vector>
@@ -48,10 +49,11 @@ class MeshTable {
   explicit MeshTable(const freespace::StarConvexPolytope& p, int resolution = 0);
   // The table of `p` when `p` is `same_cones`'s polytope with vertices moved only along their own
   // directions from the same origin (freespace::seenPolytope): the facets' cones, so the cells'
-  // entries, are the same, and only each cell's radii are computed anew (a third of a build).
+  // entries, are the same, and only each cell's radii are computed anew (300 against 534 us for
+  // 4,200 facets: BENCHMARKS.md, issue 4).
   // Checked, not assumed: otherwise (another origin, other facets, a vertex off its direction, a
-  // facet's volume changed in sign) this is MeshTable(p, same_cones.resolution()). Answers exactly
-  // as insideByBruteForce(p, x) either way. `same_cones` need not outlive the result.
+  // facet's volume changed in sign) this is MeshTable(p, same_cones.resolution()). Answers as
+  // contains says either way. `same_cones` need not outlive the result.
   MeshTable(const freespace::StarConvexPolytope& p, const MeshTable& same_cones);
   // Moves keep the vectors' storage, which the query's pointers name; a copy would not.
   MeshTable(MeshTable&&) noexcept = default;
@@ -59,7 +61,9 @@ class MeshTable {
   MeshTable(const MeshTable&) = delete;
   MeshTable& operator=(const MeshTable&) = delete;
 
-  // Whether `x` is inside the polytope (exactly insideByBruteForce).
+  // Whether `x` is inside the polytope: insideByBruteForce's answer, except along a vertex's direction
+  // (within about 1e-16 rad), where rounding can put x outside every cone through that vertex and the
+  // brute force says outside; a cell's radii may answer inside there (test_frontier counts such points).
   bool contains(const Vec3& x) const;
 
   int resolution() const { return res_; }
