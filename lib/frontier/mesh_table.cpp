@@ -131,11 +131,59 @@ struct BuildScratch {
   std::vector<FacetBounds> bounds;
   std::vector<Pending> pairs;
   std::vector<std::uint32_t> fill;
-  std::vector<Vec3> corner;
 };
 BuildScratch& buildScratch() {
   static thread_local BuildScratch scratch;
   return scratch;
+}
+
+// A cell's directions lie in a spherical cap: its centre k and angular radius rho (to its farthest
+// corner). They depend on the resolution alone, so they are kept for the last few resolutions used
+// on this thread (a library's polytopes have a handful between them): each build used to normalise
+// every centre and corner again. 40 bytes a cell: 87 KB at resolution 19 (4,200 facets); at most
+// 16 MB a slot, at resolution 256.
+struct CellCap {
+  Vec3 k;
+  double cos_rho, sin_rho;
+};
+const std::vector<CellCap>& cellCaps(int res) {
+  struct Kept {
+    int res = 0;
+    std::vector<CellCap> caps;
+  };
+  static thread_local std::array<Kept, 4> kept;
+  static thread_local std::size_t next = 0;
+  for (const Kept& k : kept)
+    if (k.res == res) return k.caps;
+  Kept& out = kept[next];
+  next = (next + 1) % kept.size();
+  out.res = res;
+  out.caps.resize(std::size_t(6) * res * res);
+  const double h = 2.0 / res;
+  std::vector<Vec3> corner(std::size_t(res + 1) * (res + 1));  // one face's, shared by neighbouring cells
+  for (int f = 0; f < 6; ++f) {
+    const Face F = faceInfo(f);
+    auto dir = [&](double u, double v) {
+      Vec3 q;
+      q[F.m] = F.s;
+      q[F.a1] = u;
+      q[F.a2] = v;
+      return q.normalized();
+    };
+    for (int r = 0; r <= res; ++r)
+      for (int col = 0; col <= res; ++col) corner[std::size_t(r * (res + 1) + col)] = dir(-1 + col * h, -1 + r * h);
+    for (int r = 0; r < res; ++r)
+      for (int col = 0; col < res; ++col) {
+        CellCap& cap = out.caps[std::size_t((f * res + r) * res + col)];
+        cap.k = dir(-1 + col * h + h / 2, -1 + r * h + h / 2);
+        double cos_rho = 1;
+        const std::size_t c00 = std::size_t(r * (res + 1) + col), c10 = c00 + std::size_t(res + 1);
+        for (const std::size_t q : {c00, c00 + 1, c10, c10 + 1}) cos_rho = std::min(cos_rho, cap.k.dot(corner[q]));
+        cap.cos_rho = cos_rho;
+        cap.sin_rho = std::sqrt(std::max(0.0, 1 - cos_rho * cos_rho));
+      }
+  }
+  return out.caps;
 }
 }  // namespace
 
@@ -324,7 +372,6 @@ void MeshTable::listEntries(const freespace::StarConvexPolytope& p) {
 void MeshTable::setRadii() {
   auto& scratch = buildScratch();
   const auto& bounds = scratch.bounds;
-  const double h = 2.0 / res_;
 
   // Per cell, squared radii that decide most queries without a tetrahedron. A cell's directions lie
   // in a spherical cap (centre k, angular radius rho); for a facet with unit normal n at plane
@@ -334,55 +381,40 @@ void MeshTable::setRadii() {
   // direction) and at most h / min(u.n) (nothing farther is inside). max(u.n) is taken as at least
   // 0.01 (a smaller, safer radius) so that "nearer" is nearer by a margin; 1 micrometre of slack,
   // then rounded outward to float.
-  auto& corner = scratch.corner;  // one face's cell corners, shared by neighbouring cells
-  corner.resize(std::size_t(res_ + 1) * (res_ + 1));
-  for (int f = 0; f < 6; ++f) {
-    const Face F = faceInfo(f);
-    auto dir = [&](double u, double v) {
-      Vec3 q;
-      q[F.m] = F.s;
-      q[F.a1] = u;
-      q[F.a2] = v;
-      return q.normalized();
-    };
-    for (int r = 0; r <= res_; ++r)
-      for (int col = 0; col <= res_; ++col) corner[std::size_t(r * (res_ + 1) + col)] = dir(-1 + col * h, -1 + r * h);
-    for (int r = 0; r < res_; ++r)
-      for (int col = 0; col < res_; ++col) {
-        const std::size_t c = std::size_t((f * res_ + r) * res_ + col);
-        Cell& cell = cells_[c];
-        if (cell.count == 0) continue;  // no facet: nothing inside
-        const double u0 = -1 + col * h, v0 = -1 + r * h;
-        const Vec3 k = dir(u0 + h / 2, v0 + h / 2);
-        double cos_rho = 1;
-        const std::size_t c00 = std::size_t(r * (res_ + 1) + col), c10 = c00 + std::size_t(res_ + 1);
-        for (const std::size_t q : {c00, c00 + 1, c10, c10 + 1}) cos_rho = std::min(cos_rho, k.dot(corner[q]));
-        const double sin_rho = std::sqrt(std::max(0.0, 1 - cos_rho * cos_rho));
-        double near = std::numeric_limits<double>::infinity(), far = 0;
-        bool decisive = true;
-        for (std::uint32_t e = cell.begin; e < cell.begin + cell.count; ++e) {
-          const auto& fb = bounds[entries_[e].facet];
-          decisive = decisive && fb.well_shaped;
-          const double ct = std::clamp(k.dot(fb.unit_normal), -1.0, 1.0), st = std::sqrt(std::max(0.0, 1 - ct * ct));
-          // cos(theta - rho) and cos(theta + rho), clamped where theta - rho < 0 or theta + rho > pi.
-          const double max_dot = ct >= cos_rho ? 1.0 : ct * cos_rho + st * sin_rho;
-          const double min_dot = ct <= -cos_rho ? -1.0 : ct * cos_rho - st * sin_rho;
-          // (A plane the cell's directions never meet, max_dot <= 0, bounds nothing; one that passes
-          // within a micrometre of the origin bounds everything.)
-          if (fb.plane_distance < 1e-6) near = 0;
-          else if (max_dot > 0) near = std::min(near, fb.plane_distance / std::max(max_dot, 0.01));
-          far = std::max(far, min_dot > 0.01 ? std::min(fb.farthest, fb.plane_distance / min_dot) : fb.farthest);
-        }
-        near = std::max(0.0, near - 1e-6);
-        far += 1e-6;
-        if (!std::isfinite(near)) near = far;  // no facet bounds it: the far radius still does
-        float n2 = float(near * near), f2 = float(far * far);
-        if (double(n2) > near * near) n2 = std::nextafter(n2, 0.f);
-        if (double(f2) < far * far) f2 = std::nextafter(f2, std::numeric_limits<float>::infinity());
-        cell.near2 = covers_all_ ? std::min(n2, f2) : 0.f;
-        cell.far2 = f2;
-        cell.decisive = decisive;
-      }
+  const auto& caps = cellCaps(res_);
+  for (std::size_t c = 0; c < cells_.size(); ++c) {
+    Cell& cell = cells_[c];
+    if (cell.count == 0) continue;  // no facet: nothing inside
+    const Vec3& k = caps[c].k;
+    const double cos_rho = caps[c].cos_rho, sin_rho = caps[c].sin_rho;
+    double near = std::numeric_limits<double>::infinity(), far = 0;
+    bool decisive = true;
+    for (std::uint32_t e = cell.begin; e < cell.begin + cell.count; ++e) {
+      const auto& fb = bounds[entries_[e].facet];
+      decisive = decisive && fb.well_shaped;
+      // A facet's near candidate is at least its plane distance and its far one at most its
+      // farthest vertex: when neither can move the bounds, the same bounds without the cap's
+      // arithmetic (most entries after a cell's first).
+      if (fb.plane_distance >= near && fb.farthest <= far) continue;
+      const double ct = std::clamp(k.dot(fb.unit_normal), -1.0, 1.0), st = std::sqrt(std::max(0.0, 1 - ct * ct));
+      // cos(theta - rho) and cos(theta + rho), clamped where theta - rho < 0 or theta + rho > pi.
+      const double max_dot = ct >= cos_rho ? 1.0 : ct * cos_rho + st * sin_rho;
+      const double min_dot = ct <= -cos_rho ? -1.0 : ct * cos_rho - st * sin_rho;
+      // (A plane the cell's directions never meet, max_dot <= 0, bounds nothing; one that passes
+      // within a micrometre of the origin bounds everything.)
+      if (fb.plane_distance < 1e-6) near = 0;
+      else if (max_dot > 0) near = std::min(near, fb.plane_distance / std::max(max_dot, 0.01));
+      far = std::max(far, min_dot > 0.01 ? std::min(fb.farthest, fb.plane_distance / min_dot) : fb.farthest);
+    }
+    near = std::max(0.0, near - 1e-6);
+    far += 1e-6;
+    if (!std::isfinite(near)) near = far;  // no facet bounds it: the far radius still does
+    float n2 = float(near * near), f2 = float(far * far);
+    if (double(n2) > near * near) n2 = std::nextafter(n2, 0.f);
+    if (double(f2) < far * far) f2 = std::nextafter(f2, std::numeric_limits<float>::infinity());
+    cell.near2 = covers_all_ ? std::min(n2, f2) : 0.f;
+    cell.far2 = f2;
+    cell.decisive = decisive;
   }
   cells_data_ = cells_.data();
   entries_data_ = entries_.data();
