@@ -130,13 +130,22 @@ class EnvironmentLibrary::CellCache {
       for (auto v : f) fb.extend(p.vertices[v]);
       Sub a{}, b{};
       if (!subOf(fb.min - Vec3::Constant(1e-6), a) || !subOf(fb.max + Vec3::Constant(1e-6), b)) continue;  // within the box: never
-      for (int z = a.z; z <= b.z; ++z)
-        for (int y = a.y; y <= b.y; ++y)
+      // Cell by cell: one layer's bits are the sub-cells x0..x1 of each row y0..y1 (a row's byte times
+      // a bit at the start of each of those rows), the same in every layer z0..z1.
+      constexpr std::uint64_t kRowStarts = 0x0101010101010101ull;
+      for (int cz = a.z >> 3; cz <= b.z >> 3; ++cz) {
+        const int z0 = std::max(a.z, cz * kSub) & 7, z1 = std::min(b.z, cz * kSub + 7) & 7;
+        for (int cy = a.y >> 3; cy <= b.y >> 3; ++cy) {
+          const int y0 = std::max(a.y, cy * kSub) & 7, y1 = std::min(b.y, cy * kSub + 7) & 7;
+          const std::uint64_t rows = (kRowStarts << (8 * y0)) & (kRowStarts >> (8 * (7 - y1)));
           for (int cx = a.x >> 3; cx <= b.x >> 3; ++cx) {
             const int x0 = std::max(a.x, cx * kSub) & 7, x1 = std::min(b.x, cx * kSub + 7) & 7;
-            const std::uint64_t row = ((std::uint64_t(2) << (x1 - x0)) - 1) << x0;
-            at(cx, y >> 3, z >> 3).layer[std::size_t(z & 7)] |= row << ((y & 7) * kSub);
+            const std::uint64_t bits = (((std::uint64_t(2) << (x1 - x0)) - 1) << x0) * rows;
+            SubMask& m = at(cx, cy, cz);
+            for (int z = z0; z <= z1; ++z) m.layer[std::size_t(z)] |= bits;
           }
+        }
+      }
     }
     // The cell number of k, or null when its block does not exist and `create` is false; the last
     // block found is kept, since neighbouring cells share it.
