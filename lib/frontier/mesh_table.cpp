@@ -392,10 +392,6 @@ void MeshTable::setRadii() {
     for (std::uint32_t e = cell.begin; e < cell.begin + cell.count; ++e) {
       const auto& fb = bounds[entries_[e].facet];
       decisive = decisive && fb.well_shaped;
-      // A facet's near candidate is at least its plane distance and its far one at most its
-      // farthest vertex: when neither can move the bounds, the same bounds without the cap's
-      // arithmetic (most entries after a cell's first).
-      if (fb.plane_distance >= near && fb.farthest <= far) continue;
       const double ct = std::clamp(k.dot(fb.unit_normal), -1.0, 1.0), st = std::sqrt(std::max(0.0, 1 - ct * ct));
       // cos(theta - rho) and cos(theta + rho), clamped where theta - rho < 0 or theta + rho > pi.
       const double max_dot = ct >= cos_rho ? 1.0 : ct * cos_rho + st * sin_rho;
