@@ -425,6 +425,67 @@ TEST(PoseGraph, RepairedSearchesAreFreshSearchesOnALatticeOfTies) {
   EXPECT_GT(cache.update(lib).searchesRepaired(), std::size_t(3 * scans)) << "too few searches repaired to test the repair";
 }
 
+// Robots scanning where others scanned (Rooker's convoy: mmm-sim's large Rooker runs ran out of
+// memory tracing a cycle of predecessors). Three polytopes at one origin X: D, the last in the
+// library's order, reaches far; C and E, before it, are small. A polytope A nearby holds the search's
+// start, and D holds A's origin while C and E do not: D is reached first, then C and E through D at
+// the same distance, and each of C and E, expanded in turn, offers the other an equal distance
+// through a predecessor (D) no nearer than itself. Joined at length 0, the old tie rule made C and E
+// each other's predecessor. Every path traced must end, at the length reported.
+TEST(PoseGraph, PolytopesAtOneOriginGivePathsThatEnd) {
+  const GraphScene scene(7);
+  const auto& w = scene.w;
+  // A free spot with free space 1 m along x.
+  Vec3 x = w.start;
+  for (int k = 0; k < 200; ++k) {
+    const Vec3 c = w.start + Vec3(0.37 * (k % 20), 0.41 * (k / 20), 0);
+    bool clear = true;
+    for (double t = -0.6; t <= 1.6 && clear; t += 0.05) clear = w.grid.state(c + Vec3(t, 0, 0)) == map::Occupancy::free;
+    if (clear) {
+      x = c;
+      break;
+    }
+  }
+  auto cast = [&](const Vec3& at, double range, std::uint32_t robot, std::uint32_t seq) {
+    freespace::StarOptions o = scene.o;
+    o.range = range;
+    return freespace::castPolytope(w.grid, "world", at, 0, o, {robot, seq, 0.0});
+  };
+  const Vec3 a_at = x + Vec3(1.0, 0, 0);
+  frontier::EnvironmentLibrary lib(1);
+  lib.add(cast(x, 0.3, 1, 0));    // C
+  lib.add(cast(x, 0.3, 1, 1));    // E
+  lib.add(cast(x, 3.0, 1, 2));    // D
+  lib.add(cast(a_at, 0.5, 2, 0)); // A
+  ASSERT_EQ(lib.size(), 4u);
+  std::size_t C = 4, E = 4, D = 4, A = 4;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& r = lib.record(i);
+    (r.robot == 2 ? A : r.sequence == 0 ? C : r.sequence == 1 ? E : D) = i;
+  }
+  ASSERT_TRUE(C < D && E < D) << "the library's order is not the one this test needs";
+  ASSERT_TRUE(lib.polytopeContains(D, a_at));
+  ASSERT_FALSE(lib.polytopeContains(C, a_at) || lib.polytopeContains(E, a_at) || lib.polytopeContains(A, x));
+  const plan::PoseGraph graph(lib);
+  // From beside A's origin (in A and D) to beside X (in C, E and D).
+  const Vec3 from = a_at + Vec3(0.02, 0, 0), to = x + Vec3(0.01, 0.01, 0);
+  const auto holds = graph.containing(from);
+  ASSERT_TRUE(std::find(holds.begin(), holds.end(), A) != holds.end() && std::find(holds.begin(), holds.end(), C) == holds.end());
+  const auto paths = graph.pathsFrom(from, {to});
+  ASSERT_NE(paths[0].length, kUnreachable);
+  plan::PosePaths kept;
+  const auto lengths = graph.lengths({from, to}, &kept);
+  for (const auto& line : {paths[0].polyline, kept.polyline(0, 1)}) {
+    ASSERT_LE(line.size(), lib.size() + 2);
+    // (Between two origins an edge counts at least kShortestEdge; from and to the points, as it is.)
+    double length = 0;
+    for (std::size_t k = 1; k < line.size(); ++k)
+      length += std::max((line[k] - line[k - 1]).norm(), k > 1 && k + 1 < line.size() ? plan::PoseGraph::kShortestEdge : 0.0);
+    EXPECT_NEAR(length, lengths[1], 1e-12);
+  }
+  EXPECT_NEAR(paths[0].length, lengths[1], 1e-12);
+}
+
 // Lengths and polylines between points, against Floyd-Warshall over the same edges: exact with
 // whole searches, and with two hubs and bounded searches an upper bound that is exact from the hubs.
 // Either way every pair's polyline is a real path of the length reported: it leaves its first point

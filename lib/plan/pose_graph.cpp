@@ -4,6 +4,7 @@
 #include <array>
 #include <bit>
 #include <queue>
+#include <stdexcept>
 #include <unordered_map>
 
 #include "frontier/environment_library.hpp"
@@ -84,7 +85,11 @@ void PoseGraph::addNode(const formats::PolytopeRecord& r) {
 }
 
 bool PoseGraph::joined(std::size_t lo, std::size_t hi, double& d) const {
-  d = (origins_[lo] - origins_[hi]).norm();
+  // At least kShortestEdge: an edge of length 0 (robots scanning where another scanned, as Rooker's
+  // convoy does) would let step()'s ties make predecessors of each other (three polytopes at one
+  // origin suffice), and tracing such a tree never ends. With every edge longer than the rounding
+  // of any sum, a predecessor is always strictly nearer.
+  d = std::max((origins_[lo] - origins_[hi]).norm(), kShortestEdge);
   return (d <= radius_[lo] && lib_.polytopeContains(lo, origins_[hi])) || (d <= radius_[hi] && lib_.polytopeContains(hi, origins_[lo]));
 }
 
@@ -301,7 +306,11 @@ double PoseGraph::reach(const Attach& attach, const std::vector<double>& dist, s
 
 std::vector<Vec3> PoseGraph::trace(const Vec3& from, const Vec3& to, std::int64_t via, const std::vector<std::int64_t>& prev) const {
   std::vector<Vec3> line = {to};
-  for (std::int64_t i = via; i >= 0; i = prev[std::size_t(i)]) line.push_back(origins_[std::size_t(i)]);
+  for (std::int64_t i = via; i >= 0; i = prev[std::size_t(i)]) {
+    // A path visits each polytope once: more would be a cycle in the tree (a defect; see joined).
+    if (line.size() > origins_.size() + 1) throw std::logic_error("pose graph: a cycle in a search's predecessors");
+    line.push_back(origins_[std::size_t(i)]);
+  }
   line.push_back(from);
   std::reverse(line.begin(), line.end());
   return line;

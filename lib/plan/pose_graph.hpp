@@ -76,6 +76,9 @@ class PoseGraph {
   std::vector<double> lengths(const std::vector<Vec3>& points, PosePaths* paths = nullptr, std::size_t hubs = SIZE_MAX,
                               double radius = kNoRadius) const;
   static constexpr double kNoRadius = 1e300;
+  // The shortest edge: two origins closer than this (one micrometre) are joined at this length, so
+  // that every edge lengthens a path in rounding and no search's predecessors form a cycle.
+  static constexpr double kShortestEdge = 1e-6;
   // The shortest paths from `source` to each of `targets`, by one search (what a robot choosing one
   // target needs: the frontier-assignment baselines of mmm-sim).
   std::vector<PosePath> pathsFrom(const Vec3& source, const std::vector<Vec3>& targets) const;
