@@ -55,8 +55,8 @@ namespace {
 // distance, when its polytope contains the point) and of its expanded neighbours' distances plus the
 // edge, its predecessor the seed when that is not beaten, else the neighbour giving the least, ties
 // going to the least (distance, index). (Dijkstra's queue pops in that order, so the rule gives what
-// the first strict improvement gives, except after an edge too short to change a sum in rounding:
-// a robot that looked again where it stood.) A repaired search relies on it.
+// the first strict improvement gives.) A repaired search relies on it. Every edge is at least
+// kShortestEdge, so a neighbour giving the least is strictly nearer than j: predecessors form a tree.
 inline bool step(std::vector<double>& dist, std::vector<std::int64_t>& prev, std::uint32_t u, double du, std::uint32_t j, double w) {
   const double v = du + w;
   if (v < dist[j]) {
