@@ -30,6 +30,13 @@ struct EnvironmentLibrary::Entry {
   std::shared_ptr<const MeshTable> seen_table;
   std::vector<FrontierFacet> frontiers;                     // live, ascending facet index
   bool from_file = false;  // its frontier records came from a file: check them when rebuilt
+
+  // Its seen space for `margin` and that space's MeshTable, from the polytope and its table (the
+  // same cones: the table's cells are taken over).
+  void buildSeen(double margin) {
+    seen = std::make_shared<const freespace::StarConvexPolytope>(freespace::seenPolytope(*polytope, margin));
+    seen_table = std::make_shared<const MeshTable>(*seen, *table);
+  }
 };
 
 // A cache over MeshTable for point queries: a grid of 1 m cells, each either certainly inside some
@@ -413,9 +420,8 @@ const EnvironmentLibrary::Entry& EnvironmentLibrary::built(std::size_t i) const 
       }
     }
     e.table = std::make_shared<const MeshTable>(*p);
-    e.seen = std::make_shared<const freespace::StarConvexPolytope>(freespace::seenPolytope(*p, rule_.seen_margin));
-    e.seen_table = std::make_shared<const MeshTable>(*e.seen, *e.table);  // the same cones
     e.polytope = std::move(p);
+    e.buildSeen(rule_.seen_margin);
     cells_->add(std::uint32_t(i), *e.polytope, *e.table);
     --uncached_;
   }
@@ -596,8 +602,7 @@ AddResult EnvironmentLibrary::add(BuiltPolytope built, const std::string& source
     e->seen = std::move(built.seen);
     e->seen_table = std::move(built.seen_table);
   } else {
-    e->seen = std::make_shared<const freespace::StarConvexPolytope>(freespace::seenPolytope(*e->polytope, rule_.seen_margin));
-    e->seen_table = std::make_shared<const MeshTable>(*e->seen, *e->table);  // the same cones
+    e->buildSeen(rule_.seen_margin);
   }
   const auto& P = *e->polytope;
   result.facets = P.facets.size();

@@ -204,10 +204,11 @@ MeshTable::MeshTable(const freespace::StarConvexPolytope& p, const MeshTable& sa
     const double a2 = a.squaredNorm(), b2 = b.squaredNorm();
     if (a2 > 0 && b2 > 0) same = a.dot(b) > 0 && a.cross(b).squaredNorm() <= 1e-24 * a2 * b2;
   }
-  if (same) {
-    measureFacets(p);
-    // The entries list the facets with volume; where one differs in sign (a vertex moved off the
-    // origin, or rounding at a flat facet), p's cones are not q's.
+  if (same) measureFacets(p);
+  // The entries list the facets with volume; where one differs in sign (a vertex moved off the
+  // origin, or rounding at a flat facet), p's cones are not q's. When every facet of both has
+  // volume (covers_all_), the two lists are the same without asking.
+  if (same && !(covers_all_ && same_cones.covers_all_)) {
     const auto& valid = buildScratch().valid;
     std::size_t k = 0;
     for (std::uint32_t i = 0; same && i < q.facets.size(); ++i) {
