@@ -20,8 +20,11 @@ target_link_libraries(mmm_formats PUBLIC mmm_core PRIVATE ZLIB::ZLIB)
 
 # The point-cloud readers are our own (pcd_reader.cpp, ply_reader.cpp): PCL's trust their headers
 # and crash on inputs our fuzzers found. PCL stays in the tests, as the second reader of real clouds.
-add_library(mmm_map STATIC map/voxel_grid.cpp map/flood_free.cpp map/map_io.cpp map/octomap_io.cpp map/pointcloud_io.cpp map/pcd_reader.cpp map/ply_reader.cpp)
+add_library(mmm_map STATIC map/voxel_grid.cpp map/cast_rays.cpp map/flood_free.cpp map/map_io.cpp map/octomap_io.cpp map/pointcloud_io.cpp map/pcd_reader.cpp map/ply_reader.cpp)
 add_library(mmm::map ALIAS mmm_map)
+# The ray lanes' kernel is compiled for AVX2. No contraction in that file, so that a ray starts from
+# the same numbers as VoxelGrid::castRay (bit for bit) whatever the target: AVX-512's brings FMA.
+set_source_files_properties(map/cast_rays.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_link_libraries(mmm_map PUBLIC mmm_core PRIVATE octomap octomath)
 target_include_directories(mmm_map SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 

@@ -15,6 +15,7 @@
 
 #include "core/error.hpp"
 #include "core/file_io.hpp"
+#include "map/cast_rays.hpp"
 #include "map/detail.hpp"
 #include "map/flood_free.hpp"
 #include "map/map_io.hpp"
@@ -110,6 +111,66 @@ TEST(RayCast, LeavingTheGridIsUnknownAndStartingInAnObstacleStopsAtOnce) {
   h = g.castRay(Vec3(-1, 1, 1), Vec3::UnitX(), 5.0);
   EXPECT_EQ(h.stop, Occupancy::unknown);
   EXPECT_DOUBLE_EQ(h.distance, 0.0);
+}
+
+// Bitwise, for the distances: castRays promises castRay's hits bit for bit.
+bool sameHit(const map::RayHit& a, const map::RayHit& b) {
+  return a.stop == b.stop && a.steps == b.steps && std::memcmp(&a.distance, &b.distance, sizeof(double)) == 0;
+}
+
+TEST(RayCast, RaysInLanesGiveTheOneRayHitsBitForBit) {
+  std::vector<map::RayLanes> kinds;
+  for (auto k : {map::RayLanes::avx2})
+    if (map::rayLanesSupported(k)) kinds.push_back(k);
+  if (kinds.empty()) GTEST_SKIP() << "this CPU has no AVX2: castRays is castRay one by one here";
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::size_t compared = 0, walked = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    // Small grids, so that rays leave them and reach the last cells (where the lanes read alone).
+    const Index3 dims(3 + int(u(rng) * 30), 3 + int(u(rng) * 20), 2 + int(u(rng) * 10));
+    const VoxelGrid g = randomGrid(100 + trial, dims, 0.02 * (trial % 4), 0.01 * (trial % 3));
+    const Box3 b = g.bounds();
+    std::vector<map::RayQuery> q;
+    for (int i = 0; i < 4000; ++i) {
+      map::RayQuery r;
+      for (int a = 0; a < 3; ++a) r.from[a] = b.min[a] + (-0.05 + 1.1 * u(rng)) * (b.max[a] - b.min[a]);
+      const int kind = i % 10;
+      // Starts on voxel boundaries (distances of -0 and ties between axes), rays along the axes and
+      // in the axis planes (infinite distances), zero and long lengths.
+      if (kind == 1)
+        for (int a = 0; a < 3; ++a) r.from[a] = g.origin()[a] + g.resolution() * std::floor(u(rng) * dims[a]);
+      r.dir = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+      if (kind == 2) r.dir = Vec3::Zero(), r.dir[i % 3] = u(rng) < 0.5 ? -1 : 1;
+      if (kind == 3) r.dir[i % 3] = 0;
+      if (kind == 4) r.dir = Vec3(1, 1, 1);
+      r.dir.normalize();
+      r.max_length = kind == 5 ? 0.0 : kind == 6 ? 100.0 : 4.0 * u(rng);
+      q.push_back(r);
+    }
+    std::vector<map::RayHit> lanes, one;
+    map::castRaysOneByOne(g, q, one);
+    for (auto k : kinds) {
+      map::castRays(g, q, lanes, k);
+      ASSERT_EQ(lanes.size(), q.size());
+      for (std::size_t i = 0; i < q.size(); ++i)
+        ASSERT_TRUE(sameHit(lanes[i], one[i]))
+            << "lanes " << int(k) << ", trial " << trial << " ray " << i << ": " << int(lanes[i].stop) << " at "
+            << lanes[i].distance << " after " << lanes[i].steps << " steps, against " << int(one[i].stop) << " at "
+            << one[i].distance << " after " << one[i].steps;
+      // Fewer rays than lanes, and a few more: the lanes' start and the walk alone at the end.
+      for (std::size_t n : {1u, 2u, 3u, 5u, 9u, 17u}) {
+        const std::span<const map::RayQuery> part(q.data() + 7, n);
+        std::vector<map::RayHit> want;
+        map::castRays(g, part, lanes, k);
+        map::castRaysOneByOne(g, part, want);
+        for (std::size_t i = 0; i < n; ++i) ASSERT_TRUE(sameHit(lanes[i], want[i])) << n << " rays, ray " << i;
+      }
+    }
+    for (const auto& h : one) walked += h.steps > 1;
+    compared += q.size();
+  }
+  EXPECT_GT(walked, compared / 3);  // most rays walk, not stop in their first voxel
 }
 
 TEST(Inflate, AgreesWithBruteForce) {
