@@ -4,11 +4,13 @@
 #include <bit>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <optional>
 
 #include "core/error.hpp"
 #include "freespace/convex_hull.hpp"
 #include "freespace/star_convex_polytope.hpp"
+#include "map/cast_rays.hpp"
 
 namespace mmm::freespace {
 namespace {
@@ -34,6 +36,13 @@ class FlatSet {
     slots_.assign(n, empty_);
     shift_ = 64 - std::countr_zero(n);
     size_ = 0;
+  }
+  bool contains(const Key& k) const {
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t i = std::size_t(hash(k) >> shift_);; i = (i + 1) & mask) {
+      if (same(slots_[i], empty_)) return false;
+      if (same(slots_[i], k)) return true;
+    }
   }
   // False when the key was there already.
   bool insert(const Key& k) {
@@ -159,10 +168,8 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   std::size_t steps = 0;
   const double q = o.quantum;
   const double margin = o.margin < 0 ? 2 * grid.resolution() : o.margin;
-  auto cast = [&](const Vec3& offset) {
-    const Vec3 d = offset.normalized();
-    const double len = formats::maxRayLength(rec, d);
-    const map::RayHit h = grid.castRay(position, d, len);
+  // A ray's end point in the record, from what the map says along it.
+  auto keep = [&](const Vec3& d, double len, const map::RayHit& h) {
     steps += h.steps;
     // Stop `margin` (default two voxels) short of the first non-free voxel, floored to the quantum:
     // the stored end point never passes it, and facets between such points stay clear of voxelised
@@ -174,7 +181,21 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     obstacle.push_back(h.stop == map::Occupancy::occupied ? 1 : 0);
     rec.range.push_back(std::uint16_t(units));
   };
-  for (const Vec3& s : offsets) cast(s);
+  auto cast = [&](const Vec3& offset) {
+    const Vec3 d = offset.normalized();
+    const double len = formats::maxRayLength(rec, d);
+    keep(d, len, grid.castRay(position, d, len));
+  };
+  // Rays that do not wait on each other are cast together (map::castRays: several side by side in
+  // vector lanes), with the same hits as one by one.
+  std::vector<map::RayQuery> queries;
+  std::vector<map::RayHit> hits;
+  for (const Vec3& s : offsets) {
+    const Vec3 d = s.normalized();
+    queries.push_back({position, d, formats::maxRayLength(rec, d)});
+  }
+  map::castRays(grid, queries, hits);
+  for (std::size_t i = 0; i < base; ++i) keep(queries[i].dir, queries[i].max_length, hits[i]);
   // A refinement ray: the mid-point of two rays' offsets (the decoder's formula, bit for bit).
   auto addMidRay = [&](std::uint32_t a, std::uint32_t b) {
     rec.extra.push_back({a, b});
@@ -248,7 +269,9 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   };
   StarConvexPolytope poly = rebuild();
   for (int round = 0; round < o.safety_rounds; ++round) {
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> add;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> add, edges;
+    std::vector<double> chords;
+    queries.clear();
     for (const auto& f : poly.facets)
       for (int k = 0; k < 3; ++k) {
         std::uint32_t a = f[k], b = f[(k + 1) % 3];
@@ -262,26 +285,57 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         const Vec3 e = pb - pa;
         const double chord = alongToPlane(pa, e.cross(d.cross(e)), d);
         if (chord < 0) continue;
-        const map::RayHit h = grid.castRay(position, d, std::min(formats::maxRayLength(rec, d), chord));
-        steps += h.steps;
-        if (h.stop != map::Occupancy::free && h.distance < chord - tol) add.push_back({a, b});
+        edges.push_back({a, b});
+        chords.push_back(chord);
+        queries.push_back({position, d, std::min(formats::maxRayLength(rec, d), chord)});
       }
+    map::castRays(grid, queries, hits);
+    for (std::size_t i = 0; i < edges.size(); ++i) {
+      const map::RayHit& h = hits[i];
+      steps += h.steps;
+      if (h.stop != map::Occupancy::free && h.distance < chords[i] - tol) add.push_back(edges[i]);
+    }
     // Facet interiors: where the map is shorter than a risky facet along its centre direction, pull
     // the facet's vertices in so that it passes there. Ranges only shrink, so safety only grows.
     std::vector<std::uint32_t> moved;
-    for (const auto& f : poly.facets) {
-      if (poly.touchesOrigin(f) || !(obstacle[f[0]] || obstacle[f[1]] || obstacle[f[2]])) continue;
-      // A facet that passed before with the same three ranges passes again: probe it once.
-      // (Ray indices are below 2^20 and ranges 16-bit: the six fit in two words.)
-      const std::array<std::uint64_t, 2> key = {std::uint64_t(f[0]) << 40 | std::uint64_t(f[1]) << 20 | f[2],
-                                                std::uint64_t(rec.range[f[0]]) << 32 | std::uint64_t(rec.range[f[1]]) << 16 |
-                                                    rec.range[f[2]]};
-      if (!probed_facets.insert(key)) continue;
+    // A facet that passed before with the same three ranges passes again: probe it once.
+    // (Ray indices are below 2^20 and ranges 16-bit: the six fit in two words.)
+    auto facetKey = [&](const std::array<std::uint32_t, 3>& f) {
+      return std::array<std::uint64_t, 2>{std::uint64_t(f[0]) << 40 | std::uint64_t(f[1]) << 20 | f[2],
+                                          std::uint64_t(rec.range[f[0]]) << 32 | std::uint64_t(rec.range[f[1]]) << 16 |
+                                              rec.range[f[2]]};
+    };
+    auto risky = [&](const std::array<std::uint32_t, 3>& f) {
+      return !poly.touchesOrigin(f) && (obstacle[f[0]] || obstacle[f[1]] || obstacle[f[2]]);
+    };
+    // The probe of a facet: its centre direction and the distance to the facet along it.
+    auto facetProbe = [&](const std::array<std::uint32_t, 3>& f) {
       const Vec3 pa = dirs[f[0]] * dist[f[0]], pb = dirs[f[1]] * dist[f[1]], pc = dirs[f[2]] * dist[f[2]];
       const Vec3 d = (pa + pb + pc).normalized();
-      const double surface = alongToPlane(pa, (pb - pa).cross(pc - pa), d);  // to the facet along d
+      return map::RayQuery{position, d, alongToPlane(pa, (pb - pa).cross(pc - pa), d)};
+    };
+    // The probes are cast together with the ranges as the round found them; a facet whose ranges
+    // an earlier facet of this round pulled in is probed again alone, as one by one would.
+    queries.clear();
+    std::vector<std::uint32_t> query_of(poly.facets.size(), ~0u);
+    for (std::size_t i = 0; i < poly.facets.size(); ++i) {
+      const auto& f = poly.facets[i];
+      if (!risky(f) || probed_facets.contains(facetKey(f))) continue;
+      if (const map::RayQuery r = facetProbe(f); r.max_length > tol) {
+        query_of[i] = std::uint32_t(queries.size());
+        queries.push_back(r);
+      }
+    }
+    map::castRays(grid, queries, hits);
+    for (std::size_t i = 0; i < poly.facets.size(); ++i) {
+      const auto& f = poly.facets[i];
+      if (!risky(f) || !probed_facets.insert(facetKey(f))) continue;
+      const map::RayQuery r = facetProbe(f);
+      const Vec3& d = r.dir;
+      const double surface = r.max_length;
       if (!(surface > tol)) continue;
-      const map::RayHit h = grid.castRay(position, d, surface);
+      const bool as_cast = query_of[i] != ~0u && std::memcmp(&r, &queries[query_of[i]], sizeof r) == 0;
+      const map::RayHit h = as_cast ? hits[query_of[i]] : grid.castRay(position, d, surface);
       steps += h.steps;
       if (h.stop == map::Occupancy::free || h.distance >= surface - tol) continue;
       const double scale = std::max(0.0, h.distance - tol) / surface;
