@@ -189,7 +189,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   // Rays that do not wait on each other are cast together (map::castRays: several side by side in
   // vector lanes), with the same hits as one by one.
   std::vector<map::RayQuery> queries;
-  std::vector<map::RayHit> hits;
+  std::vector<map::RayHit> hits, edge_hits;
   for (const Vec3& s : offsets) {
     const Vec3 d = s.normalized();
     queries.push_back({position, d, formats::maxRayLength(rec, d)});
@@ -197,10 +197,19 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   map::castRays(grid, queries, hits);
   for (std::size_t i = 0; i < base; ++i) keep(queries[i].dir, queries[i].max_length, hits[i]);
   // A refinement ray: the mid-point of two rays' offsets (the decoder's formula, bit for bit).
-  auto addMidRay = [&](std::uint32_t a, std::uint32_t b) {
+  // `known`: what the map gave along that direction already, when it stopped short of the full
+  // length (the longer walk stops at the same voxel, after the same steps).
+  auto addMidRay = [&](std::uint32_t a, std::uint32_t b, const map::RayHit* known = nullptr) {
     rec.extra.push_back({a, b});
     const Vec3 mid = 0.5 * (offsets[a] + offsets[b]);
-    cast(mid);
+    if (known) {
+      const Vec3 d = mid.normalized();
+      map::RayHit walked_already = *known;
+      walked_already.steps = 0;
+      keep(d, formats::maxRayLength(rec, d), walked_already);
+    } else {
+      cast(mid);
+    }
     offsets.push_back(mid);
   };
   // Distance from the origin along the unit `d` to the plane through `p` with normal `n`; negative
@@ -269,7 +278,8 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   };
   StarConvexPolytope poly = rebuild();
   for (int round = 0; round < o.safety_rounds; ++round) {
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> add, edges;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+    std::vector<std::size_t> add;  // edges whose probe fell short: the probe is the new ray
     std::vector<double> chords;
     queries.clear();
     for (const auto& f : poly.facets)
@@ -289,11 +299,11 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         chords.push_back(chord);
         queries.push_back({position, d, std::min(formats::maxRayLength(rec, d), chord)});
       }
-    map::castRays(grid, queries, hits);
+    map::castRays(grid, queries, edge_hits);
     for (std::size_t i = 0; i < edges.size(); ++i) {
-      const map::RayHit& h = hits[i];
+      const map::RayHit& h = edge_hits[i];
       steps += h.steps;
-      if (h.stop != map::Occupancy::free && h.distance < chords[i] - tol) add.push_back(edges[i]);
+      if (h.stop != map::Occupancy::free && h.distance < chords[i] - tol) add.push_back(i);
     }
     // Facet interiors: where the map is shorter than a risky facet along its centre direction, pull
     // the facet's vertices in so that it passes there. Ranges only shrink, so safety only grows.
@@ -350,9 +360,9 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     }
     if (add.empty() && moved.empty()) break;
     const std::size_t old_rays = rec.range.size();
-    for (const auto& [a, b] : add) {
+    for (std::size_t i : add) {
       if (rec.range.size() >= formats::kMaxRays) break;
-      addMidRay(a, b);
+      addMidRay(edges[i].first, edges[i].second, &edge_hits[i]);
     }
     rec.obstacle = obstacle;
     if (flipRadius(rec) != radius) {
