@@ -168,23 +168,22 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   std::size_t steps = 0;
   const double q = o.quantum;
   const double margin = o.margin < 0 ? 2 * grid.resolution() : o.margin;
-  // A ray's end point in the record, from what the map says along it.
+  // A ray's end point in the record, from what the map says along it: `margin` (default two
+  // voxels) short of the first non-free voxel, floored to the quantum:
+  // the stored end point never passes it, and facets between such points stay clear of voxelised
+  // (staircase) surfaces.
+  auto endUnits = [&](const map::RayHit& h, double len) {
+    const double reach = h.stop == map::Occupancy::free ? len : std::max(0.0, h.distance - margin);
+    return std::floor(std::min(reach, len) / q);
+  };
+  auto endDistance = [&](const map::RayHit& h, double len) { return endUnits(h, len) * q; };
   auto keep = [&](const Vec3& d, double len, const map::RayHit& h) {
     steps += h.steps;
-    // Stop `margin` (default two voxels) short of the first non-free voxel, floored to the quantum:
-    // the stored end point never passes it, and facets between such points stay clear of voxelised
-    // (staircase) surfaces.
-    const double reach = h.stop == map::Occupancy::free ? len : std::max(0.0, h.distance - margin);
-    const double units = std::floor(std::min(reach, len) / q);
+    const double units = endUnits(h, len);
     dirs.push_back(d);
     dist.push_back(units * q);
     obstacle.push_back(h.stop == map::Occupancy::occupied ? 1 : 0);
     rec.range.push_back(std::uint16_t(units));
-  };
-  auto cast = [&](const Vec3& offset) {
-    const Vec3 d = offset.normalized();
-    const double len = formats::maxRayLength(rec, d);
-    keep(d, len, grid.castRay(position, d, len));
   };
   // Rays that do not wait on each other are cast together (map::castRays: several side by side in
   // vector lanes), with the same hits as one by one.
@@ -196,20 +195,13 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   }
   map::castRays(grid, queries, hits);
   for (std::size_t i = 0; i < base; ++i) keep(queries[i].dir, queries[i].max_length, hits[i]);
-  // A refinement ray: the mid-point of two rays' offsets (the decoder's formula, bit for bit).
-  // `known`: what the map gave along that direction already, when it stopped short of the full
-  // length (the longer walk stops at the same voxel, after the same steps).
-  auto addMidRay = [&](std::uint32_t a, std::uint32_t b, const map::RayHit* known = nullptr) {
+  // A refinement ray: the mid-point of two rays' offsets (the decoder's formula, bit for bit), with
+  // what the map gives along its direction (cast by the caller, with the others of its kind).
+  auto addMidRay = [&](std::uint32_t a, std::uint32_t b, const map::RayHit& hit) {
     rec.extra.push_back({a, b});
     const Vec3 mid = 0.5 * (offsets[a] + offsets[b]);
-    if (known) {
-      const Vec3 d = mid.normalized();
-      map::RayHit walked_already = *known;
-      walked_already.steps = 0;
-      keep(d, formats::maxRayLength(rec, d), walked_already);
-    } else {
-      cast(mid);
-    }
+    const Vec3 d = mid.normalized();
+    keep(d, formats::maxRayLength(rec, d), hit);
     offsets.push_back(mid);
   };
   // Distance from the origin along the unit `d` to the plane through `p` with normal `n`; negative
@@ -221,29 +213,75 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
 
   // Refinement: bisect neighbouring rays (next azimuth, next height, same ring) whose end points
   // are more than refine_distance apart or whose directions are more than refine_angle apart.
+  // Whether a pair splits depends on its two end points alone, so the bisections grow level by
+  // level, each level's new rays cast together; the rays are then numbered depth-first, pair after
+  // pair, the order in which one pair at a time would make them (and stop at kMaxRays).
   const double cos_limit = std::cos(o.refine_angle * kPi / 180.0);
-  std::vector<std::array<std::uint32_t, 3>> work;  // a, b, depth
+  // A pair's ends are base rays (below `base`) or this refinement's new rays (base + k); `mid` is
+  // the new ray between them (none: kNone), `left` the first of its two halves in the next level.
+  constexpr std::uint32_t kNone = ~0u;
+  struct Pair {
+    std::uint32_t a, b, mid = kNone, left = 0;
+  };
+  std::vector<std::vector<Pair>> levels(1);
   const bool circle = o.fov_h >= 360.0;
   for (int r = 0; r < o.rings; ++r)
     for (int j = 0; j < o.rays_h; ++j)
       for (int k = 0; k < o.rays_v; ++k) {
         const std::uint32_t i = std::uint32_t((r * o.rays_h + j) * o.rays_v + k);
-        if (j + 1 < o.rays_h || circle) work.push_back({i, std::uint32_t((r * o.rays_h + (j + 1) % o.rays_h) * o.rays_v + k), 0});
-        if (k + 1 < o.rays_v) work.push_back({i, i + 1, 0});
+        if (j + 1 < o.rays_h || circle) levels[0].push_back({i, std::uint32_t((r * o.rays_h + (j + 1) % o.rays_h) * o.rays_v + k)});
+        if (k + 1 < o.rays_v) levels[0].push_back({i, i + 1});
       }
-  // Depth-first, in a fixed order, so the same input gives the same rays.
-  std::reverse(work.begin(), work.end());
-  while (!work.empty()) {
-    const auto [a, b, depth] = work.back();
-    work.pop_back();
-    if (int(depth) >= o.refine_depth) continue;
-    const Vec3 pa = dirs[a] * dist[a], pb = dirs[b] * dist[b];
-    if ((pa - pb).norm() <= o.refine_distance && dirs[a].dot(dirs[b]) >= cos_limit) continue;
-    if (rec.range.size() >= formats::kMaxRays) break;
-    const std::uint32_t m = std::uint32_t(rec.range.size());
-    addMidRay(a, b);
-    work.push_back({m, b, depth + 1});
-    work.push_back({a, m, depth + 1});
+  std::vector<Vec3> new_offset, new_dir;
+  std::vector<double> new_dist;
+  std::vector<map::RayHit> new_hit;
+  for (int depth = 0; depth < o.refine_depth && !levels[depth].empty(); ++depth) {
+    auto offsetOf = [&](std::uint32_t id) { return id < base ? offsets[id] : new_offset[id - base]; };
+    auto endOf = [&](std::uint32_t id) { return id < base ? Vec3(dirs[id] * dist[id]) : Vec3(new_dir[id - base] * new_dist[id - base]); };
+    auto dirOf = [&](std::uint32_t id) { return id < base ? dirs[id] : new_dir[id - base]; };
+    std::vector<Pair> halves;
+    queries.clear();
+    for (Pair& p : levels[depth]) {
+      if ((endOf(p.a) - endOf(p.b)).norm() <= o.refine_distance && dirOf(p.a).dot(dirOf(p.b)) >= cos_limit) continue;
+      p.mid = std::uint32_t(base + new_offset.size());
+      p.left = std::uint32_t(halves.size());
+      const Vec3 mid = 0.5 * (offsetOf(p.a) + offsetOf(p.b));
+      const Vec3 d = mid.normalized();
+      new_offset.push_back(mid);
+      new_dir.push_back(d);
+      queries.push_back({position, d, formats::maxRayLength(rec, d)});
+      halves.push_back({p.a, p.mid});
+      halves.push_back({p.mid, p.b});
+    }
+    map::castRays(grid, queries, hits);
+    for (std::size_t i = 0; i < queries.size(); ++i) {
+      new_hit.push_back(hits[i]);
+      new_dist.push_back(endDistance(hits[i], queries[i].max_length));
+    }
+    levels.push_back(std::move(halves));
+  }
+  {
+    std::vector<std::uint32_t> index_of(new_offset.size());
+    auto indexOf = [&](std::uint32_t id) { return id < base ? id : index_of[id - base]; };
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;  // level, pair
+    bool full = false;
+    for (std::uint32_t first = 0; first < levels[0].size() && !full; ++first) {
+      stack.push_back({0, first});
+      while (!stack.empty()) {
+        const auto [level, i] = stack.back();
+        stack.pop_back();
+        const Pair& p = levels[level][i];
+        if (p.mid == kNone) continue;
+        if (rec.range.size() >= formats::kMaxRays) {
+          full = true;
+          break;
+        }
+        index_of[p.mid - base] = std::uint32_t(rec.range.size());
+        addMidRay(indexOf(p.a), indexOf(p.b), new_hit[p.mid - base]);
+        stack.push_back({level + 1, p.left + 1});
+        stack.push_back({level + 1, p.left});
+      }
+    }
   }
   rec.obstacle = obstacle;
 
@@ -362,7 +400,11 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     const std::size_t old_rays = rec.range.size();
     for (std::size_t i : add) {
       if (rec.range.size() >= formats::kMaxRays) break;
-      addMidRay(edges[i].first, edges[i].second, &edge_hits[i]);
+      // The probe walked the new ray's own direction and stopped at a voxel before its shorter
+      // length: the full-length walk stops there too, after the same steps (counted once).
+      map::RayHit walked = edge_hits[i];
+      walked.steps = 0;
+      addMidRay(edges[i].first, edges[i].second, walked);
     }
     rec.obstacle = obstacle;
     if (flipRadius(rec) != radius) {
