@@ -315,12 +315,31 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     return polytopeFromHull(rec, offsets, *hull->facets(), map_name);
   };
   StarConvexPolytope poly = rebuild();
+  // The last round's facets off the origin, sorted as polytopeFromHull sorts, and the rays it pulled
+  // in. A facet this round still has (kKept) has its edges in `probed` already; if none of its rays
+  // was pulled in (kUnchanged), its key is in `probed_facets` too (or it is not risky, and still is
+  // not): nothing to look up. (Facets on the last round's origin are left out: that index is a new
+  // ray's now.)
+  std::vector<std::array<std::uint32_t, 3>> before;
+  std::vector<std::uint8_t> pulled_before;
+  std::vector<std::uint8_t> status;
+  constexpr std::uint8_t kNew = 0, kKept = 1, kUnchanged = 2;
   for (int round = 0; round < o.safety_rounds; ++round) {
+    status.assign(poly.facets.size(), kNew);
+    pulled_before.resize(rec.range.size() + 1, 0);  // the rays added since: not pulled in
+    for (std::size_t i = 0, j = 0; i < poly.facets.size() && j < before.size(); ++i) {
+      const auto& f = poly.facets[i];
+      while (j < before.size() && before[j] < f) ++j;
+      if (j == before.size() || before[j] != f) continue;
+      status[i] = pulled_before[f[0]] || pulled_before[f[1]] || pulled_before[f[2]] ? kKept : kUnchanged;
+    }
     std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
     std::vector<std::size_t> add;  // edges whose probe fell short: the probe is the new ray
     std::vector<double> chords;
     queries.clear();
-    for (const auto& f : poly.facets)
+    for (std::size_t fi = 0; fi < poly.facets.size(); ++fi) {
+      if (status[fi] != kNew) continue;
+      const auto& f = poly.facets[fi];
       for (int k = 0; k < 3; ++k) {
         std::uint32_t a = f[k], b = f[(k + 1) % 3];
         if (a > b) std::swap(a, b);
@@ -337,6 +356,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         chords.push_back(chord);
         queries.push_back({position, d, std::min(formats::maxRayLength(rec, d), chord)});
       }
+    }
     map::castRays(grid, queries, edge_hits);
     for (std::size_t i = 0; i < edges.size(); ++i) {
       const map::RayHit& h = edge_hits[i];
@@ -368,15 +388,17 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     std::vector<std::uint32_t> query_of(poly.facets.size(), ~0u);
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
-      if (!risky(f) || probed_facets.contains(facetKey(f))) continue;
+      if (status[i] == kUnchanged || !risky(f) || probed_facets.contains(facetKey(f))) continue;
       if (const map::RayQuery r = facetProbe(f); r.max_length > tol) {
         query_of[i] = std::uint32_t(queries.size());
         queries.push_back(r);
       }
     }
     map::castRays(grid, queries, hits);
+    std::vector<std::uint8_t> pulled(rec.range.size() + 1, 0);  // this round's, so far
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
+      if (status[i] == kUnchanged && !pulled[f[0]] && !pulled[f[1]] && !pulled[f[2]]) continue;
       if (!risky(f) || !probed_facets.insert(facetKey(f))) continue;
       const map::RayQuery r = facetProbe(f);
       const Vec3& d = r.dir;
@@ -393,9 +415,14 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
           dist[v] = units * q;
           rec.range[v] = std::uint16_t(units);
           moved.push_back(v);
+          pulled[v] = 1;
         }
       }
     }
+    before.clear();
+    for (const auto& f : poly.facets)
+      if (!poly.touchesOrigin(f)) before.push_back(f);
+    pulled_before = std::move(pulled);
     if (add.empty() && moved.empty()) break;
     const std::size_t old_rays = rec.range.size();
     for (std::size_t i : add) {
