@@ -121,13 +121,15 @@ void BM_Total(benchmark::State& st, const std::string& name) {
   const Scene* s = scene(name);
   if (!s || s->poses.empty()) return st.SkipWithError("missing map or free pose");
   const auto o = optionsFor(int(st.range(0)));
-  std::size_t i = 0;
+  std::size_t i = 0, rays = 0;
   // What mmm-star does per pose: cast (with the safety rounds) and keep the mesh it built.
   for (auto _ : st) {
     freespace::StarConvexPolytope poly;
     freespace::castPolytope(s->grid, name, s->poses[i++ % s->poses.size()], 0, o, {}, nullptr, &poly);
+    rays += poly.record.rayCount();
     benchmark::DoNotOptimize(poly.facets.data());
   }
+  st.counters["rays"] = double(rays) / double(st.iterations());  // in the record: base, refinement and safety rays
 }
 
 BENCHMARK_CAPTURE(BM_Cast, fr078, std::string("fr_078_tidyup.bt")) SIZES;
