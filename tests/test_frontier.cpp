@@ -17,6 +17,7 @@
 #include "formats/container.hpp"
 #include "freespace/cast_polytope.hpp"
 #include "frontier/environment_library.hpp"
+#include "frontier/frontier_rule.hpp"
 #include "frontier/mesh_table.hpp"
 #include "library_files.hpp"
 #include "scenes.hpp"
@@ -30,6 +31,7 @@ using frontier::MeshTable;
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Mesh = CGAL::Surface_mesh<K::Point_3>;
 
+using test::expectRefusedPatched;
 using test::testOptions;
 using test::trajectory;
 
@@ -578,6 +580,43 @@ formats::LibraryFile smallLibrary() {
 
 using test::expectRefused;
 
+// A robot closer than --margin to a surface cuts rays to zero length: their vertices sit at the robot's
+// position, and facets between them have no area and no normal. Those facets touch the robot and are
+// no frontiers; before, each was a frontier (a zero normal passed as "seen edge-on") and the library
+// written held a frontier normal of length 0, which every reader refuses: 10 of 141 random poses of
+// fr_078_tidyup.bt gave a library that mmm-info could not open.
+TEST(Library, ARobotAgainstAWallWritesALibraryThatReadsBack) {
+  map::VoxelGrid g(Vec3(-2, -2, 0), 0.05, map::Index3(80, 80, 40), map::Occupancy::free);
+  for (int k = 0; k < g.dims().z(); ++k)
+    for (int j = 0; j < g.dims().y(); ++j)
+      for (int i = 40; i < 44; ++i) g.set(map::Index3(i, j, k), map::Occupancy::occupied);  // a wall at x in [0, 0.2)
+  freespace::StarOptions o;  // mmm-star's defaults: stop two voxels (0.1 m) short
+  for (double gap : {0.03, 0.08, 0.12}) {
+    const Vec3 robot(-gap, 0.013, 1.0);
+    const auto rec = freespace::castPolytope(g, "wall", robot, 0, o, {0, 0, 0});
+    const std::size_t zero = std::size_t(std::count(rec.range.begin(), rec.range.end(), std::uint16_t(0)));
+    if (gap < 0.1) {
+      EXPECT_GT(zero, 0u) << "gap " << gap << ": the scene must cut rays to zero length";
+    }
+    EnvironmentLibrary lib(0);
+    lib.add(rec);
+    const auto& p = lib.polytope(0);
+    const auto kinds = frontier::classifyFacets(p, frontier::FrontierRule{});
+    for (std::size_t i = 0; i < p.facets.size(); ++i)
+      for (auto v : p.facets[i])
+        if (p.vertices[v] == p.origin) {
+          EXPECT_EQ(kinds[i], frontier::FacetKind::touches_robot) << "facet " << i;
+        }
+    for (const auto& f : lib.frontiers()) {
+      EXPECT_NEAR(Vec3(f.normal[0], f.normal[1], f.normal[2]).norm(), 1.0, 1e-6);
+      EXPECT_GT(f.area, 0.f);
+    }
+    const Bytes file = formats::writeLibraryFile(lib.toFile());
+    EXPECT_NO_THROW(formats::readLibraryFile(formats::parseContainer(file, "wall.mmm"), "wall.mmm"))
+        << "gap " << gap << ", " << zero << " rays of zero length";
+  }
+}
+
 TEST(LibraryFile, RefusesInconsistentContent) {
   const auto good = smallLibrary();
   ASSERT_FALSE(good.frontiers.empty());
@@ -593,12 +632,25 @@ TEST(LibraryFile, RefusesInconsistentContent) {
   f = good;
   f.versions.front().next_sequence = 1;
   expectRefused(f, "version vector");
+  // A normal or centre the reader refuses is refused by the writer first (a bug, exit 70), and the
+  // reader refuses such bytes all the same.
   f = good;
   f.frontiers.front().normal = {2.f, 0.f, 0.f};
-  expectRefused(f, "frontier normal");
+  try {
+    formats::writeLibraryFile(f);
+    ADD_FAILURE() << "a frontier normal of length 2 was written";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::software) << e.what();
+  }
+  const float two[3] = {2.f, 0.f, 0.f};
+  expectRefusedPatched(good, 36, Bytes(reinterpret_cast<const std::uint8_t*>(two), reinterpret_cast<const std::uint8_t*>(two) + 12),
+                       "frontier normal");
   f = good;
   f.frontiers.front().centre.x() = std::numeric_limits<double>::quiet_NaN();
-  expectRefused(f, "frontier centre");
+  EXPECT_THROW(formats::writeLibraryFile(f), Error);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  expectRefusedPatched(good, 12, Bytes(reinterpret_cast<const std::uint8_t*>(&nan), reinterpret_cast<const std::uint8_t*>(&nan) + 8),
+                       "frontier centre");
 }
 
 TEST(LibraryFile, HugeFrontierCountRefusedBeforeAllocating) {

@@ -256,6 +256,12 @@ Bytes encodeFrontiers(const std::vector<FrontierRecord>& f) {
   ByteWriter w(out);
   w.put<std::uint32_t>(static_cast<std::uint32_t>(f.size()));
   for (const auto& r : f) {
+    // What decodeFrontiers refuses is a bug here, never a file: a library no reader could open again.
+    const double len = std::sqrt(double(r.normal[0]) * r.normal[0] + double(r.normal[1]) * r.normal[1] +
+                                 double(r.normal[2]) * r.normal[2]);
+    if (!(std::abs(len - 1.0) <= 1e-3) || !(r.area >= 0.f && r.area <= 1e8f) || !r.centre.allFinite())
+      throw Error(ExitCode::software, "frontier of polytope (" + std::to_string(r.robot) + ", " + std::to_string(r.sequence) +
+                                          ") facet " + std::to_string(r.facet) + " has no unit normal, area or centre: not written");
     w.put(r.robot);
     w.put(r.sequence);
     w.put(r.facet);

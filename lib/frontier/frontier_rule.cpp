@@ -18,8 +18,11 @@ std::vector<FacetKind> classifyFacets(const freespace::StarConvexPolytope& p, co
   std::vector<FacetKind> out;
   out.reserve(p.facets.size());
   const double cos_steep = std::cos(rule.steep_angle * M_PI / 180.0);
+  // A ray cut to zero length (the robot closer than --margin to a surface) ends at the robot's
+  // position: its facets touch the robot as the origin's do, and often have no area (no normal).
+  auto atRobot = [&](std::uint32_t v) { return p.vertices[v] == p.origin; };
   for (const auto& f : p.facets) {
-    if (p.touchesOrigin(f)) {
+    if (p.touchesOrigin(f) || atRobot(f[0]) || atRobot(f[1]) || atRobot(f[2])) {
       out.push_back(FacetKind::touches_robot);
       continue;
     }
@@ -30,6 +33,11 @@ std::vector<FacetKind> classifyFacets(const freespace::StarConvexPolytope& p, co
       continue;
     }
     const Vec3 n = inwardNormal(p, f);
+    if (n == Vec3::Zero()) {
+      // Three vertices on one line: no area, no side to explore. (Its normal would be no unit vector.)
+      out.push_back(FacetKind::surface);
+      continue;
+    }
     if (std::abs(n.z()) > rule.cap_abs_nz) {
       out.push_back(FacetKind::cap);
       continue;

@@ -30,7 +30,7 @@ enum class FacetKind : std::uint8_t {
   frontier = 1,
   outside_region = 2,
   cap = 3,
-  touches_robot = 4,
+  touches_robot = 4,  // a vertex at the robot: the origin, or a ray cut to zero length
 };
 
 // One kind per facet of `p`, in facet order.
