@@ -11,9 +11,8 @@
 
 namespace mmm::test {
 
-// `f` written and read back as "bad.mmm" is refused with a DataError naming the file and `what`.
-inline void expectRefused(const formats::LibraryFile& f, const std::string& what) {
-  const Bytes b = formats::writeLibraryFile(f);
+// The bytes `b`, read as the library "bad.mmm", are refused with a DataError naming the file and `what`.
+inline void expectReadRefused(const Bytes& b, const std::string& what) {
   try {
     formats::readLibraryFile(formats::parseContainer(b, "bad.mmm"), "bad.mmm");
     ADD_FAILURE() << "accepted: " << what;
@@ -22,6 +21,9 @@ inline void expectRefused(const formats::LibraryFile& f, const std::string& what
     EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
   }
 }
+
+// `f` written and read back is refused so.
+inline void expectRefused(const formats::LibraryFile& f, const std::string& what) { expectReadRefused(formats::writeLibraryFile(f), what); }
 
 // `good` written, then its first frontier record's bytes from `at` (within the record: 12 the centre,
 // 36 the normal) replaced by `patch`, past the writer's own checks: refused as expectRefused says.
@@ -34,14 +36,7 @@ inline void expectRefusedPatched(const formats::LibraryFile& good, std::size_t a
     if (chunk.type == formats::kFrontierChunk) std::memcpy(payload.data() + 4 + at, patch.data(), patch.size());
     w.add(chunk.type, payload);
   }
-  const Bytes bad = w.finish();
-  try {
-    formats::readLibraryFile(formats::parseContainer(bad, "bad.mmm"), "bad.mmm");
-    ADD_FAILURE() << "accepted: " << what;
-  } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.mmm"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-  }
+  expectReadRefused(w.finish(), what);
 }
 
 }  // namespace mmm::test
