@@ -583,7 +583,7 @@ using test::expectRefused;
 // A robot closer than --margin to a surface cuts rays to zero length: their vertices sit at the robot's
 // position, and facets between them have no area and no normal. Those facets touch the robot and are
 // no frontiers; before, each was a frontier (a zero normal passed as "seen edge-on") and the library
-// written held a frontier normal of length 0, which every reader refuses: 10 of 141 random poses of
+// written held a frontier normal of length 0, which every reader refuses: 20 of 141 random poses of
 // fr_078_tidyup.bt gave a library that mmm-info could not open.
 TEST(Library, ARobotAgainstAWallWritesALibraryThatReadsBack) {
   map::VoxelGrid g(Vec3(-2, -2, 0), 0.05, map::Index3(80, 80, 40), map::Occupancy::free);
