@@ -109,30 +109,17 @@ __attribute__((target("avx2"))) void castAvx2(const VoxelGrid& g, std::span<cons
   std::uint32_t first_iteration[kLanes] = {0, 0, 0, 0};
   int live = 0;
 
-  alignas(32) LaneStart init[kLanes];
+  // Every lane blended in from nothing: its first ray, or parked.
+  Registers r{};
   for (int l = 0; l < kLanes; ++l) {
     if (next < n) {
       lane_ray[l] = std::uint32_t(next);
-      init[l] = starts[next++];
       live |= 1 << l;
+      blendIn(r, l, starts[next++]);
     } else {
-      init[l] = kParked;
+      blendIn(r, l, kParked);
     }
   }
-  Registers r;
-  r.tx = _mm256_setr_pd(init[0].t[0], init[1].t[0], init[2].t[0], init[3].t[0]);
-  r.ty = _mm256_setr_pd(init[0].t[1], init[1].t[1], init[2].t[1], init[3].t[1]);
-  r.tz = _mm256_setr_pd(init[0].t[2], init[1].t[2], init[2].t[2], init[3].t[2]);
-  r.dx = _mm256_setr_pd(init[0].dt[0], init[1].dt[0], init[2].dt[0], init[3].dt[0]);
-  r.dy = _mm256_setr_pd(init[0].dt[1], init[1].dt[1], init[2].dt[1], init[3].dt[1]);
-  r.dz = _mm256_setr_pd(init[0].dt[2], init[1].dt[2], init[2].dt[2], init[3].dt[2]);
-  r.len = _mm256_setr_pd(init[0].max_length, init[1].max_length, init[2].max_length, init[3].max_length);
-  r.lin = _mm256_setr_epi64x(init[0].lin, init[1].lin, init[2].lin, init[3].lin);
-  r.sx = _mm256_setr_epi64x(init[0].stride[0], init[1].stride[0], init[2].stride[0], init[3].stride[0]);
-  r.sy = _mm256_setr_epi64x(init[0].stride[1], init[1].stride[1], init[2].stride[1], init[3].stride[1]);
-  r.sz = _mm256_setr_epi64x(init[0].stride[2], init[1].stride[2], init[2].stride[2], init[3].stride[2]);
-  r.count = _mm256_setr_epi64x(std::int64_t(init[0].count), std::int64_t(init[1].count), std::int64_t(init[2].count),
-                               std::int64_t(init[3].count));
   __m256d &tx = r.tx, &ty = r.ty, &tz = r.tz, &dx = r.dx, &dy = r.dy, &dz = r.dz, &len = r.len;
   __m256i &lin = r.lin, &sx = r.sx, &sy = r.sy, &sz = r.sz, &count = r.count;
 
