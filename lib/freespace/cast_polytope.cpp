@@ -4,7 +4,6 @@
 #include <bit>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <optional>
 
 #include "core/error.hpp"
@@ -383,7 +382,8 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       return map::RayQuery{position, d, alongToPlane(pa, (pb - pa).cross(pc - pa), d)};
     };
     // The probes are cast together with the ranges as the round found them; a facet whose ranges
-    // an earlier facet of this round pulled in is probed again alone, as one by one would.
+    // an earlier facet of this round pulled in is measured and probed again alone, as one by one
+    // would. (A facet none of whose rays was pulled has the probe, key and answer of the first pass.)
     queries.clear();
     std::vector<std::uint32_t> query_of(poly.facets.size(), ~0u);
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
@@ -398,14 +398,14 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     std::vector<std::uint8_t> pulled(rec.range.size() + 1, 0);  // this round's, so far
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
-      if (status[i] == kUnchanged && !pulled[f[0]] && !pulled[f[1]] && !pulled[f[2]]) continue;
+      const bool pulled_since = pulled[f[0]] || pulled[f[1]] || pulled[f[2]];
+      if (!pulled_since && query_of[i] == ~0u) continue;  // unchanged, not risky, probed before, or too close
       if (!risky(f) || !probed_facets.insert(facetKey(f))) continue;
-      const map::RayQuery r = facetProbe(f);
+      const map::RayQuery r = pulled_since ? facetProbe(f) : queries[query_of[i]];
       const Vec3& d = r.dir;
       const double surface = r.max_length;
       if (!(surface > tol)) continue;
-      const bool as_cast = query_of[i] != ~0u && std::memcmp(&r, &queries[query_of[i]], sizeof r) == 0;
-      const map::RayHit h = as_cast ? hits[query_of[i]] : grid.castRay(position, d, surface);
+      const map::RayHit h = pulled_since ? grid.castRay(position, d, surface) : hits[query_of[i]];
       steps += h.steps;
       if (h.stop == map::Occupancy::free || h.distance >= surface - tol) continue;
       const double scale = std::max(0.0, h.distance - tol) / surface;
