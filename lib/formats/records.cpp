@@ -28,6 +28,12 @@ T checkedRange(ByteReader& r, const char* what, T lo, T hi) {
   return v;
 }
 
+// Unit length within 1e-3: what every reader of a stored direction asks, and the FRNT writer checks.
+bool isUnit(const std::array<float, 3>& d) {
+  const double len = std::sqrt(double(d[0]) * d[0] + double(d[1]) * d[1] + double(d[2]) * d[2]);
+  return std::abs(len - 1.0) <= 1e-3;
+}
+
 }  // namespace
 
 std::vector<Vec3> sampleOffsets(const PolytopeRecord& rec, const std::string& file, std::uint64_t offset) {
@@ -256,10 +262,9 @@ Bytes encodeFrontiers(const std::vector<FrontierRecord>& f) {
   ByteWriter w(out);
   w.put<std::uint32_t>(static_cast<std::uint32_t>(f.size()));
   for (const auto& r : f) {
-    // What decodeFrontiers refuses is a bug here, never a file: a library no reader could open again.
-    const double len = std::sqrt(double(r.normal[0]) * r.normal[0] + double(r.normal[1]) * r.normal[1] +
-                                 double(r.normal[2]) * r.normal[2]);
-    if (!(std::abs(len - 1.0) <= 1e-3) || !(r.area >= 0.f && r.area <= 1e8f) || !r.centre.allFinite())
+    // A normal, area or centre decodeFrontiers refuses is a bug here, never a file: a library no
+    // reader could open again.
+    if (!isUnit(r.normal) || !(r.area >= 0.f && r.area <= 1e8f) || !(r.centre.allFinite() && r.centre.cwiseAbs().maxCoeff() <= 2e7))
       throw Error(ExitCode::software, "frontier of polytope (" + std::to_string(r.robot) + ", " + std::to_string(r.sequence) +
                                           ") facet " + std::to_string(r.facet) + " has no unit normal, area or centre: not written");
     w.put(r.robot);
@@ -289,9 +294,7 @@ std::vector<FrontierRecord> decodeFrontiers(const Chunk& chunk, const std::strin
     for (int a = 0; a < 3; ++a) f.centre[a] = checkedRange<double>(r, "frontier centre", -2e7, 2e7);
     const std::uint64_t normal_at = r.offset();
     for (int a = 0; a < 3; ++a) f.normal[a] = checkedRange<float>(r, "frontier normal", -1.001f, 1.001f);
-    const double len = std::sqrt(double(f.normal[0]) * f.normal[0] + double(f.normal[1]) * f.normal[1] +
-                                 double(f.normal[2]) * f.normal[2]);
-    if (std::abs(len - 1.0) > 1e-3) r.fail(normal_at, "frontier normal is not a unit vector");
+    if (!isUnit(f.normal)) r.fail(normal_at, "frontier normal is not a unit vector");
     f.area = checkedRange<float>(r, "frontier area", 0.f, 1e8f);
     if (i > 0 && !(v[i - 1] < f)) r.fail(at, "frontier records are not in canonical order (robot, sequence, facet) or repeat");
   }
@@ -316,8 +319,7 @@ std::array<float, 3> getUnit(ByteReader& r, const char* what) {
   const std::uint64_t at = r.offset();
   std::array<float, 3> d;
   for (int a = 0; a < 3; ++a) d[a] = checkedRange<float>(r, what, -1.001f, 1.001f);
-  const double len = std::sqrt(double(d[0]) * d[0] + double(d[1]) * d[1] + double(d[2]) * d[2]);
-  if (std::abs(len - 1.0) > 1e-3) r.fail(at, std::string(what) + " is not a unit vector");
+  if (!isUnit(d)) r.fail(at, std::string(what) + " is not a unit vector");
   return d;
 }
 std::uint32_t getCount(ByteReader& r, const char* what, std::size_t record_bytes) {

@@ -18,11 +18,12 @@ std::vector<FacetKind> classifyFacets(const freespace::StarConvexPolytope& p, co
   std::vector<FacetKind> out;
   out.reserve(p.facets.size());
   const double cos_steep = std::cos(rule.steep_angle * M_PI / 180.0);
-  // A ray cut to zero length (the robot closer than --margin to a surface) ends at the robot's
-  // position: its facets touch the robot as the origin's do, and often have no area (no normal).
+  // A facet touches the robot when a vertex lies at its position: the origin vertex, or the end of
+  // a ray cut to zero length (the robot closer than --margin to a surface), whose facets often have
+  // no area (no normal).
   auto atRobot = [&](std::uint32_t v) { return p.vertices[v] == p.origin; };
   for (const auto& f : p.facets) {
-    if (p.touchesOrigin(f) || atRobot(f[0]) || atRobot(f[1]) || atRobot(f[2])) {
+    if (atRobot(f[0]) || atRobot(f[1]) || atRobot(f[2])) {
       out.push_back(FacetKind::touches_robot);
       continue;
     }
