@@ -73,6 +73,31 @@ void BM_LibraryQuery_MeshTable(benchmark::State& state) {
 }
 BENCHMARK(BM_LibraryQuery_MeshTable)->Arg(10)->Arg(100)->Arg(1000);
 
+// The same queries from a library just built: the first passes pay for refining the cells (a
+// cell is refined after 8 queries). ns per query in each of the first six passes and over all 16:
+// what a structure that answers faster once refined costs before it is (BENCHMARKS.md, issue 4).
+void BM_LibraryQuery_WhileRefining(benchmark::State& state) {
+  const auto q = queries(1 << 16, kPolytopes);
+  for (auto _ : state) {
+    state.PauseTiming();
+    frontier::EnvironmentLibrary lib(0);
+    for (std::size_t i = 0; i < kPolytopes; ++i) lib.add(exploration().polytopes[i]);
+    state.ResumeTiming();
+    double total = 0;
+    for (int pass = 0; pass < 16; ++pass) {
+      const auto t0 = std::chrono::steady_clock::now();
+      std::size_t inside = 0;
+      for (const auto& x : q) inside += lib.contains(x);
+      benchmark::DoNotOptimize(inside);
+      const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() / double(q.size());
+      total += ns;
+      if (pass < 6) state.counters["ns_pass_" + std::to_string(pass + 1)] = ns;
+    }
+    state.counters["ns_mean_16"] = total / 16;
+  }
+}
+BENCHMARK(BM_LibraryQuery_WhileRefining)->Iterations(1)->Unit(benchmark::kMillisecond);
+
 void BM_LibraryQuery_BruteForce(benchmark::State& state) {
   const auto& lib = library(std::size_t(state.range(0)));
   const auto q = queries(1 << 16, lib.size());
