@@ -195,13 +195,12 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   map::castRays(grid, queries, hits);
   for (std::size_t i = 0; i < base; ++i) keep(queries[i].dir, queries[i].max_length, hits[i]);
   // A refinement ray: the mid-point of two rays' offsets (the decoder's formula, bit for bit), with
-  // what the map gives along its direction (cast by the caller, with the others of its kind).
-  auto addMidRay = [&](std::uint32_t a, std::uint32_t b, const map::RayHit& hit) {
+  // what the map gives along its direction (cast by the caller, with the others of its kind, from
+  // the same direction d and full length max_length, which the caller passes on).
+  auto addMidRay = [&](std::uint32_t a, std::uint32_t b, const Vec3& d, double max_length, const map::RayHit& hit) {
     rec.extra.push_back({a, b});
-    const Vec3 mid = 0.5 * (offsets[a] + offsets[b]);
-    const Vec3 d = mid.normalized();
-    keep(d, formats::maxRayLength(rec, d), hit);
-    offsets.push_back(mid);
+    keep(d, max_length, hit);
+    offsets.push_back(0.5 * (offsets[a] + offsets[b]));
   };
   // Distance from the origin along the unit `d` to the plane through `p` with normal `n`; negative
   // when `d` runs parallel to the plane.
@@ -232,7 +231,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         if (k + 1 < o.rays_v) levels[0].push_back({i, i + 1});
       }
   std::vector<Vec3> new_offset, new_dir;
-  std::vector<double> new_dist;
+  std::vector<double> new_dist, new_max_length;
   std::vector<map::RayHit> new_hit;
   for (int depth = 0; depth < o.refine_depth && !levels[depth].empty(); ++depth) {
     auto offsetOf = [&](std::uint32_t id) { return id < base ? offsets[id] : new_offset[id - base]; };
@@ -256,6 +255,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     for (std::size_t i = 0; i < queries.size(); ++i) {
       new_hit.push_back(hits[i]);
       new_dist.push_back(endDistance(hits[i], queries[i].max_length));
+      new_max_length.push_back(queries[i].max_length);
     }
     levels.push_back(std::move(halves));
   }
@@ -276,7 +276,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
           break;
         }
         index_of[p.mid - base] = std::uint32_t(rec.range.size());
-        addMidRay(indexOf(p.a), indexOf(p.b), new_hit[p.mid - base]);
+        addMidRay(indexOf(p.a), indexOf(p.b), new_dir[p.mid - base], new_max_length[p.mid - base], new_hit[p.mid - base]);
         stack.push_back({level + 1, p.left + 1});
         stack.push_back({level + 1, p.left});
       }
@@ -334,7 +334,8 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     }
     std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
     std::vector<std::size_t> add;  // edges whose probe fell short: the probe is the new ray
-    std::vector<double> chords;
+    std::vector<double> chords, full_length;  // per edge: its chord, its direction's full ray length
+    std::vector<Vec3> edge_dir;
     queries.clear();
     for (std::size_t fi = 0; fi < poly.facets.size(); ++fi) {
       if (status[fi] != kNew) continue;
@@ -353,7 +354,9 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         if (chord < 0) continue;
         edges.push_back({a, b});
         chords.push_back(chord);
-        queries.push_back({position, d, std::min(formats::maxRayLength(rec, d), chord)});
+        full_length.push_back(formats::maxRayLength(rec, d));
+        edge_dir.push_back(d);
+        queries.push_back({position, d, std::min(full_length.back(), chord)});
       }
     }
     map::castRays(grid, queries, edge_hits);
@@ -431,7 +434,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       // length: the full-length walk stops there too, after the same steps (counted once).
       map::RayHit walked = edge_hits[i];
       walked.steps = 0;
-      addMidRay(edges[i].first, edges[i].second, walked);
+      addMidRay(edges[i].first, edges[i].second, edge_dir[i], full_length[i], walked);
     }
     rec.obstacle = obstacle;
     if (flipRadius(rec) != radius) {
