@@ -146,6 +146,8 @@ TEST(RayCast, RaysInLanesGiveTheOneRayHitsBitForBit) {
       if (kind == 4) r.dir = Vec3(1, 1, 1);
       r.dir.normalize();
       r.max_length = kind == 5 ? 0.0 : kind == 6 ? 100.0 : 4.0 * u(rng);
+      if (kind == 7 && i % 20 == 7) r.max_length = std::numeric_limits<double>::quiet_NaN();  // taken as 0
+      if (kind == 7 && i % 40 == 7) r.dir = Vec3::Zero();  // and a ray along no axis, which would walk forever
       q.push_back(r);
     }
     std::vector<map::RayHit> lanes, one;
@@ -167,6 +169,10 @@ TEST(RayCast, RaysInLanesGiveTheOneRayHitsBitForBit) {
         for (std::size_t i = 0; i < n; ++i) ASSERT_TRUE(sameHit(lanes[i], want[i])) << n << " rays, ray " << i;
       }
     }
+    for (std::size_t i = 0; i < q.size(); ++i)
+      if (std::isnan(q[i].max_length) && one[i].stop == Occupancy::free) {
+        EXPECT_EQ(one[i].distance, 0.0) << "ray " << i << ": a NaN length is taken as 0";
+      }
     for (const auto& h : one) walked += h.steps > 1;
     compared += q.size();
   }

@@ -1,6 +1,7 @@
 #include "map/cast_rays.hpp"
 
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 
@@ -53,7 +54,7 @@ LaneStart laneStart(const RayWalk& w, double max_length, const Index3& dims) {
                                                : kField;
     c |= left << kShift[a];
   }
-  s.max_length = max_length;
+  s.max_length = std::isnan(max_length) ? 0.0 : max_length;  // as finishWalk takes it
   s.lin = w.lin;
   s.count = c;
   return s;

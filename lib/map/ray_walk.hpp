@@ -3,6 +3,7 @@
 // several rays in vector lanes (cast_rays.cpp) start from the same numbers and a lane that is left
 // over finishes with the same arithmetic: the same hits bit for bit. Internal to the map layer.
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <limits>
 
@@ -63,6 +64,7 @@ inline bool startWalk(const VoxelGrid& g, const Vec3& from, const Vec3& dir, Ray
 // Walks on until the ray leaves free space or runs `max_length`; `hit.steps` counts on from what
 // it holds.
 inline void finishWalk(const VoxelGrid& g, RayWalk& w, double max_length, RayHit& hit) {
+  if (std::isnan(max_length)) max_length = 0;  // (no boundary is ever at or past NaN: a ray along no axis would walk forever)
   const std::uint8_t* cells = g.cells().data();
   // Which axis comes next is close to random, so the step is chosen without branches: a
   // mispredicted branch per voxel cost more than the rest of the step. The choice is the nearest

@@ -51,7 +51,8 @@ class VoxelGrid {
   Occupancy state(const Vec3& p) const { return at(indexOf(p)); }
 
   // Walks the voxels from `from` along the unit vector `dir` for at most `max_length` metres
-  // (Amanatides-Woo). A ray whose first voxel is not free stops at distance 0.
+  // (Amanatides-Woo). A ray whose first voxel is not free stops at distance 0; a NaN max_length
+  // is taken as 0.
   RayHit castRay(const Vec3& from, const Vec3& dir, double max_length) const;
 
   std::size_t count(Occupancy o) const;
