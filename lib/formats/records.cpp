@@ -645,9 +645,12 @@ LibraryFile loadLibraryFile(const std::string& path) {
 
 std::string regionText(const std::optional<Box3>& r) {
   if (!r) return "unbounded";
+  // Appended piece by piece: GCC 12 warns (-Wrestrict, a false positive) on "," + std::string.
   std::string s;
-  for (int a = 0; a < 3; ++a) s += (a ? "," : "") + std::to_string(r->min[a]);
-  for (int a = 0; a < 3; ++a) s += "," + std::to_string(r->max[a]);
+  for (int a = 0; a < 6; ++a) {
+    if (a) s += ',';
+    s += std::to_string(a < 3 ? r->min[a] : r->max[a - 3]);
+  }
   return s;
 }
 
