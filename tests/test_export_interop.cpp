@@ -4,6 +4,11 @@
 // --mission and --route choosing what goes in. Inputs: the README round's outputs (a merged library
 // with its SFI, a mission, a lonely route, a stream of polytopes), a ctest fixture. And the atomic
 // output every tool shares (core/file_io.cpp), with mmm-export killed at random moments.
+// GCC 12 warns (-Wmaybe-uninitialized) inside std::function as std::regex builds its automaton, a
+// known false positive; the warning is off for this file (whose headers the warning points into).
+#if !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <gtest/gtest.h>
 #include <pcl/PolygonMesh.h>
 #include <pcl/conversions.h>

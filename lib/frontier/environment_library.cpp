@@ -7,7 +7,9 @@
 #include <unordered_map>
 // nanoflann 1.4 trips GCC 12's -Wmaybe-uninitialized in its own bounding-box code.
 #pragma GCC diagnostic push
+#if !defined(__clang__)  // (Clang, for the fuzzers, has no such warning and warns of the unknown name)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <nanoflann.hpp>
 #pragma GCC diagnostic pop
 

@@ -13,7 +13,9 @@
 #include <Spectra/SymEigsSolver.h>
 // nanoflann 1.4 trips GCC 12's -Wmaybe-uninitialized in its own bounding-box code.
 #pragma GCC diagnostic push
+#if !defined(__clang__)  // (Clang, for the fuzzers, has no such warning and warns of the unknown name)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <nanoflann.hpp>
 #pragma GCC diagnostic pop
 
