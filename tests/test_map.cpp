@@ -146,8 +146,8 @@ TEST(RayCast, RaysInLanesGiveTheOneRayHitsBitForBit) {
       if (kind == 4) r.dir = Vec3(1, 1, 1);
       r.dir.normalize();
       r.max_length = kind == 5 ? 0.0 : kind == 6 ? 100.0 : 4.0 * u(rng);
-      if (kind == 7 && i % 20 == 7) r.max_length = std::numeric_limits<double>::quiet_NaN();  // taken as 0
-      if (kind == 7 && i % 40 == 7) r.dir = Vec3::Zero();  // and a ray along no axis, which would walk forever
+      if (i % 20 == 7) r.max_length = std::numeric_limits<double>::quiet_NaN();  // taken as 0
+      if (i % 40 == 7) r.dir = Vec3::Zero();  // and a ray along no axis, which would walk forever
       q.push_back(r);
     }
     std::vector<map::RayHit> lanes, one;

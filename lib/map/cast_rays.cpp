@@ -54,7 +54,7 @@ LaneStart laneStart(const RayWalk& w, double max_length, const Index3& dims) {
                                                : kField;
     c |= left << kShift[a];
   }
-  s.max_length = std::isnan(max_length) ? 0.0 : max_length;  // as finishWalk takes it
+  s.max_length = detail::walkLength(max_length);
   s.lin = w.lin;
   s.count = c;
   return s;
