@@ -33,14 +33,18 @@ const Exploration& exploration() {
   return e;
 }
 
+// A library of the exploration's first n polytopes, built afresh.
+frontier::EnvironmentLibrary buildLibrary(std::size_t n) {
+  frontier::EnvironmentLibrary lib(0);
+  for (std::size_t i = 0; i < n; ++i) lib.add(exploration().polytopes[i]);
+  return lib;
+}
+
+// The same, built once and kept (its cells refined by the queries that use it).
 const frontier::EnvironmentLibrary& library(std::size_t n) {
   static std::map<std::size_t, frontier::EnvironmentLibrary> cache;
   auto it = cache.find(n);
-  if (it == cache.end()) {
-    frontier::EnvironmentLibrary lib(0);
-    for (std::size_t i = 0; i < n; ++i) lib.add(exploration().polytopes[i]);
-    it = cache.emplace(n, std::move(lib)).first;
-  }
+  if (it == cache.end()) it = cache.emplace(n, buildLibrary(n)).first;
   return it->second;
 }
 
@@ -80,8 +84,7 @@ void BM_LibraryQuery_WhileRefining(benchmark::State& state) {
   const auto q = queries(1 << 16, kPolytopes);
   for (auto _ : state) {
     state.PauseTiming();
-    frontier::EnvironmentLibrary lib(0);
-    for (std::size_t i = 0; i < kPolytopes; ++i) lib.add(exploration().polytopes[i]);
+    const frontier::EnvironmentLibrary lib = buildLibrary(kPolytopes);
     state.ResumeTiming();
     double total = 0;
     for (int pass = 0; pass < 16; ++pass) {
