@@ -25,7 +25,7 @@ endfunction()
 mmm_fuzzer(container container "${mmm_samples}/*.mmm" mmm_formats mmm_plan)
 mmm_fuzzer(polytope polytope "${mmm_samples}/polytope.mmm;${mmm_samples}/stream.mmm" mmm_freespace)
 mmm_fuzzer(library library "${mmm_samples}/library*.mmm" mmm_frontier)
-mmm_fuzzer(packet packet "${mmm_samples}/packet.mmm" mmm_freespace)
+mmm_fuzzer(packet packet "${mmm_samples}/packet*.mmm" mmm_freespace)
 mmm_fuzzer(mission mission "${mmm_samples}/mission.mmm;${mmm_samples}/route.mmm" mmm_plan)
 mmm_fuzzer(describe describe "${mmm_samples}/*.mmm" mmm_info)
 

@@ -15,6 +15,9 @@ add_library(mmm::tool ALIAS mmm_tool)
 target_link_libraries(mmm_tool PUBLIC mmm_core PRIVATE CLI11::CLI11)
 
 add_library(mmm_formats STATIC formats/container.cpp formats/records.cpp formats/packet.cpp)
+# Sender and receiver must compute the packed form's predictions (records.cpp's sampling pattern,
+# packet.cpp's range and refinement guesses) to the same bits on any machine: no contraction into FMA.
+set_source_files_properties(formats/records.cpp formats/packet.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 add_library(mmm::formats ALIAS mmm_formats)
 target_link_libraries(mmm_formats PUBLIC mmm_core PRIVATE ZLIB::ZLIB)
 

@@ -42,7 +42,7 @@ mmm_test(test_sfi unit mmm_sfi mmm_world)
 mmm_test(test_sfi_tools tool mmm_core nlohmann_json::nlohmann_json assimp::assimp)
 add_dependencies(test_sfi_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-export)
 # Meetings: merge properties over random libraries, packets against the full merge.
-mmm_test(test_merge unit mmm_merge mmm_world)
+mmm_test(test_merge unit mmm_merge mmm_world ZLIB::ZLIB)
 mmm_test(test_merge_tools tool mmm_core nlohmann_json::nlohmann_json)
 add_dependencies(test_merge_tools mmm-info mmm-world mmm-star mmm-frontier mmm-cluster mmm-viewpoint mmm-merge mmm-export)
 # Planners against CBC's exact optimum (coinor-cbc) and brute force.

@@ -5,13 +5,19 @@
 // records; forged, corrupted and out-of-order packets are refused.
 #include <gtest/gtest.h>
 
+#include <zlib.h>
+
 #include <algorithm>
+#include <array>
+#include <cstdio>
+#include <cstring>
 #include <random>
 
 #include "core/error.hpp"
 #include "formats/container.hpp"
 #include "formats/packet.hpp"
 #include "formats/records.hpp"
+#include "freespace/cast_polytope.hpp"
 #include "frontier/environment_library.hpp"
 #include "merge/library_merge.hpp"
 #include "scenes.hpp"
@@ -397,6 +403,172 @@ TEST(Packet, ForgedPayloadsAreRefused) {
   // A library is not a packet.
   const Bytes lib = formats::writeLibraryFile(frontier::EnvironmentLibrary().toFile());
   EXPECT_THROW(formats::readPacketFile(formats::parseContainer(lib, "l.mmm"), "l.mmm"), DataError);
+}
+
+// ZPLY finds castPolytope's refinement rays again by replaying the refinement rule on the ranges it
+// has decoded: every one of them when no safety round pulled a range in or added a ray (two
+// implementations of one order: castPolytope numbers level by level, the replay walks depth first),
+// and with the safety rounds, all that the rounds did not add or change; the rest travel as parents.
+TEST(Packet, RefinementRaysAreFoundAgainByTheRule) {
+  std::size_t scenes = 0, found = 0, refinement = 0;
+  for (const auto& sc : test::scenes()) {
+    ++scenes;
+    for (const auto& pose : sc.poses) {
+      for (int rounds : {0, 3}) {
+        freespace::StarOptions o = test::testOptions();
+        o.safety_rounds = rounds;
+        for (int depth : {0, 2, 5, 8}) {
+          o.refine_depth = depth;
+          const auto rec = freespace::castPolytope(sc.grid, sc.name, pose, 0.3, o, {0, 0, 0.0});
+          const std::uint32_t n = formats::raysFoundByRefinementRule(rec);
+          ASSERT_LE(n, rec.extra.size());
+          if (rounds == 0) {
+            EXPECT_EQ(n, rec.extra.size()) << sc.name << " depth " << depth;
+          }
+          found += n;
+          refinement += rec.extra.size();
+          // And the packed form is lossless either way.
+          const auto back = formats::unpackPolytopes(formats::packPolytopes({rec}), "packed", 0);
+          ASSERT_EQ(back.size(), 1u);
+          EXPECT_EQ(formats::encodePolytope(back[0]), formats::encodePolytope(rec)) << sc.name;
+        }
+      }
+    }
+  }
+  ASSERT_GT(refinement, 0u);
+  RecordProperty("refinement_rays", int(refinement));
+  RecordProperty("found_by_the_rule", int(found));
+  std::printf("refinement rays found again by the rule: %zu of %zu, over %zu scenes\n", found, refinement, scenes);
+}
+
+// A 1.3 packet (ZPOL: every refinement ray's parents coded) still reads, to the same content as the
+// same packet written today (ZPLY): formats/samples/packet-1.3.mmm was written by the 1.3 writer from
+// the same PacketFile that tests/samples.hpp writes as packet.mmm.
+TEST(Packet, A13PacketReadsAsTodaysDoes) {
+  const auto dir = test::fs::path(MMM_SOURCE_DIR) / "formats" / "samples";
+  const Bytes old_bytes = test::slurpBytes(dir / "packet-1.3.mmm"), new_bytes = test::slurpBytes(dir / "packet.mmm");
+  const auto old_c = formats::parseContainer(old_bytes, "packet-1.3.mmm"), new_c = formats::parseContainer(new_bytes, "packet.mmm");
+  EXPECT_EQ(old_c.minor, 3);
+  EXPECT_EQ(new_c.minor, formats::kMinor);
+  ASSERT_TRUE(std::any_of(old_c.chunks.begin(), old_c.chunks.end(), [](const auto& c) { return c.type == formats::kPackedPolytopes13Chunk; }));
+  ASSERT_TRUE(std::any_of(new_c.chunks.begin(), new_c.chunks.end(), [](const auto& c) { return c.type == formats::kPackedPolytopesChunk; }));
+  const auto a = formats::readPacketFile(old_c, "packet-1.3.mmm"), b = formats::readPacketFile(new_c, "packet.mmm");
+  ASSERT_EQ(a.polytopes.size(), b.polytopes.size());
+  ASSERT_FALSE(a.polytopes.empty());
+  for (std::size_t i = 0; i < a.polytopes.size(); ++i) EXPECT_EQ(a.polytopes[i], b.polytopes[i]) << i;
+  EXPECT_EQ(a.head, b.head);
+  EXPECT_EQ(a.base, b.base);
+  EXPECT_EQ(a.recipient, b.recipient);
+}
+
+// A ZPLY stream forged section by section (valid deflate, impossible content) is refused with the
+// place named.
+TEST(Packet, ForgedZplySectionsAreRefused) {
+  const auto& sc = test::scenes().front();
+  const auto rec = test::trajectory(sc, 3, 1, 0).front();
+  ASSERT_FALSE(rec.extra.empty());
+  const Bytes good = formats::packPolytopes({rec});
+  // The inflated stream, and its fields: head, depth, the four section sizes, the sections.
+  std::uint32_t size;
+  std::memcpy(&size, good.data() + 4, 4);
+  Bytes raw(size);
+  {
+    z_stream z{};
+    ASSERT_EQ(inflateInit2(&z, -15), Z_OK);
+    z.next_in = const_cast<Bytef*>(good.data() + 8);
+    z.avail_in = uInt(good.size() - 8);
+    z.next_out = raw.data();
+    z.avail_out = uInt(raw.size());
+    ASSERT_EQ(inflate(&z, Z_FINISH), Z_STREAM_END);
+    inflateEnd(&z);
+  }
+  std::size_t at = 89;
+  auto leb = [&]() {
+    std::uint64_t v = 0;
+    for (int shift = 0;; shift += 7) {
+      const std::uint8_t b = raw.at(at++);
+      v |= std::uint64_t(b & 0x7f) << shift;
+      if (!(b & 0x80)) return v;
+    }
+  };
+  std::uint64_t sizes[4];
+  for (auto& x : sizes) x = leb();
+  const std::size_t rays = rec.range.size(), bits = (rays + 7) / 8;
+  ASSERT_EQ(at + sizes[0] + sizes[1] + bits + sizes[2] + sizes[3], raw.size());
+  Bytes section[5];
+  std::size_t from = at;
+  for (int k = 0; k < 5; ++k) {
+    const std::size_t n = k == 2 ? bits : sizes[k < 2 ? k : k - 1];
+    section[k].assign(raw.begin() + std::ptrdiff_t(from), raw.begin() + std::ptrdiff_t(from + n));
+    from += n;
+  }
+  ASSERT_FALSE(section[0].empty());
+  // Rebuilt from (possibly changed) parts, deflated and framed as packPolytopes frames it.
+  auto build = [&](std::uint8_t depth, const std::array<Bytes, 5>& parts, std::array<std::uint64_t, 4> declared) {
+    Bytes s(raw.begin(), raw.begin() + 88);
+    s.push_back(depth);
+    for (auto v : declared) {
+      do {
+        s.push_back(std::uint8_t((v & 0x7f) | (v >= 0x80 ? 0x80 : 0)));
+        v >>= 7;
+      } while (v);
+    }
+    for (const auto& p : parts) s.insert(s.end(), p.begin(), p.end());
+    uLongf n = compressBound(uLong(s.size()));
+    Bytes z(n);
+    z_stream zs{};
+    deflateInit2(&zs, 9, Z_DEFLATED, -15, 9, Z_DEFAULT_STRATEGY);
+    zs.next_in = s.data();
+    zs.avail_in = uInt(s.size());
+    zs.next_out = z.data();
+    zs.avail_out = uInt(z.size());
+    deflate(&zs, Z_FINISH);
+    z.resize(zs.total_out);
+    deflateEnd(&zs);
+    // Sized first and filled by memcpy (GCC 12 warns falsely of insert() after an 8-byte vector).
+    Bytes out(8 + z.size());
+    const std::uint32_t counts[2] = {1, std::uint32_t(s.size())};
+    std::memcpy(out.data(), counts, 8);
+    std::memcpy(out.data() + 8, z.data(), z.size());
+    return out;
+  };
+  const std::array<Bytes, 5> parts = {section[0], section[1], section[2], section[3], section[4]};
+  const std::array<std::uint64_t, 4> declared = {sizes[0], sizes[1], sizes[2], sizes[3]};
+  const std::uint8_t depth = raw[88];
+  // The parts put back as they were: the same record (the forging itself is faithful).
+  {
+    const auto back = formats::unpackPolytopes(build(depth, parts, declared), "rebuilt.mmm", 0);
+    ASSERT_EQ(back.size(), 1u);
+    EXPECT_EQ(back[0], rec);
+  }
+  auto refused = [](const Bytes& payload, const std::string& what) {
+    try {
+      formats::unpackPolytopes(payload, "forged.mmm", 0);
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("forged.mmm"), std::string::npos) << e.what();
+    }
+  };
+  refused(build(13, parts, declared), "refinement depth 13 is above 12");
+  {
+    auto p = parts;
+    auto d = declared;
+    p[0].clear(), d[0] = 0;
+    refused(build(depth, p, d), "refinement flags end before the walk does");
+    p = parts, d = declared;
+    p[0].push_back(0), ++d[0];
+    refused(build(depth, p, d), "refinement flags:");
+    p = parts, d = declared;
+    p[3].push_back(0), ++d[2];
+    refused(build(depth, p, d), "left over in a section");
+    d = declared;
+    d[3] += 1000;
+    refused(build(depth, parts, d), "section sizes do not fit");
+    d = declared;
+    d[2] = 0, d[3] = 0;
+    refused(build(depth, parts, d), "section sizes do not fit");
+  }
 }
 
 TEST(Packet, VersionVectors) {

@@ -3,8 +3,10 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
+#include <optional>
 
 #include "core/error.hpp"
 
@@ -34,17 +36,25 @@ std::uint32_t u32At(ByteSpan b, std::size_t at) {
 // follows surfaces along either axis), or the one of them there is; a refinement ray whose two
 // parents hit, the point where the line through their end points crosses it (a plane's answer);
 // with one obstacle parent, its range; with nothing to go by, half the full length.
+// ZPLY (`surfaces`) first tries, for a base obstacle ray, where it meets the plane through its three
+// neighbours' end points, or the line through the end points of the two before it along the azimuth
+// or along the height (the surface they hit, followed exactly rather than linearly in range), when
+// that lies within 0.8 to 1.25 times their ranges; ZPOL has only the rules above.
+// The rays' offsets are added in ray order (a refinement ray once its parents are in rec.extra).
 class RangePredictor {
  public:
-  explicit RangePredictor(const PolytopeRecord& rec)
-      : rec_(rec), base_(rec.pattern.baseRays()), rv_(rec.pattern.rays_v), rh_(rec.pattern.rays_h) {
-    const auto offsets = sampleOffsets(rec);
+  RangePredictor(const PolytopeRecord& rec, bool surfaces)
+      : rec_(rec), base_(rec.pattern.baseRays()), rv_(rec.pattern.rays_v), rh_(rec.pattern.rays_h), surfaces_(surfaces) {}
+  RangePredictor(const PolytopeRecord& rec, bool surfaces, const std::vector<Vec3>& offsets) : RangePredictor(rec, surfaces) {
     full_.reserve(offsets.size());
     norm_.reserve(offsets.size());
-    for (const auto& s : offsets) {
-      norm_.push_back(s.norm());
-      full_.push_back(std::floor(maxRayLength(rec, s / norm_.back()) / double(rec.quantum)));
-    }
+    dir_.reserve(offsets.size());
+    for (const auto& s : offsets) addRay(s);
+  }
+  void addRay(const Vec3& s) {
+    norm_.push_back(s.norm());
+    dir_.push_back(s / norm_.back());
+    full_.push_back(std::floor(maxRayLength(rec_, dir_.back()) / double(rec_.quantum)));
   }
   std::int64_t free(std::uint32_t i) const { return std::int64_t(std::min(full_[i], 65535.0)); }
   // Ray i is an obstacle ray; `r` holds every earlier obstacle ray's range.
@@ -62,6 +72,10 @@ class RangePredictor {
     }
     const std::uint32_t k = i % rv_, j = (i / rv_) % rh_;
     const bool has_left = j > 0 && hit[i - rv_], has_below = k > 0 && hit[i - 1];
+    if (surfaces_) {
+      const std::optional<std::int64_t> s = onSurface(r, i, j, k, has_left, has_below);
+      if (s) return *s;
+    }
     if (has_left && has_below && hit[i - rv_ - 1]) {
       const std::int64_t left = r[i - rv_], below = r[i - 1], diag = r[i - rv_ - 1];
       if (diag >= std::max(left, below)) return std::min(left, below);
@@ -72,11 +86,47 @@ class RangePredictor {
     if (has_below) return r[i - 1];
     return free(i) / 2;
   }
+  std::int64_t predict(const std::vector<std::uint16_t>& r, std::uint32_t i) const {
+    return rec_.obstacle[i] ? obstacle(r, i) : free(i);
+  }
 
  private:
+  // The surface prediction of base obstacle ray i (azimuth j, height k), or nothing.
+  std::optional<std::int64_t> onSurface(const std::vector<std::uint16_t>& r, std::uint32_t i, std::uint32_t j, std::uint32_t k,
+                                        bool has_left, bool has_below) const {
+    const auto& hit = rec_.obstacle;
+    const double q = rec_.quantum;
+    const Vec3& d = dir_[i];
+    auto end = [&](std::uint32_t x) { return Vec3(dir_[x] * (r[x] * q)); };
+    auto within = [&](double t, double lo, double hi) -> std::optional<std::int64_t> {
+      if (!(t > 0.8 * lo * q && t < 1.25 * hi * q)) return std::nullopt;
+      return std::int64_t(std::floor(t / q + 0.5));
+    };
+    if (has_left && has_below && hit[i - rv_ - 1]) {
+      const Vec3 a = end(i - rv_), b = end(i - 1), c = end(i - rv_ - 1);
+      const Vec3 n = (b - a).cross(c - a);
+      const double den = d.dot(n);
+      if (!(std::abs(den) > 1e-9 * n.norm())) return std::nullopt;
+      return within(a.dot(n) / den, std::min({r[i - rv_], r[i - 1], r[i - rv_ - 1]}), std::max({r[i - rv_], r[i - 1], r[i - rv_ - 1]}));
+    }
+    // Where the line through a and b (in the plane of the rays, near enough) meets the ray.
+    auto alongLine = [&](std::uint32_t x, std::uint32_t y) -> std::optional<std::int64_t> {
+      const Vec3 a = end(x), b = end(y), e = b - a;
+      const Vec3 n = e.cross(d.cross(e));
+      const double den = d.dot(n);
+      if (!(std::abs(den) >= 1e-12)) return std::nullopt;
+      return within(a.dot(n) / den, r[y], r[y]);
+    };
+    if (j > 1 && has_left && hit[i - 2 * rv_]) return alongLine(i - 2 * rv_, i - rv_);
+    if (k > 1 && has_below && hit[i - 2]) return alongLine(i - 2, i - 1);
+    return std::nullopt;
+  }
+
   const PolytopeRecord& rec_;
   std::uint32_t base_, rv_, rh_;
+  bool surfaces_;
   std::vector<double> full_, norm_;
+  std::vector<Vec3> dir_;
 };
 
 void putVarint(Bytes& out, std::uint32_t v) {
@@ -110,12 +160,14 @@ std::int64_t unzigzag(std::uint32_t v) { return (v & 1) ? -std::int64_t(v >> 1) 
 struct ParentCodes {
   Bytes symbols, explicit_ids;
 };
-ParentCodes encodeParents(const PolytopeRecord& p) {
+// `first`: code the refinement rays from that one on (ZPLY: those the replay did not find), the
+// first of them as if it were the first refinement ray.
+ParentCodes encodeParents(const PolytopeRecord& p, std::size_t first = 0) {
   ParentCodes out;
-  out.symbols.reserve(p.extra.size());
+  out.symbols.reserve(p.extra.size() - first);
   std::int64_t pa = -1, pb = -1, last_explicit = 0;
   const std::int64_t base = p.pattern.baseRays();
-  for (std::size_t e = 0; e < p.extra.size(); ++e) {
+  for (std::size_t e = first; e < p.extra.size(); ++e) {
     const std::int64_t n = base + std::int64_t(e), a = p.extra[e][0], b = p.extra[e][1];
     auto code = [&](std::int64_t x) { return x == n - 1 ? 0 : x == n - 2 ? 1 : x == pa ? 2 : x == pb ? 3 : 4; };
     const int ca = code(a), cb = code(b);
@@ -175,6 +227,97 @@ Bytes inflateRaw(ByteSpan in, std::uint64_t size, const std::string& file, std::
   return out;
 }
 
+// ---- ZPLY (1.4): refinement rays found again by replaying the refinement rule
+
+constexpr int kMaxRefineDepth = 12;  // mmm-star's --refine-depth bound, and the walk's
+
+// castPolytope's refinement replayed (SPEC.md, "Packets"): its neighbour pairs in its order (per ray
+// (ring, j, k), the next azimuth's pair, then the next height's), each walked depth first, a split
+// pair's halves (a, new) then (new, b), to `depth` bisections. `split(a, b, d)` is asked for each pair
+// the walk reaches (d: its depth, 0 for the base rays' pairs) and says whether it splits; if so, its
+// mid-point (as sampleOffsets makes it) is appended to `offsets` and `made(a, b)` is called, the new
+// ray's index being offsets.size() - 1. The walk ends when the rays reach kMaxRays, as castPolytope's.
+template <class Split, class Made>
+void replayRefinement(const SamplingPattern& p, int depth, std::vector<Vec3>& offsets, Split&& split, Made&& made) {
+  struct Pending {
+    std::uint32_t a, b;
+    int depth;
+  };
+  std::vector<Pending> stack;
+  const bool circle = p.fov_h >= 360.0f;
+  const std::uint32_t rh = p.rays_h, rv = p.rays_v;
+  for (std::uint32_t r = 0; r < p.rings; ++r)
+    for (std::uint32_t j = 0; j < rh; ++j)
+      for (std::uint32_t k = 0; k < rv; ++k) {
+        const std::uint32_t i = (r * rh + j) * rv + k;
+        for (int side = 0; side < 2; ++side) {
+          if (side == 0 ? !(j + 1 < rh || circle) : !(k + 1 < rv)) continue;
+          stack.push_back(side == 0 ? Pending{i, (r * rh + (j + 1) % rh) * rv + k, 0} : Pending{i, i + 1, 0});
+          while (!stack.empty()) {
+            const Pending q = stack.back();
+            stack.pop_back();
+            if (q.depth >= depth) continue;
+            if (offsets.size() >= kMaxRays) return;
+            if (!split(q.a, q.b, q.depth)) continue;
+            const auto n = std::uint32_t(offsets.size());
+            offsets.push_back(0.5 * (offsets[q.a] + offsets[q.b]));
+            made(q.a, q.b);
+            stack.push_back({n, q.b, q.depth + 1});
+            stack.push_back({q.a, n, q.depth + 1});
+          }
+        }
+      }
+}
+
+// The rule's guess for a pair, from what the decoder has (the pattern's thresholds, the two rays'
+// offsets and ranges): it splits unless the end points are within refine_distance and the
+// directions within refine_angle. Encoder and decoder both call this, so their guesses agree.
+bool ruleSplits(const PolytopeRecord& rec, const std::vector<Vec3>& offsets, std::uint32_t a, std::uint32_t b, double cos_limit) {
+  const Vec3 da = offsets[a].normalized(), db = offsets[b].normalized();
+  const double q = rec.quantum;
+  const Vec3 ea = da * (rec.range[a] * q), eb = db * (rec.range[b] * q);
+  return !((ea - eb).norm() <= double(rec.pattern.refine_distance) && da.dot(db) >= cos_limit);
+}
+double refineCosLimit(const SamplingPattern& p) { return std::cos(double(p.refine_angle) * 3.14159265358979323846 / 180.0); }
+
+// The refinement rays of `p` that the replay finds (the first `made` of p.extra) and the flags
+// saying where the rule's guess was wrong, one bit a pair asked (low bit first); the walk's depth is
+// the deepest split found plus one.
+struct Replay {
+  int depth = 0;
+  std::uint32_t made = 0;
+  Bytes flags;
+};
+Replay replayOf(const PolytopeRecord& p, const std::vector<Vec3>& base_offsets) {
+  Replay out;
+  const std::size_t extra = p.extra.size();
+  const double cos_limit = refineCosLimit(p.pattern);
+  auto walk = [&](int depth, bool emit) {
+    std::vector<Vec3> offsets = base_offsets;
+    std::uint32_t e = 0, bits = 0;
+    int deepest = -1;
+    replayRefinement(
+        p.pattern, depth, offsets,
+        [&](std::uint32_t a, std::uint32_t b, int d) {
+          const bool actual = e < extra && p.extra[e][0] == a && p.extra[e][1] == b;
+          if (emit) {
+            if (bits % 8 == 0) out.flags.push_back(0);
+            if (actual != ruleSplits(p, offsets, a, b, cos_limit)) out.flags.back() |= std::uint8_t(1u << (bits % 8));
+            ++bits;
+          }
+          if (actual) deepest = std::max(deepest, d);
+          return actual;
+        },
+        [&](std::uint32_t, std::uint32_t) { ++e; });
+    return std::pair<std::uint32_t, int>{e, deepest};
+  };
+  const auto [made, deepest] = walk(kMaxRefineDepth, false);
+  out.depth = deepest + 1;
+  out.made = made;
+  walk(out.depth, true);
+  return out;
+}
+
 void checkIntegrity(const PacketFile& p, const std::string& file, std::uint64_t at) {
   for (std::size_t i = 0; i < p.polytopes.size(); ++i) {
     const auto& q = p.polytopes[i];
@@ -209,25 +352,216 @@ bool dominates(const VersionVector& a, const VersionVector& b) {
   return std::all_of(b.begin(), b.end(), [&](const VersionEntry& e) { return nextSequence(a, e.robot) >= e.next_sequence; });
 }
 
-// Per polytope, the inflated stream holds: the 88 fixed bytes of its POLY payload, its refinement
-// rays' parents (a symbol a ray, then the explicit indices; see ParentCodes), its obstacle bits, then the range residuals (range minus prediction,
-// zigzag, LEB128) of its free rays and then of its obstacle rays, each in ray order. Grouping the
-// free rays' residuals (nearly all zero) apart from the obstacle rays' helps deflate.
+namespace {
+
+// Reads the parents of refinement rays coded as encodeParents codes them: a symbol a ray, the
+// explicit ones from `ids`. The first ray decoded is the first of its run (codes 2 and 3 invalid).
+class ParentDecoder {
+ public:
+  std::array<std::uint32_t, 2> next(std::uint8_t symbol, std::int64_t ray, std::uint64_t symbol_at, ByteReader& ids) {
+    if (symbol >= 25) ids.fail(symbol_at, "refinement ray symbol " + std::to_string(symbol) + " is not below 25");
+    const auto at = ids.offset();
+    auto parent = [&](int code, std::int64_t explicit_base, bool first) {
+      switch (code) {
+        case 0: return ray - 1;
+        case 1: return ray - 2;
+        case 2: return pa_;
+        case 3: return pb_;
+        default: {
+          const std::int64_t x = explicit_base + unzigzag(varint(ids));
+          if (first) last_explicit_ = x;
+          return x;
+        }
+      }
+    };
+    const std::int64_t a = parent(symbol / 5, last_explicit_, true);
+    const std::int64_t b = parent(symbol % 5, a, false);
+    if (a < 0 || b < 0 || a >= ray || b >= ray) ids.fail(at, "refinement ray's parent is not an earlier ray");
+    pa_ = a;
+    pb_ = b;
+    return {std::uint32_t(a), std::uint32_t(b)};
+  }
+
+ private:
+  std::int64_t pa_ = -1, pb_ = -1, last_explicit_ = 0;
+};
+
+// Obstacle bit i of a POLY-style bit field.
+bool bitAt(ByteSpan bits, std::uint64_t i) { return (bits[i / 8] >> (i % 8)) & 1; }
+
+// A range residual read from `s`: prediction + unzigzag(varint), checked to be a 16-bit range.
+std::uint16_t nextRange(ByteReader& s, std::int64_t prediction) {
+  const auto at = s.offset();
+  const std::int64_t x = prediction + unzigzag(varint(s));
+  if (x < 0 || x > 0xffff) s.fail(at, "range residual gives a range outside 0..65535");
+  return std::uint16_t(x);
+}
+
+// The polytope's fixed fields (its first 88 POLY bytes), checked as a POLY chunk with no refinement
+// rays and every base range 0; the caller fills in the rest.
+PolytopeRecord decodeHead(ByteSpan head, std::uint64_t base, std::uint64_t at, const std::string& name) {
+  Bytes poly(head.begin(), head.end());
+  std::memset(poly.data() + 84, 0, 4);
+  poly.resize(poly.size() + 2 * base + (base + 7) / 8, 0);
+  Chunk c;
+  c.type = kPolytopeChunk;
+  c.offset = c.payload_offset = at;
+  c.payload = poly;
+  return decodePolytope(c, name);
+}
+
+// A whole record checked again, ranges and refinement rays included, as a POLY chunk would be.
+PolytopeRecord checked(const PolytopeRecord& rec, std::uint64_t at, const std::string& name) {
+  Chunk c;
+  c.type = kPolytopeChunk;
+  c.offset = c.payload_offset = at;
+  const Bytes poly = encodePolytope(rec);  // (the chunk's payload is a view)
+  c.payload = poly;
+  return decodePolytope(c, name);
+}
+
+// One polytope of a ZPOL stream (1.3).
+PolytopeRecord unpackZpol(ByteReader& in, std::uint32_t n, const std::string& name) {
+  const std::size_t start = in.pos();
+  const ByteSpan head = in.take(kPolytopeHead, "polytope header");
+  const std::uint32_t rings = u16At(head, 64), rays_h = u16At(head, 66), rays_v = u16At(head, 68);
+  const std::uint64_t base = std::uint64_t(rings) * rays_h * rays_v, extra = u32At(head, 84);
+  if (rings == 0 || rings > kMaxRings || base > kMaxRays || extra > kMaxRays - base)
+    in.fail(start + 64, "packed polytope " + std::to_string(n) + " has an impossible sampling pattern");
+  const std::uint32_t rays = std::uint32_t(base + extra);
+  in.need(extra + (rays + 7) / 8 + rays, 1, "refinement rays, obstacle bits and range residuals");
+  // The fixed fields, refinement rays and obstacle bits first, checked with every range 0 (always
+  // in bounds): the predictor needs the pattern.
+  Bytes poly(head.begin(), head.end());
+  poly.reserve(kPolytopeHead + 8 * extra + 2 * std::size_t(rays) + (rays + 7) / 8);
+  ByteWriter w(poly);
+  const ByteSpan symbols = in.take(extra, "refinement ray symbols");
+  ParentDecoder parents;
+  for (std::uint32_t e = 0; e < extra; ++e) {
+    const auto ab = parents.next(symbols[e], std::int64_t(base) + e, start + kPolytopeHead + e, in);
+    w.put(ab[0]);
+    w.put(ab[1]);
+  }
+  poly.resize(poly.size() + 2 * std::size_t(rays), 0);
+  const ByteSpan bits = in.take((rays + 7) / 8, "obstacle bits");
+  poly.insert(poly.end(), bits.begin(), bits.end());
+  Chunk c;
+  c.type = kPolytopeChunk;
+  c.offset = c.payload_offset = start;
+  c.payload = poly;
+  PolytopeRecord rec = decodePolytope(c, name);
+  const RangePredictor predict(rec, false, sampleOffsets(rec, name));
+  for (std::uint32_t i = 0; i < rays; ++i)
+    if (!rec.obstacle[i]) rec.range[i] = nextRange(in, predict.free(i));
+  for (std::uint32_t i = 0; i < rays; ++i)
+    if (rec.obstacle[i]) rec.range[i] = nextRange(in, predict.obstacle(rec.range, i));
+  return checked(rec, start, name);
+}
+
+// One polytope of a ZPLY stream (1.4).
+PolytopeRecord unpackZpl2(ByteReader& in, std::uint32_t n, const std::string& name) {
+  const std::size_t start = in.pos();
+  const ByteSpan head = in.take(kPolytopeHead, "polytope header");
+  const std::uint32_t rings = u16At(head, 64), rays_h = u16At(head, 66), rays_v = u16At(head, 68);
+  const std::uint64_t base = std::uint64_t(rings) * rays_h * rays_v, extra = u32At(head, 84);
+  if (rings == 0 || rings > kMaxRings || base > kMaxRays || extra > kMaxRays - base)
+    in.fail(start + 64, "packed polytope " + std::to_string(n) + " has an impossible sampling pattern");
+  const std::uint32_t rays = std::uint32_t(base + extra);
+  const auto depth_at = in.offset();
+  const int depth = in.get<std::uint8_t>("refinement depth");
+  if (depth > kMaxRefineDepth) in.fail(depth_at, "refinement depth " + std::to_string(depth) + " is above 12");
+  const auto sizes_at = in.offset();
+  std::uint64_t sizes[4];  // flags, parents, free residuals, obstacle residuals
+  for (auto& x : sizes) x = varint(in);
+  // Every ray has a residual of at least one byte; the sections must fit in what is left.
+  if (sizes[2] + sizes[3] < rays || sizes[0] + sizes[1] + (rays + 7) / 8 + sizes[2] + sizes[3] > in.remaining())
+    in.fail(sizes_at, "packed polytope " + std::to_string(n) + ": section sizes do not fit its " + std::to_string(rays) +
+                          " rays and the bytes left");
+  const auto flags_at = in.offset();
+  const ByteSpan flags = in.take(sizes[0], "refinement flags");
+  ByteReader parents(in.take(sizes[1], "refinement parents"), in.file(), in.offset() - sizes[1]);
+  const ByteSpan bits = in.take((rays + 7) / 8, "obstacle bits");
+  ByteReader free_res(in.take(sizes[2], "free rays' residuals"), in.file(), in.offset() - sizes[2]);
+  ByteReader obstacle_res(in.take(sizes[3], "obstacle rays' residuals"), in.file(), in.offset() - sizes[3]);
+  if (rays % 8 && (bits.back() >> (rays % 8)))
+    in.fail(in.offset() - sizes[2] - sizes[3] - 1, "obstacle bits past the last ray are not zero");
+
+  PolytopeRecord rec = decodeHead(head, base, start, name);
+  rec.obstacle.resize(rays);
+  for (std::uint32_t i = 0; i < rays; ++i) rec.obstacle[i] = bitAt(bits, i);
+  rec.range.assign(rays, 0);
+  rec.extra.reserve(extra);
+  std::vector<Vec3> offsets = sampleOffsets(rec, name);
+  offsets.reserve(rays);
+  RangePredictor predict(rec, true, offsets);
+  auto decodeRange = [&](std::uint32_t i) {
+    rec.range[i] = nextRange(rec.obstacle[i] ? obstacle_res : free_res, predict.predict(rec.range, i));
+  };
+  auto addRay = [&](std::uint32_t a, std::uint32_t b) {
+    rec.extra.push_back({a, b});
+    predict.addRay(offsets.back());
+    decodeRange(std::uint32_t(offsets.size() - 1));
+  };
+  for (std::uint32_t i = 0; i < base; ++i) decodeRange(i);
+  // The refinement walk: the rule's guess for each pair, corrected by its flag.
+  const double cos_limit = refineCosLimit(rec.pattern);
+  std::uint64_t asked = 0;
+  replayRefinement(
+      rec.pattern, depth, offsets,
+      [&](std::uint32_t a, std::uint32_t b, int) {
+        if (asked >= 8 * flags.size()) in.fail(flags_at, "refinement flags end before the walk does");
+        return ruleSplits(rec, offsets, a, b, cos_limit) != bitAt(flags, asked++);
+      },
+      [&](std::uint32_t a, std::uint32_t b) {
+        if (rec.extra.size() >= extra) in.fail(flags_at, "the refinement walk makes more rays than the header's " + std::to_string(extra));
+        addRay(a, b);
+      });
+  if ((asked + 7) / 8 != flags.size() || (asked % 8 && (flags.back() >> (asked % 8))))
+    in.fail(flags_at, "refinement flags: " + std::to_string(flags.size()) + " bytes for " + std::to_string(asked) +
+                          " pairs, or bits set past the last");
+  // The refinement rays the walk did not make (safety rays, or a producer's own), as ZPOL codes them.
+  const std::size_t made = rec.extra.size();
+  const auto symbols_at = parents.offset();
+  const ByteSpan symbols = parents.take(extra - made, "refinement ray symbols");
+  ParentDecoder decoder;
+  for (std::size_t e = made; e < extra; ++e) {
+    const auto ab = decoder.next(symbols[e - made], std::int64_t(base + e), symbols_at + (e - made), parents);
+    offsets.push_back(0.5 * (offsets[ab[0]] + offsets[ab[1]]));
+    addRay(ab[0], ab[1]);
+  }
+  for (const ByteReader* section : {&parents, &free_res, &obstacle_res})
+    if (section->remaining() != 0) section->fail(section->offset(), std::to_string(section->remaining()) + " bytes left over in a section");
+  return checked(rec, start, name);
+}
+
+}  // namespace
+
+// Per polytope, the inflated ZPLY stream holds (SPEC.md, "Packets"): the 88 fixed bytes of its POLY
+// payload; the refinement walk's depth (u8); the sizes of four sections (LEB128): the walk's flags,
+// the parents of the refinement rays the walk does not make, the free rays' residuals and the
+// obstacle rays' residuals; then the flags, the parents, the obstacle bits and the two residual
+// sections. Residuals are range minus prediction, zigzag, LEB128, in ray order; grouping the free
+// rays' (nearly all zero) apart from the obstacle rays' helps deflate.
 Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes) {
   Bytes raw;
   for (const auto& p : polytopes) {
     const Bytes poly = encodePolytope(p);
     const std::size_t head = kPolytopeHead + 8 * p.extra.size(), n = p.range.size();
+    const std::vector<Vec3> offsets = sampleOffsets(p);
+    const Replay replay = replayOf(p, std::vector<Vec3>(offsets.begin(), offsets.begin() + std::ptrdiff_t(p.pattern.baseRays())));
+    const ParentCodes rest = encodeParents(p, replay.made);
+    const RangePredictor predict(p, true, offsets);
+    Bytes residuals[2];  // free, obstacle
+    for (std::uint32_t i = 0; i < n; ++i) putVarint(residuals[p.obstacle[i]], zigzag(std::int64_t(p.range[i]) - predict.predict(p.range, i)));
     raw.insert(raw.end(), poly.begin(), poly.begin() + std::ptrdiff_t(kPolytopeHead));
-    const ParentCodes codes = encodeParents(p);
-    raw.insert(raw.end(), codes.symbols.begin(), codes.symbols.end());
-    raw.insert(raw.end(), codes.explicit_ids.begin(), codes.explicit_ids.end());
+    raw.push_back(std::uint8_t(replay.depth));
+    putVarint(raw, std::uint32_t(replay.flags.size()));
+    putVarint(raw, std::uint32_t(rest.symbols.size() + rest.explicit_ids.size()));
+    putVarint(raw, std::uint32_t(residuals[0].size()));
+    putVarint(raw, std::uint32_t(residuals[1].size()));
+    for (const Bytes* b : {&replay.flags, &rest.symbols, &rest.explicit_ids}) raw.insert(raw.end(), b->begin(), b->end());
     raw.insert(raw.end(), poly.begin() + std::ptrdiff_t(head + 2 * n), poly.end());
-    const RangePredictor predict(p);
-    for (std::uint32_t i = 0; i < n; ++i)
-      if (!p.obstacle[i]) putVarint(raw, zigzag(std::int64_t(p.range[i]) - predict.free(i)));
-    for (std::uint32_t i = 0; i < n; ++i)
-      if (p.obstacle[i]) putVarint(raw, zigzag(std::int64_t(p.range[i]) - predict.obstacle(p.range, i)));
+    for (const Bytes& b : residuals) raw.insert(raw.end(), b.begin(), b.end());
   }
   const Bytes packed = deflateRaw(raw);
   // Sized first and filled by memcpy: GCC 12 sees a false -Wstringop-overflow in insert() here.
@@ -238,7 +572,9 @@ Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes) {
   return out;
 }
 
-std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string& file, std::uint64_t offset) {
+std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string& file, std::uint64_t offset, ChunkType layout) {
+  if (layout != kPackedPolytopesChunk && layout != kPackedPolytopes13Chunk)
+    throw Error(ExitCode::software, "unpackPolytopes: " + typeName(layout) + " is no packed-polytope layout");
   ByteReader r(payload, file, offset);
   const auto count_at = r.offset();
   const auto count = r.get<std::uint32_t>("packed polytope count");
@@ -253,78 +589,22 @@ std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string&
     r.fail(count_at, std::to_string(count) + " polytopes cannot fit in " + std::to_string(size) + " bytes");
   const Bytes raw = inflateRaw(r.take(compressed, "deflate stream"), size, file, r.offset());
 
-  const std::string where = file + " (inflated ZPOL)";
+  const std::string where = file + " (inflated " + typeName(layout) + ")";
   ByteReader in(raw, where);
   std::vector<PolytopeRecord> out;
   out.reserve(count);
   for (std::uint32_t n = 0; n < count; ++n) {
     const std::string name = where + " polytope " + std::to_string(n);
-    const std::size_t start = in.pos();
-    const ByteSpan head = in.take(kPolytopeHead, "polytope header");
-    const std::uint32_t rings = u16At(head, 64), rays_h = u16At(head, 66), rays_v = u16At(head, 68);
-    const std::uint64_t base = std::uint64_t(rings) * rays_h * rays_v, extra = u32At(head, 84);
-    if (rings == 0 || rings > kMaxRings || base > kMaxRays || extra > kMaxRays - base)
-      in.fail(start + 64, "packed polytope " + std::to_string(n) + " has an impossible sampling pattern");
-    const std::uint32_t rays = std::uint32_t(base + extra);
-    in.need(extra + (rays + 7) / 8 + rays, 1, "refinement rays, obstacle bits and range residuals");
-    // The fixed fields, refinement rays and obstacle bits first, checked with every range 0 (always
-    // in bounds): the predictor needs the pattern.
-    Bytes poly(head.begin(), head.end());
-    poly.reserve(kPolytopeHead + 8 * extra + 2 * std::size_t(rays) + (rays + 7) / 8);
-    ByteWriter w(poly);
-    const ByteSpan symbols = in.take(extra, "refinement ray symbols");
-    std::int64_t pa = -1, pb = -1, last_explicit = 0;
-    for (std::uint32_t e = 0; e < extra; ++e) {
-      const auto at = in.offset();
-      const std::int64_t n = std::int64_t(base) + e;
-      if (symbols[e] >= 25) in.fail(start + kPolytopeHead + e, "refinement ray symbol " + std::to_string(symbols[e]) + " is not below 25");
-      auto parent = [&](int code, std::int64_t explicit_base, bool first) {
-        switch (code) {
-          case 0: return n - 1;
-          case 1: return n - 2;
-          case 2: return pa;
-          case 3: return pb;
-          default: {
-            const std::int64_t x = explicit_base + unzigzag(varint(in));
-            if (first) last_explicit = x;
-            return x;
-          }
-        }
-      };
-      const std::int64_t a = parent(symbols[e] / 5, last_explicit, true);
-      const std::int64_t b = parent(symbols[e] % 5, a, false);
-      if (a < 0 || b < 0 || a >= n || b >= n) in.fail(at, "refinement ray's parent is not an earlier ray");
-      w.put(std::uint32_t(a));
-      w.put(std::uint32_t(b));
-      pa = a;
-      pb = b;
-    }
-    poly.resize(poly.size() + 2 * std::size_t(rays), 0);
-    const ByteSpan bits = in.take((rays + 7) / 8, "obstacle bits");
-    poly.insert(poly.end(), bits.begin(), bits.end());
-    Chunk c;
-    c.type = kPolytopeChunk;
-    c.offset = c.payload_offset = start;
-    c.payload = poly;
-    PolytopeRecord rec = decodePolytope(c, name);
-    const RangePredictor predict(rec);
-    auto next = [&](std::int64_t prediction) {
-      const auto at = in.offset();
-      const std::int64_t x = prediction + unzigzag(varint(in));
-      if (x < 0 || x > 0xffff) in.fail(at, "range residual gives a range outside 0..65535");
-      return std::uint16_t(x);
-    };
-    for (std::uint32_t i = 0; i < rays; ++i)
-      if (!rec.obstacle[i]) rec.range[i] = next(predict.free(i));
-    for (std::uint32_t i = 0; i < rays; ++i)
-      if (rec.obstacle[i]) rec.range[i] = next(predict.obstacle(rec.range, i));
-    // The whole record checked again, ranges included, as a POLY chunk would be.
-    const Bytes full = encodePolytope(rec);
-    c.payload = full;
-    out.push_back(decodePolytope(c, name));
+    out.push_back(layout == kPackedPolytopesChunk ? unpackZpl2(in, n, name) : unpackZpol(in, n, name));
   }
   if (in.remaining() != 0) in.fail(in.offset(), std::to_string(in.remaining()) + " bytes after the last packed polytope");
   return out;
+}
+
+std::uint32_t raysFoundByRefinementRule(const PolytopeRecord& p) {
+  std::vector<Vec3> offsets = sampleOffsets(p);
+  offsets.resize(p.pattern.baseRays());
+  return replayOf(p, offsets).made;
 }
 
 Bytes writePacketFile(const PacketFile& p) {
@@ -369,16 +649,17 @@ PacketFile readPacketFile(const Container& c, const std::string& file) {
     } else if (ch.type == kBaseVersionChunk) {
       once(base, ch);
       out.base = decodeVersionVector(ch, file);
-    } else if (ch.type == kPackedPolytopesChunk) {
-      once(zpol, ch);
-      if (!lhdr || !phdr || !head || !base) throw DataError(file, ch.offset, "ZPOL chunk before LHDR, PHDR, VVEC and VBAS");
-      out.polytopes = unpackPolytopes(ch.payload, file, ch.payload_offset);
+    } else if (ch.type == kPackedPolytopesChunk || ch.type == kPackedPolytopes13Chunk) {
+      if (zpol) throw DataError(file, ch.offset, "second packed-polytope chunk (ZPLY or ZPOL) in a packet");
+      zpol = true;
+      if (!lhdr || !phdr || !head || !base) throw DataError(file, ch.offset, typeName(ch.type) + " chunk before LHDR, PHDR, VVEC and VBAS");
+      out.polytopes = unpackPolytopes(ch.payload, file, ch.payload_offset, ch.type);
       zpol_at = ch.offset;
     } else {
       out.skipped.push_back(typeName(ch.type));
     }
   }
-  if (!zpol) throw DataError(file, c.offset + c.size, "packet has no ZPOL chunk (or no LHDR, PHDR, VVEC, VBAS)");
+  if (!zpol) throw DataError(file, c.offset + c.size, "packet has no ZPLY (or ZPOL) chunk, or no LHDR, PHDR, VVEC, VBAS");
   checkIntegrity(out, file, zpol_at);
   return out;
 }

@@ -14,7 +14,9 @@ namespace mmm::formats {
 
 inline constexpr ChunkType kPacketHeaderChunk = chunkType("PHDR");
 inline constexpr ChunkType kBaseVersionChunk = chunkType("VBAS");
-inline constexpr ChunkType kPackedPolytopesChunk = chunkType("ZPOL");
+// The packed polytopes: ZPLY (since 1.4) is written; ZPOL (1.3) is still read.
+inline constexpr ChunkType kPackedPolytopesChunk = chunkType("ZPLY");
+inline constexpr ChunkType kPackedPolytopes13Chunk = chunkType("ZPOL");
 inline constexpr std::uint32_t kMaxPacketPolytopes = 1u << 24;
 
 // Version vectors as sets of what is held: entry lookup, element-wise maximum, and comparison.
@@ -33,10 +35,17 @@ struct PacketFile {
   std::vector<std::string> skipped;
 };
 
-// The packed polytopes (the ZPOL payload), and back. unpackPolytopes checks every polytope as
-// decodePolytope does; `file` and `offset` (of the payload) name the place of an error.
+// The packed polytopes (a ZPLY payload), and back from either layout (`layout`: the chunk type).
+// unpackPolytopes checks every polytope as decodePolytope does; `file` and `offset` (of the payload)
+// name the place of an error.
 Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes);
-std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string& file, std::uint64_t offset);
+std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string& file, std::uint64_t offset,
+                                            ChunkType layout = kPackedPolytopesChunk);
+
+// How many of p's refinement rays (the first of p.extra) ZPLY finds again by replaying the
+// refinement rule, rather than naming their parents (SPEC.md, "Packets"): all of a castPolytope
+// record's but its safety rays. For tests and benchmarks.
+std::uint32_t raysFoundByRefinementRule(const PolytopeRecord& p);
 
 Bytes writePacketFile(const PacketFile& p);
 // Also checks the packet's integrity: polytopes unique, each within [base, head) of its robot.
