@@ -89,6 +89,7 @@ class RangePredictor {
   std::int64_t predict(const std::vector<std::uint16_t>& r, std::uint32_t i) const {
     return rec_.obstacle[i] ? obstacle(r, i) : free(i);
   }
+  const Vec3& dir(std::uint32_t i) const { return dir_[i]; }  // the unit direction, offset / |offset|
 
  private:
   // The surface prediction of base obstacle ray i (azimuth j, height k), or nothing.
@@ -270,10 +271,11 @@ void replayRefinement(const SamplingPattern& p, int depth, std::vector<Vec3>& of
 }
 
 // The rule's guess for a pair, from what the decoder has (the pattern's thresholds, the two rays'
-// offsets and ranges): it splits unless the end points are within refine_distance and the
-// directions within refine_angle. Encoder and decoder both call this, so their guesses agree.
-bool ruleSplits(const PolytopeRecord& rec, const std::vector<Vec3>& offsets, std::uint32_t a, std::uint32_t b, double cos_limit) {
-  const Vec3 da = offsets[a].normalized(), db = offsets[b].normalized();
+// unit directions, as RangePredictor::dir gives them, and ranges): it splits unless the end points
+// are within refine_distance and the directions within refine_angle. Encoder and decoder both call
+// this, with the same numbers, so their guesses agree.
+bool ruleSplits(const PolytopeRecord& rec, const RangePredictor& dirs, std::uint32_t a, std::uint32_t b, double cos_limit) {
+  const Vec3 &da = dirs.dir(a), &db = dirs.dir(b);
   const double q = rec.quantum;
   const Vec3 ea = da * (rec.range[a] * q), eb = db * (rec.range[b] * q);
   return !((ea - eb).norm() <= double(rec.pattern.refine_distance) && da.dot(db) >= cos_limit);
@@ -288,7 +290,8 @@ struct Replay {
   std::uint32_t made = 0;
   Bytes flags;
 };
-Replay replayOf(const PolytopeRecord& p, const std::vector<Vec3>& base_offsets) {
+// `dirs`: a predictor that has every ray of p.
+Replay replayOf(const PolytopeRecord& p, const std::vector<Vec3>& base_offsets, const RangePredictor& dirs) {
   Replay out;
   const std::size_t extra = p.extra.size();
   const double cos_limit = refineCosLimit(p.pattern);
@@ -302,7 +305,7 @@ Replay replayOf(const PolytopeRecord& p, const std::vector<Vec3>& base_offsets) 
           const bool actual = e < extra && p.extra[e][0] == a && p.extra[e][1] == b;
           if (emit) {
             if (bits % 8 == 0) out.flags.push_back(0);
-            if (actual != ruleSplits(p, offsets, a, b, cos_limit)) out.flags.back() |= std::uint8_t(1u << (bits % 8));
+            if (actual != ruleSplits(p, dirs, a, b, cos_limit)) out.flags.back() |= std::uint8_t(1u << (bits % 8));
             ++bits;
           }
           if (actual) deepest = std::max(deepest, d);
@@ -510,7 +513,7 @@ PolytopeRecord unpackZpl2(ByteReader& in, std::uint32_t n, const std::string& na
       rec.pattern, depth, offsets,
       [&](std::uint32_t a, std::uint32_t b, int) {
         if (asked >= 8 * flags.size()) in.fail(flags_at, "refinement flags end before the walk does");
-        return ruleSplits(rec, offsets, a, b, cos_limit) != bitAt(flags, asked++);
+        return ruleSplits(rec, predict, a, b, cos_limit) != bitAt(flags, asked++);
       },
       [&](std::uint32_t a, std::uint32_t b) {
         if (rec.extra.size() >= extra) in.fail(flags_at, "the refinement walk makes more rays than the header's " + std::to_string(extra));
@@ -548,9 +551,9 @@ Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes) {
     const Bytes poly = encodePolytope(p);
     const std::size_t head = kPolytopeHead + 8 * p.extra.size(), n = p.range.size();
     const std::vector<Vec3> offsets = sampleOffsets(p);
-    const Replay replay = replayOf(p, std::vector<Vec3>(offsets.begin(), offsets.begin() + std::ptrdiff_t(p.pattern.baseRays())));
-    const ParentCodes rest = encodeParents(p, replay.made);
     const RangePredictor predict(p, true, offsets);
+    const Replay replay = replayOf(p, std::vector<Vec3>(offsets.begin(), offsets.begin() + std::ptrdiff_t(p.pattern.baseRays())), predict);
+    const ParentCodes rest = encodeParents(p, replay.made);
     Bytes residuals[2];  // free, obstacle
     for (std::uint32_t i = 0; i < n; ++i) putVarint(residuals[p.obstacle[i]], zigzag(std::int64_t(p.range[i]) - predict.predict(p.range, i)));
     raw.insert(raw.end(), poly.begin(), poly.begin() + std::ptrdiff_t(kPolytopeHead));
@@ -603,8 +606,9 @@ std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string&
 
 std::uint32_t raysFoundByRefinementRule(const PolytopeRecord& p) {
   std::vector<Vec3> offsets = sampleOffsets(p);
+  const RangePredictor dirs(p, true, offsets);
   offsets.resize(p.pattern.baseRays());
-  return replayOf(p, offsets).made;
+  return replayOf(p, offsets, dirs).made;
 }
 
 Bytes writePacketFile(const PacketFile& p) {
