@@ -118,7 +118,7 @@ void expectRefusedWithinFourMiB(const std::vector<std::string>& args, long basel
 }
 
 // Files of 100 to 250 bytes that declare a billion records (or 4 GiB of payload): libraries (VVEC,
-// FRNT, CLST, VIEW, SVPT), missions (routes, visits), a route (visits), a packet (ZPOL): every tool
+// FRNT, CLST, VIEW, SVPT), missions (routes, visits), a route (visits), a packet (ZPLY): every tool
 // that reads them refuses them with 65 before allocating, within 4 MiB of the same tool's peak memory
 // on a bare header (issue 11's limits).
 TEST(Tools, HugeDeclaredCountsAreRefusedWithinAFewMegabytes) {

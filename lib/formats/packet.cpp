@@ -403,9 +403,9 @@ std::uint16_t nextRange(ByteReader& s, std::int64_t prediction) {
 // The polytope's fixed fields (its first 88 POLY bytes), checked as a POLY chunk with no refinement
 // rays and every base range 0; the caller fills in the rest.
 PolytopeRecord decodeHead(ByteSpan head, std::uint64_t base, std::uint64_t at, const std::string& name) {
-  Bytes poly(head.begin(), head.end());
-  std::memset(poly.data() + 84, 0, 4);
-  poly.resize(poly.size() + 2 * base + (base + 7) / 8, 0);
+  // Zeros but the fixed fields before E (the last 4 of the 88 bytes): E = 0, ranges and bits 0.
+  Bytes poly(kPolytopeHead + 2 * base + (base + 7) / 8, 0);
+  std::copy(head.begin(), head.begin() + 84, poly.begin());
   Chunk c;
   c.type = kPolytopeChunk;
   c.offset = c.payload_offset = at;
@@ -423,14 +423,30 @@ PolytopeRecord checked(const PolytopeRecord& rec, std::uint64_t at, const std::s
   return decodePolytope(c, name);
 }
 
+// A packed polytope's first 88 bytes (its POLY payload's fixed fields), with the ray counts they
+// declare checked against the limits.
+struct PackedHead {
+  ByteSpan bytes;
+  std::uint64_t base = 0, extra = 0;
+};
+PackedHead readHead(ByteReader& in, std::uint32_t n) {
+  const std::size_t start = in.pos();
+  PackedHead h;
+  h.bytes = in.take(kPolytopeHead, "polytope header");
+  const std::uint32_t rings = u16At(h.bytes, 64), rays_h = u16At(h.bytes, 66), rays_v = u16At(h.bytes, 68);
+  h.base = std::uint64_t(rings) * rays_h * rays_v;
+  h.extra = u32At(h.bytes, 84);
+  if (rings == 0 || rings > kMaxRings || h.base > kMaxRays || h.extra > kMaxRays - h.base)
+    in.fail(start + 64, "packed polytope " + std::to_string(n) + " has an impossible sampling pattern");
+  return h;
+}
+
 // One polytope of a ZPOL stream (1.3).
 PolytopeRecord unpackZpol(ByteReader& in, std::uint32_t n, const std::string& name) {
   const std::size_t start = in.pos();
-  const ByteSpan head = in.take(kPolytopeHead, "polytope header");
-  const std::uint32_t rings = u16At(head, 64), rays_h = u16At(head, 66), rays_v = u16At(head, 68);
-  const std::uint64_t base = std::uint64_t(rings) * rays_h * rays_v, extra = u32At(head, 84);
-  if (rings == 0 || rings > kMaxRings || base > kMaxRays || extra > kMaxRays - base)
-    in.fail(start + 64, "packed polytope " + std::to_string(n) + " has an impossible sampling pattern");
+  const PackedHead h = readHead(in, n);
+  const ByteSpan head = h.bytes;
+  const std::uint64_t base = h.base, extra = h.extra;
   const std::uint32_t rays = std::uint32_t(base + extra);
   in.need(extra + (rays + 7) / 8 + rays, 1, "refinement rays, obstacle bits and range residuals");
   // The fixed fields, refinement rays and obstacle bits first, checked with every range 0 (always
@@ -462,13 +478,11 @@ PolytopeRecord unpackZpol(ByteReader& in, std::uint32_t n, const std::string& na
 }
 
 // One polytope of a ZPLY stream (1.4).
-PolytopeRecord unpackZpl2(ByteReader& in, std::uint32_t n, const std::string& name) {
+PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& name) {
   const std::size_t start = in.pos();
-  const ByteSpan head = in.take(kPolytopeHead, "polytope header");
-  const std::uint32_t rings = u16At(head, 64), rays_h = u16At(head, 66), rays_v = u16At(head, 68);
-  const std::uint64_t base = std::uint64_t(rings) * rays_h * rays_v, extra = u32At(head, 84);
-  if (rings == 0 || rings > kMaxRings || base > kMaxRays || extra > kMaxRays - base)
-    in.fail(start + 64, "packed polytope " + std::to_string(n) + " has an impossible sampling pattern");
+  const PackedHead h = readHead(in, n);
+  const ByteSpan head = h.bytes;
+  const std::uint64_t base = h.base, extra = h.extra;
   const std::uint32_t rays = std::uint32_t(base + extra);
   const auto depth_at = in.offset();
   const int depth = in.get<std::uint8_t>("refinement depth");
@@ -598,7 +612,7 @@ std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string&
   out.reserve(count);
   for (std::uint32_t n = 0; n < count; ++n) {
     const std::string name = where + " polytope " + std::to_string(n);
-    out.push_back(layout == kPackedPolytopesChunk ? unpackZpl2(in, n, name) : unpackZpol(in, n, name));
+    out.push_back(layout == kPackedPolytopesChunk ? unpackZply(in, n, name) : unpackZpol(in, n, name));
   }
   if (in.remaining() != 0) in.fail(in.offset(), std::to_string(in.remaining()) + " bytes after the last packed polytope");
   return out;
