@@ -359,40 +359,43 @@ TEST(Packet, PackedPolytopesDecodeToTheSameRecords) {
   EXPECT_EQ(formats::unpackPolytopes(formats::packPolytopes({}), "empty", 0).size(), 0u);
 }
 
+// A packed-polytope payload that unpackPolytopes must refuse with a message holding `what`, naming the file.
+void expectRefused(const Bytes& payload, const std::string& what) {
+  try {
+    formats::unpackPolytopes(payload, "forged.mmm", 0);
+    ADD_FAILURE() << "accepted: " << what;
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("forged.mmm"), std::string::npos) << e.what();
+  }
+}
+
 // Payloads with valid CRCs but impossible content are refused without allocating what they declare.
 TEST(Packet, ForgedPayloadsAreRefused) {
   const auto& sc = test::scenes().front();
   const auto traj = test::trajectory(sc, 3, 2, 0);
-  auto refused = [](const Bytes& payload, const std::string& what) {
-    try {
-      formats::unpackPolytopes(payload, "forged.mmm", 0);
-      ADD_FAILURE() << "accepted: " << what;
-    } catch (const DataError& e) {
-      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-    }
-  };
   auto header = [](std::uint32_t count, std::uint32_t size, std::size_t tail) {
     Bytes b(8 + tail, 0);
     std::memcpy(b.data(), &count, 4);
     std::memcpy(b.data() + 4, &size, 4);
     return b;
   };
-  refused(header(1000000000u, 100, 92), "more than the limit");
-  refused(header(1000, 1000000000u, 92), "impossible for deflate");
-  refused(header(1, 100, 20), "deflate stream is corrupt");
+  expectRefused(header(1000000000u, 100, 92), "more than the limit");
+  expectRefused(header(1000, 1000000000u, 92), "impossible for deflate");
+  expectRefused(header(1, 100, 20), "deflate stream is corrupt");
   Bytes good = formats::packPolytopes(traj);
   Bytes shorter = good;
   std::uint32_t size;
   std::memcpy(&size, good.data() + 4, 4);
   size -= 1;
   std::memcpy(shorter.data() + 4, &size, 4);
-  refused(shorter, "packed polytopes");
+  expectRefused(shorter, "packed polytopes");
   Bytes fewer = good;
   const std::uint32_t one = 1;
   std::memcpy(fewer.data(), &one, 4);
-  refused(fewer, "bytes after the last packed polytope");
+  expectRefused(fewer, "bytes after the last packed polytope");
   Bytes cut(good.begin(), good.end() - 3);
-  refused(cut, "deflate stream");
+  expectRefused(cut, "deflate stream");
   // A packet whose polytope lies outside [base, head): refused on reading.
   PacketFile p;
   p.sender.bounded = false;
@@ -541,33 +544,24 @@ TEST(Packet, ForgedZplySectionsAreRefused) {
     ASSERT_EQ(back.size(), 1u);
     EXPECT_EQ(back[0], rec);
   }
-  auto refused = [](const Bytes& payload, const std::string& what) {
-    try {
-      formats::unpackPolytopes(payload, "forged.mmm", 0);
-      ADD_FAILURE() << "accepted: " << what;
-    } catch (const DataError& e) {
-      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("forged.mmm"), std::string::npos) << e.what();
-    }
-  };
-  refused(build(13, parts, declared), "refinement depth 13 is above 12");
+  expectRefused(build(13, parts, declared), "refinement depth 13 is above 12");
   {
     auto p = parts;
     auto d = declared;
     p[0].clear(), d[0] = 0;
-    refused(build(depth, p, d), "refinement flags end before the walk does");
+    expectRefused(build(depth, p, d), "refinement flags end before the walk does");
     p = parts, d = declared;
     p[0].push_back(0), ++d[0];
-    refused(build(depth, p, d), "refinement flags:");
+    expectRefused(build(depth, p, d), "refinement flags:");
     p = parts, d = declared;
     p[3].push_back(0), ++d[2];
-    refused(build(depth, p, d), "left over in a section");
+    expectRefused(build(depth, p, d), "left over in a section");
     d = declared;
     d[3] += 1000;
-    refused(build(depth, parts, d), "section sizes do not fit");
+    expectRefused(build(depth, parts, d), "section sizes do not fit");
     d = declared;
     d[2] = 0, d[3] = 0;
-    refused(build(depth, parts, d), "section sizes do not fit");
+    expectRefused(build(depth, parts, d), "section sizes do not fit");
   }
 }
 
