@@ -89,20 +89,26 @@ def ratios(cells):
             continue
         c = cells[key]
 
-        def mean99(m):
-            v = [t99(r) for r in c.get(m, []) if t99(r) is not None]
-            return statistics.mean(v) if v and len(v) == len(c.get(m, [])) else None
+        def mean99(m, bound=False):
+            """Mean time to 99%; with `bound`, a run cut before 99% counts its time limit (its time is
+            at least that), so that the mean is a lower bound. None when a run is missing its time."""
+            runs = c.get(m, [])
+            v = [t99(r) if t99(r) is not None else (r["options"]["time_limit"] if bound else None) for r in runs]
+            return statistics.mean(v) if v and None not in v else None
         ours = mean99("mmm")
         row, verdict = [world, str(robots)], []
         paper = PAPER.get(key)
         for k, m in ((1, "burgard"), (2, "rooker")):
-            theirs = mean99(m)
+            theirs, bounded = mean99(m), False
+            if ours and theirs is None and mean99(m, bound=True):
+                # Some runs did not finish: their time limits make the mean a lower bound, the ratio an upper one.
+                theirs, bounded = mean99(m, bound=True), True
             r = ours / theirs if ours and theirs else None
-            row.append(f"{r:.2f}" if r else "- (unfinished runs)")
+            row.append(("< " if bounded else "") + f"{r:.2f}" if r else "- (unfinished runs)")
             p = paper[0] / paper[k] if paper else None
             row.append(f"{p:.2f}" if p else "-")
             if r and p:
-                verdict.append("yes" if r <= p else "no")
+                verdict.append(f"{m} " + ("yes" if r <= p else ("not shown (bound above the paper's)" if bounded else "no")))
         g = mean99("global")
         row.append(f"{ours / g:.2f}" if ours and g else "-")
         row.append(", ".join(verdict) if verdict else "(no paper figure)")
