@@ -290,8 +290,9 @@ struct Replay {
   std::uint32_t made = 0;
   Bytes flags;
 };
-// `dirs`: a predictor that has every ray of p.
-Replay replayOf(const PolytopeRecord& p, const std::vector<Vec3>& base_offsets, const RangePredictor& dirs) {
+// `offsets_of_p`: sampleOffsets(p); `dirs`: a predictor that has every ray of p.
+Replay replayOf(const PolytopeRecord& p, const std::vector<Vec3>& offsets_of_p, const RangePredictor& dirs) {
+  const std::vector<Vec3> base_offsets(offsets_of_p.begin(), offsets_of_p.begin() + std::ptrdiff_t(p.pattern.baseRays()));
   Replay out;
   const std::size_t extra = p.extra.size();
   const double cos_limit = refineCosLimit(p.pattern);
@@ -426,28 +427,28 @@ PolytopeRecord checked(const PolytopeRecord& rec, std::uint64_t at, const std::s
 // A packed polytope's first 88 bytes (its POLY payload's fixed fields), with the ray counts they
 // declare checked against the limits.
 struct PackedHead {
+  std::size_t start = 0;  // where the polytope begins in the inflated stream
   ByteSpan bytes;
   std::uint64_t base = 0, extra = 0;
+  std::uint32_t rays = 0;  // base + extra
 };
 PackedHead readHead(ByteReader& in, std::uint32_t n) {
   const std::size_t start = in.pos();
   PackedHead h;
+  h.start = start;
   h.bytes = in.take(kPolytopeHead, "polytope header");
   const std::uint32_t rings = u16At(h.bytes, 64), rays_h = u16At(h.bytes, 66), rays_v = u16At(h.bytes, 68);
   h.base = std::uint64_t(rings) * rays_h * rays_v;
   h.extra = u32At(h.bytes, 84);
   if (rings == 0 || rings > kMaxRings || h.base > kMaxRays || h.extra > kMaxRays - h.base)
     in.fail(start + 64, "packed polytope " + std::to_string(n) + " has an impossible sampling pattern");
+  h.rays = std::uint32_t(h.base + h.extra);
   return h;
 }
 
 // One polytope of a ZPOL stream (1.3).
 PolytopeRecord unpackZpol(ByteReader& in, std::uint32_t n, const std::string& name) {
-  const std::size_t start = in.pos();
-  const PackedHead h = readHead(in, n);
-  const ByteSpan head = h.bytes;
-  const std::uint64_t base = h.base, extra = h.extra;
-  const std::uint32_t rays = std::uint32_t(base + extra);
+  const auto [start, head, base, extra, rays] = readHead(in, n);
   in.need(extra + (rays + 7) / 8 + rays, 1, "refinement rays, obstacle bits and range residuals");
   // The fixed fields, refinement rays and obstacle bits first, checked with every range 0 (always
   // in bounds): the predictor needs the pattern.
@@ -479,11 +480,7 @@ PolytopeRecord unpackZpol(ByteReader& in, std::uint32_t n, const std::string& na
 
 // One polytope of a ZPLY stream (1.4).
 PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& name) {
-  const std::size_t start = in.pos();
-  const PackedHead h = readHead(in, n);
-  const ByteSpan head = h.bytes;
-  const std::uint64_t base = h.base, extra = h.extra;
-  const std::uint32_t rays = std::uint32_t(base + extra);
+  const auto [start, head, base, extra, rays] = readHead(in, n);
   const auto depth_at = in.offset();
   const int depth = in.get<std::uint8_t>("refinement depth");
   if (depth > kMaxRefineDepth) in.fail(depth_at, "refinement depth " + std::to_string(depth) + " is above 12");
@@ -566,7 +563,7 @@ Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes) {
     const std::size_t head = kPolytopeHead + 8 * p.extra.size(), n = p.range.size();
     const std::vector<Vec3> offsets = sampleOffsets(p);
     const RangePredictor predict(p, true, offsets);
-    const Replay replay = replayOf(p, std::vector<Vec3>(offsets.begin(), offsets.begin() + std::ptrdiff_t(p.pattern.baseRays())), predict);
+    const Replay replay = replayOf(p, offsets, predict);
     const ParentCodes rest = encodeParents(p, replay.made);
     Bytes residuals[2];  // free, obstacle
     for (std::uint32_t i = 0; i < n; ++i) putVarint(residuals[p.obstacle[i]], zigzag(std::int64_t(p.range[i]) - predict.predict(p.range, i)));
@@ -619,10 +616,8 @@ std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string&
 }
 
 std::uint32_t raysFoundByRefinementRule(const PolytopeRecord& p) {
-  std::vector<Vec3> offsets = sampleOffsets(p);
-  const RangePredictor dirs(p, true, offsets);
-  offsets.resize(p.pattern.baseRays());
-  return replayOf(p, offsets, dirs).made;
+  const std::vector<Vec3> offsets = sampleOffsets(p);
+  return replayOf(p, offsets, RangePredictor(p, true, offsets)).made;
 }
 
 Bytes writePacketFile(const PacketFile& p) {

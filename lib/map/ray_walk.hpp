@@ -61,12 +61,12 @@ inline bool startWalk(const VoxelGrid& g, const Vec3& from, const Vec3& dir, Ray
   return true;
 }
 
-// Walks on until the ray leaves free space or runs `max_length`; `hit.steps` counts on from what
-// it holds.
 // The length a walk runs for a requested max_length: NaN is taken as 0 (no boundary is ever at or
 // past NaN, so a ray along no axis would walk forever). Both walks, one ray and lanes, take it so.
 inline double walkLength(double max_length) { return std::isnan(max_length) ? 0.0 : max_length; }
 
+// Walks on until the ray leaves free space or runs `max_length`; `hit.steps` counts on from what
+// it holds.
 inline void finishWalk(const VoxelGrid& g, RayWalk& w, double max_length, RayHit& hit) {
   max_length = walkLength(max_length);
   const std::uint8_t* cells = g.cells().data();
