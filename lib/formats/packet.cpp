@@ -448,7 +448,11 @@ PackedHead readHead(ByteReader& in, std::uint32_t n) {
 
 // One polytope of a ZPOL stream (1.3).
 PolytopeRecord unpackZpol(ByteReader& in, std::uint32_t n, const std::string& name) {
-  const auto [start, head, base, extra, rays] = readHead(in, n);
+  const PackedHead h = readHead(in, n);
+  const std::size_t start = h.start;
+  const ByteSpan head = h.bytes;
+  const std::uint64_t base = h.base, extra = h.extra;
+  const std::uint32_t rays = h.rays;
   in.need(extra + (rays + 7) / 8 + rays, 1, "refinement rays, obstacle bits and range residuals");
   // The fixed fields, refinement rays and obstacle bits first, checked with every range 0 (always
   // in bounds): the predictor needs the pattern.
@@ -480,7 +484,12 @@ PolytopeRecord unpackZpol(ByteReader& in, std::uint32_t n, const std::string& na
 
 // One polytope of a ZPLY stream (1.4).
 PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& name) {
-  const auto [start, head, base, extra, rays] = readHead(in, n);
+  // (Plain copies, not a structured binding: Clang 14 does not let the lambdas below capture one.)
+  const PackedHead h = readHead(in, n);
+  const std::size_t start = h.start;
+  const ByteSpan head = h.bytes;
+  const std::uint64_t base = h.base, extra = h.extra;
+  const std::uint32_t rays = h.rays;
   const auto depth_at = in.offset();
   const int depth = in.get<std::uint8_t>("refinement depth");
   if (depth > kMaxRefineDepth) in.fail(depth_at, "refinement depth " + std::to_string(depth) + " is above 12");
