@@ -214,7 +214,7 @@ double bruteForceLonely(const plan::LonelyInstance& inst) {
 
 TEST(LonelyPlanner, ThousandRandomInstancesKeepTheDeadlineAndTheWarmStart) {
   std::mt19937_64 rng(11);
-  std::size_t late = 0, exact_checked = 0, warm_kept = 0;
+  std::size_t late = 0, exact_checked = 0, warm_kept = 0, worthless_offered = 0;
   for (int n = 0; n < 1000; ++n) {
     const std::size_t nodes = rng() % 26;
     const auto inst = randomLonely(rng, nodes);
@@ -237,14 +237,17 @@ TEST(LonelyPlanner, ThousandRandomInstancesKeepTheDeadlineAndTheWarmStart) {
     if (n % 2) o.exact_limit = 0;  // half of them by the local search alone
     const auto r = plan::planLonely(inst, warm, o);
     SCOPED_TRACE("instance " + std::to_string(n));
-    // Never an unreachable leg, never a node twice.
+    // Never an unreachable leg, never a node twice, never a node worth nothing (a detour for
+    // nothing, even when the warm start offers it and it fits).
     ASSERT_LT(r.time, kUnreachable);
     std::vector<bool> seen(nodes, false);
     for (auto v : r.visit) {
       ASSERT_LT(v, nodes);
       ASSERT_FALSE(seen[v]);
+      ASSERT_GT(inst.value[v], 0) << "node " << v;
       seen[v] = true;
     }
+    if (feasible && std::any_of(warm.begin(), warm.end(), [&](std::uint32_t v) { return inst.value[v] <= 0; })) ++worthless_offered;
     if (inst.at(0, 1) > inst.budget) {
       EXPECT_TRUE(r.late);
       EXPECT_TRUE(r.visit.empty());
@@ -270,6 +273,7 @@ TEST(LonelyPlanner, ThousandRandomInstancesKeepTheDeadlineAndTheWarmStart) {
   EXPECT_GT(late, 0u);
   EXPECT_GT(exact_checked, 50u);
   EXPECT_GT(warm_kept, 100u);
+  EXPECT_GT(worthless_offered, 50u);
 }
 
 TEST(LonelyPlanner, NoPathToTheMeetingIsAnError) {

@@ -1008,10 +1008,12 @@ LonelyRoute planLonely(const LonelyInstance& inst, const std::vector<std::uint32
     evaluate(inst, out);
     return out;
   }
-  // The warm start, repaired: known nodes, once each, reachable legs, then within the deadline.
+  // The warm start, repaired: known nodes worth something, once each, reachable legs, then within
+  // the deadline. (A node that lost its value since, say one a meeting gave another robot, is a
+  // detour for nothing: the search below never takes one out, so it must not come in.)
   std::vector<bool> seen(inst.nodes, false);
   for (auto v : warm) {
-    if (v >= inst.nodes || seen[v]) continue;
+    if (v >= inst.nodes || seen[v] || !(inst.value[v] > 0)) continue;
     seen[v] = true;
     out.visit.push_back(v);
   }

@@ -91,9 +91,9 @@ struct LonelyRoute {
 
 // The route's time and value (kUnreachable time when a leg has no path).
 void evaluate(const LonelyInstance& inst, LonelyRoute& route);
-// Best route by the deadline. `warm`: the previous route (nodes that no longer exist or are
-// unreachable are dropped; while it is too long, the node whose removal saves the most time per unit
-// of value goes). The result is never worth less than the repaired warm start, never late when the
+// Best route by the deadline. `warm`: the previous route (nodes that no longer exist, are worth
+// nothing now or are unreachable are dropped; while it is too long, the node whose removal saves the
+// most time per unit of value goes). The result is never worth less than the repaired warm start, never late when the
 // direct way is on time, and never visits a node without a path.
 LonelyRoute planLonely(const LonelyInstance& inst, const std::vector<std::uint32_t>& warm = {}, const SolveOptions& o = {});
 
