@@ -64,6 +64,14 @@ void checkRun(const mmm::map::VoxelGrid& truth, const json& run, double comm_ran
     }
   }
   EXPECT_GT(segments, 0u);
+  // Every robot stays in the counted height band (the start's height +- 1 m: mmm-star's default
+  // band): its libraries' region ends there, so no frontier or viewpoint above or below it draws one.
+  const double z_start = run["options"]["start"][2].get<double>();
+  for (const auto& r : run["robots"])
+    for (const auto& p : r["trajectory"]) {
+      ASSERT_GE(p[3].get<double>(), z_start - 1 - 1e-9) << "robot " << r["id"] << " at " << p[0];
+      ASSERT_LE(p[3].get<double>(), z_start + 1 + 1e-9) << "robot " << r["id"] << " at " << p[0];
+    }
   // Every meeting: the participants in one group by range and sight in the ground truth, each on
   // time for the mission it completes, all holding the same library afterwards.
   for (const auto& m : run["meetings"]) {

@@ -110,7 +110,13 @@ class Simulation {
     co.clearance = o.clearance;
     co.z_min = z0, co.z_max = z1;
     coverage_.emplace(world, o.start, co);
+    // The libraries' region is the world in plan and the counted band in height: a robot's scan
+    // samples its own band (its height +- 1 m, mmm-star's default), so without this a robot flying
+    // above 1 m left frontiers above the band, which no coverage counts, and went on to clear them.
     Box3 region = world.bounds();
+    region.min.z() = std::max(region.min.z(), z0);
+    region.max.z() = std::min(region.max.z(), z1);
+    if (!(region.min.z() < region.max.z())) throw UsageError("the sensed height band " + std::to_string(z0) + ".." + std::to_string(z1) + " does not meet the world");
     region_ = region;
     z_min_ = region.min.z(), z_max_ = region.max.z();
     for (std::size_t k = 0; k < o.robots; ++k) {
