@@ -116,7 +116,8 @@ class Simulation {
     Box3 region = world.bounds();
     region.min.z() = std::max(region.min.z(), z0);
     region.max.z() = std::min(region.max.z(), z1);
-    if (!(region.min.z() < region.max.z())) throw UsageError("the sensed height band " + std::to_string(z0) + ".." + std::to_string(z1) + " does not meet the world");
+    if (!(region.min.z() < region.max.z()))
+      throw UsageError("the sensed height band " + std::to_string(z0) + ".." + std::to_string(z1) + " m does not meet the world");
     region_ = region;
     z_min_ = region.min.z(), z_max_ = region.max.z();
     for (std::size_t k = 0; k < o.robots; ++k) {
