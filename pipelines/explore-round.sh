@@ -30,11 +30,12 @@ check() {  # ours theirs
 for ((i = 0; i < ${#events[@]}; i++)); do
   read -r kind a b c d _ <<< "${events[$i]}"
   case $kind in
-    region) region=$a ;;
+    region) region=$a; IFS=, read -r _ _ band_lo _ _ band_hi <<< "$a" ;;  # mmm-sim scans the region's band
     options)
       read -r _ _ range _ passes _ extra _ strategy <<< "${events[$i]}" ;;
     scan)  # scan ROBOT SEQUENCE STAMP POSE, then usually its plan: plan ROBOT NOW POSE MISSION
-      step=(--library "$(lib "$a")" --map "$world" --robot "$a" --pose "$d" --sequence "$b" --stamp "$c" --region "$region" --range "$range")
+      step=(--library "$(lib "$a")" --map "$world" --robot "$a" --pose "$d" --sequence "$b" --stamp "$c" --region "$region" --range "$range"
+        --band "$band_lo,$band_hi")
       read -r nk na nb nc nd _ <<< "${events[$((i + 1))]:-none}"
       if [ "$nk" = plan ] && [ "$na" = "$a" ] && [ "$nc" = "$d" ]; then
         step+=(--mission "$out/missions/$nd.mmm" --now "$nb" --route "$out/route-$a.mmm" --passes "$passes")

@@ -5,16 +5,17 @@
 # replan its lonely route to the rendezvous (mmm-plan lonely, warm-started from its last route).
 #
 # Usage: pipelines/robot-step.sh --library LIB --map MAP --robot K --pose X,Y,Z
-#          [--sequence N] [--stamp T] [--region X0,Y0,Z0,X1,Y1,Z1] [--range R]
+#          [--sequence N] [--stamp T] [--region X0,Y0,Z0,X1,Y1,Z1] [--range R] [--band ZMIN,ZMAX]
 #          [--mission MISSION --now T --route ROUTE [--plan-pose X,Y,Z]] [--passes N] [--no-scan]
-# --region: the exploration region of a library made by this first scan. --route names the route
+# --region: the exploration region of a library made by this first scan. --band: mmm-star's height
+# band (mmm-sim scans the region's). --route names the route
 # file: read as the warm start when it exists, then replaced. --passes makes the plan deterministic
 # (mmm-sim plans that way); without it the planner runs for its time budget. --no-scan: plan only.
 # Tools are taken from $MMM_BIN (default: build/release/tools), else from PATH.
 set -euo pipefail
 bin=${MMM_BIN:-$(dirname "$0")/../build/release/tools}
 [ -x "$bin/mmm-star" ] && PATH="$bin:$PATH"
-lib= map= robot= pose= seq=0 stamp=0 region= range=10 mission= now= route= passes= scan=1 plan_pose=
+lib= map= robot= pose= seq=0 stamp=0 region= range=10 band= mission= now= route= passes= scan=1 plan_pose=
 while [ $# -gt 0 ]; do
   case $1 in
     --library) lib=$2; shift 2 ;;
@@ -25,13 +26,14 @@ while [ $# -gt 0 ]; do
     --stamp) stamp=$2; shift 2 ;;
     --region) region=$2; shift 2 ;;
     --range) range=$2; shift 2 ;;
+    --band) band=$2; shift 2 ;;
     --mission) mission=$2; shift 2 ;;
     --now) now=$2; shift 2 ;;
     --route) route=$2; shift 2 ;;
     --plan-pose) plan_pose=$2; shift 2 ;;
     --passes) passes=$2; shift 2 ;;
     --no-scan) scan=0; shift ;;
-    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
     *) echo "robot-step.sh: unknown argument $1 (see --help)" >&2; exit 64 ;;
   esac
 done
@@ -40,7 +42,9 @@ if [ "$scan" = 1 ]; then
   [ -n "$map" ] && [ -n "$pose" ] || { echo "robot-step.sh: --map and --pose are required to scan" >&2; exit 64; }
   new=()
   [ -e "$lib" ] || { new=(--robot "$robot"); [ -n "$region" ] && new+=(--region "$region"); }
-  mmm-star --map "$map" --pose "$pose" --robot "$robot" --sequence "$seq" --stamp "$stamp" --range "$range" -o - |
+  star=(--map "$map" --pose "$pose" --robot "$robot" --sequence "$seq" --stamp "$stamp" --range "$range")
+  [ -n "$band" ] && star+=(--band "$band")
+  mmm-star "${star[@]}" -o - |
     mmm-frontier --library "$lib" "${new[@]}" - -o "$lib"
   mmm-cluster "$lib" -o "$lib"
   mmm-viewpoint "$lib" -o "$lib"

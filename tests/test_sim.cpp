@@ -229,6 +229,7 @@ TEST(Simulator, ALostRobotIsPresumedLostAndTheOtherGoesOn) {
   auto o = options(2, w.start, 3);
   o.failures.push_back({2, 8.0});
   o.meeting_timeout = 10;
+  o.target = 0.999;  // (so that robot 1 is not done before the rendezvous)
   // Robot 1 alone: it waits at the first rendezvous, gives robot 2 up and explores on by missions to itself.
   const json run = mmm::sim::simulate(w.grid, "w", o);
   EXPECT_TRUE(run["finished"].get<bool>()) << run["end"] << " at " << run["coverage"];
@@ -293,7 +294,8 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
   const auto w = smallWorld(12, 28, 10, false);
   auto o = options(2, w.start, 3);
   o.meeting_timeout = 10;
-  // (Without delays the second meeting is due at 131.4 s; the robots meet early, at 19 s.)
+  o.target = 0.999;  // (so that the run is not done before the second rendezvous)
+  // (Without delays the robots meet early first; robot 2 is then held up on the way to the second rendezvous.)
   if (mmm::test::testScale() >= 1) {  // (the sanitizer pass checks the second case alone)
     // Robot 2 stands still from 10 s to 116 s: it comes late, within the timeout; robot 1 waits for it.
     o.delays.push_back({2, 10, 106});

@@ -120,6 +120,10 @@ class Simulation {
       throw UsageError("the sensed height band " + std::to_string(z0) + ".." + std::to_string(z1) + " m does not meet the world");
     region_ = region;
     z_min_ = region.min.z(), z_max_ = region.max.z();
+    // Every scan samples the region's band (DESIGN.md section 4: heights within the field of view and
+    // the region's height band), whatever the robot's height: a band that followed the robot left the
+    // top of the counted band unseen where no frontier inside the region pointed at it.
+    if (!star_.band) star_.band = std::pair{z_min_, z_max_};
     for (std::size_t k = 0; k < o.robots; ++k) {
       Robot r;
       r.id = std::uint32_t(k + 1);
