@@ -64,8 +64,8 @@ void checkRun(const mmm::map::VoxelGrid& truth, const json& run, double comm_ran
     }
   }
   EXPECT_GT(segments, 0u);
-  // Every robot stays in the counted height band (the start's height +- 1 m: mmm-star's default
-  // band): its libraries' region ends there, so no frontier or viewpoint above or below it draws one.
+  // Every robot stays in the counted height band (the start's height +- 1 m, within the world): its
+  // libraries' region ends there, so no frontier or viewpoint above or below it draws one.
   const double z_start = run["options"]["start"][2].get<double>();
   for (const auto& r : run["robots"])
     for (const auto& p : r["trajectory"]) {

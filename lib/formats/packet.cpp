@@ -292,12 +292,12 @@ struct Replay {
 };
 // `offsets_of_p`: sampleOffsets(p); `dirs`: a predictor that has every ray of p.
 Replay replayOf(const PolytopeRecord& p, const std::vector<Vec3>& offsets_of_p, const RangePredictor& dirs) {
-  const std::vector<Vec3> base_offsets(offsets_of_p.begin(), offsets_of_p.begin() + std::ptrdiff_t(p.pattern.baseRays()));
+  const auto base_end = offsets_of_p.begin() + std::ptrdiff_t(p.pattern.baseRays());
   Replay out;
   const std::size_t extra = p.extra.size();
   const double cos_limit = refineCosLimit(p.pattern);
   auto walk = [&](int depth, bool emit) {
-    std::vector<Vec3> offsets = base_offsets;
+    std::vector<Vec3> offsets(offsets_of_p.begin(), base_end);  // the base rays', grown by the walk
     std::uint32_t e = 0, bits = 0;
     int deepest = -1;
     replayRefinement(

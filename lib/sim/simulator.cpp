@@ -110,9 +110,11 @@ class Simulation {
     co.clearance = o.clearance;
     co.z_min = z0, co.z_max = z1;
     coverage_.emplace(world, o.start, co);
-    // The libraries' region is the world in plan and the counted band in height: a robot's scan
-    // samples its own band (its height +- 1 m, mmm-star's default), so without this a robot flying
-    // above 1 m left frontiers above the band, which no coverage counts, and went on to clear them.
+    // The libraries' region is the world in plan and the counted band in height, and every scan
+    // samples that band whatever the robot's height (DESIGN.md section 4: heights within the field of
+    // view and the region's height band). With the world's whole height, robots went to clear
+    // frontiers above the band that no coverage counts; with each scan's band following its robot,
+    // the band's top could stay unseen with no frontier inside the region pointing at it.
     Box3 region = world.bounds();
     region.min.z() = std::max(region.min.z(), z0);
     region.max.z() = std::min(region.max.z(), z1);
@@ -120,9 +122,6 @@ class Simulation {
       throw UsageError("the sensed height band " + std::to_string(z0) + ".." + std::to_string(z1) + " m does not meet the world");
     region_ = region;
     z_min_ = region.min.z(), z_max_ = region.max.z();
-    // Every scan samples the region's band (DESIGN.md section 4: heights within the field of view and
-    // the region's height band), whatever the robot's height: a band that followed the robot left the
-    // top of the counted band unseen where no frontier inside the region pointed at it.
     if (!star_.band) star_.band = std::pair{z_min_, z_max_};
     for (std::size_t k = 0; k < o.robots; ++k) {
       Robot r;
