@@ -51,8 +51,10 @@ struct EnvironmentLibrary::Entry {
 // polytope's untouched sub-cells, every connected region is wholly inside or wholly outside that
 // polytope (its surface would touch the region otherwise), so one MeshTable query a region
 // classifies it; a sub-cell some polytope holds whole is inside, one no polytope touches or holds
-// is outside, and a query in any other sub-cell asks only the polytopes that touch it. Same answers
-// as the MeshTables, exactly.
+// is outside, and a query in any other sub-cell asks only the polytopes that touch it, first the one
+// that last held a point of the same layer of the cell (under a band's cap, the nearest origins'
+// polytopes seldom hold a point: their lids are lower). A point below every listed polytope's floor
+// or above every cap is outside at once. Same answers as the MeshTables, exactly.
 //
 // The grid is dense in blocks of 16 x 16 x 4 cells (a 4 KB array of cell numbers each, allocated
 // where a polytope reaches), found by a hash of block coordinates: a building-sized library has a
@@ -79,6 +81,7 @@ class EnvironmentLibrary::CellCache {
     const int sx = s.x & 7, sy = s.y & 7, sz = s.z & 7;
     if (!c.refined && learn && ++c.queries >= kRefineAfter) refine(v, cellOf(s));
     if (!c.refined) {
+      if (!(x.z() >= c.z_lo && x.z() <= c.z_hi)) return false;
       for (const Boundary& b : c.boundary)
         if (b.spans(x.z()) && b.table->contains(x)) return true;
       return false;
@@ -87,8 +90,21 @@ class EnvironmentLibrary::CellCache {
     const std::uint64_t bit = std::uint64_t(1) << (sy * kSub + sx);
     if (m.in & bit) return true;
     if (m.out & bit) return false;
-    for (const Boundary& b : c.boundary)
+    if (!(x.z() >= c.z_lo && x.z() <= c.z_hi)) return false;  // below every listed floor or above every cap
+    // The polytope that last held a point of this layer first (it likely holds this one too: the
+    // nearest origins often do not, e.g. under a band's cap, whose lid near the origin is lower).
+    std::uint8_t& hint = c.hint[std::size_t(sz)];
+    if (hint < c.boundary.size()) {
+      const Boundary& b = c.boundary[hint];
       if ((b.touched.layer[std::size_t(sz)] & bit) && b.spans(x.z()) && b.table->contains(x)) return true;
+    }
+    for (std::size_t i = 0; i < c.boundary.size(); ++i) {
+      const Boundary& b = c.boundary[i];
+      if (i != hint && (b.touched.layer[std::size_t(sz)] & bit) && b.spans(x.z()) && b.table->contains(x)) {
+        hint = std::uint8_t(std::min<std::size_t>(i, 255));
+        return true;
+      }
+    }
     return false;
   }
 
@@ -196,6 +212,8 @@ class EnvironmentLibrary::CellCache {
             auto pos = c.boundary.end();
             while (pos != c.boundary.begin() && (pos - 1)->distance2 > d) --pos;
             c.boundary.insert(pos, Boundary{&t, m, d, z_lo, z_hi});
+            c.z_lo = std::min(c.z_lo, z_lo);
+            c.z_hi = std::max(c.z_hi, z_hi);
             unrefine(c);
           } else if (t.contains(centre)) {
             // No facet near the cell and its centre inside: all of it is inside.
@@ -203,6 +221,8 @@ class EnvironmentLibrary::CellCache {
             if (v != kNone) {
               unrefine(cells_[v]);
               std::vector<Boundary>().swap(cells_[v].boundary);
+              cells_[v].z_lo = HUGE_VALF;
+              cells_[v].z_hi = -HUGE_VALF;
             }
             v = kInside | index;
           }
@@ -231,6 +251,9 @@ class EnvironmentLibrary::CellCache {
     std::vector<Boundary> boundary;  // the polytopes whose facets touch the cell, nearest origin first
     std::uint32_t queries = 0;       // since the boundary last changed
     bool refined = false;            // masks_ hold its layers
+    float z_lo = HUGE_VALF, z_hi = -HUGE_VALF;  // the listed polytopes' height ranges' union
+    // Per layer, the place in `boundary` of the polytope that last held a point there (255: none).
+    std::array<std::uint8_t, kSub> hint{255, 255, 255, 255, 255, 255, 255, 255};
   };
   struct Key {
     int x, y, z;  // a cell, or a block of cells
@@ -277,6 +300,7 @@ class EnvironmentLibrary::CellCache {
     if (c.refined) --refined_;
     c.refined = false;
     c.queries = 0;
+    c.hint.fill(255);
   }
   // The sub-cells of `within` connected (through faces) to the lowest one: a flood fill over bits.
   static SubMask region(const SubMask& within) {
