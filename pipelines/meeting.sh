@@ -5,7 +5,7 @@
 # which the robot applies. Afterwards every library holds the same content (each keeps its owner).
 #
 # Usage: pipelines/meeting.sh [--robots ROBOTS_JSON --now T -o MISSION] [--extra-time T_e]
-#          [--strategy S] [--passes N] HOST_LIB OTHER_LIB...
+#          [--strategy S] [--passes N] [--min-area A] HOST_LIB OTHER_LIB...
 # Without --robots only the libraries are exchanged (robots that met by chance). The first library
 # is the host's (mmm-sim's rule: the lowest id). Libraries are updated in place; packets are left
 # beside them as LIB.to-host.mmm and LIB.from-host.mmm.
@@ -13,7 +13,7 @@
 set -euo pipefail
 bin=${MMM_BIN:-$(dirname "$0")/../build/release/tools}
 [ -x "$bin/mmm-merge" ] && PATH="$bin:$PATH"
-robots= now=0 mission= extra=() strategy=() passes=() libs=()
+robots= now=0 mission= extra=() strategy=() passes=() min_area=() libs=()
 while [ $# -gt 0 ]; do
   case $1 in
     --robots) robots=$2; shift 2 ;;
@@ -22,6 +22,7 @@ while [ $# -gt 0 ]; do
     --extra-time) extra=(--extra-time "$2"); shift 2 ;;
     --strategy) strategy=(--strategy "$2"); shift 2 ;;
     --passes) passes=(--passes "$2"); shift 2 ;;
+    --min-area) min_area=(--min-area "$2"); shift 2 ;;
     -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
     -*) echo "meeting.sh: unknown option $1 (see --help)" >&2; exit 64 ;;
     *) libs+=("$1"); shift ;;
@@ -48,5 +49,5 @@ if [ ${#others[@]} -gt 0 ]; then
 fi
 if [ -n "$robots" ]; then
   [ -n "$mission" ] || { echo "meeting.sh: --robots needs -o MISSION" >&2; exit 64; }
-  mmm-plan meeting "$host" --robots "$robots" --now "$now" "${extra[@]}" "${strategy[@]}" "${passes[@]}" -o "$mission"
+  mmm-plan meeting "$host" --robots "$robots" --now "$now" "${extra[@]}" "${strategy[@]}" "${passes[@]}" "${min_area[@]}" -o "$mission"
 fi

@@ -6,16 +6,17 @@
 #
 # Usage: pipelines/robot-step.sh --library LIB --map MAP --robot K --pose X,Y,Z
 #          [--sequence N] [--stamp T] [--region X0,Y0,Z0,X1,Y1,Z1] [--range R] [--band ZMIN,ZMAX]
-#          [--mission MISSION --now T --route ROUTE [--plan-pose X,Y,Z]] [--passes N] [--no-scan]
+#          [--mission MISSION --now T --route ROUTE [--plan-pose X,Y,Z]] [--passes N] [--min-area A] [--no-scan]
 # --region: the exploration region of a library made by this first scan. --band: mmm-star's height
 # band (mmm-sim scans the region's). --route names the route
 # file: read as the warm start when it exists, then replaced. --passes makes the plan deterministic
-# (mmm-sim plans that way); without it the planner runs for its time budget. --no-scan: plan only.
+# (mmm-sim plans that way); without it the planner runs for its time budget. --min-area: mmm-plan's
+# (mmm-sim's, the same default). --no-scan: plan only.
 # Tools are taken from $MMM_BIN (default: build/release/tools), else from PATH.
 set -euo pipefail
 bin=${MMM_BIN:-$(dirname "$0")/../build/release/tools}
 [ -x "$bin/mmm-star" ] && PATH="$bin:$PATH"
-lib= map= robot= pose= seq=0 stamp=0 region= range=10 band= mission= now= route= passes= scan=1 plan_pose=
+lib= map= robot= pose= seq=0 stamp=0 region= range=10 band= mission= now= route= passes= min_area= scan=1 plan_pose=
 while [ $# -gt 0 ]; do
   case $1 in
     --library) lib=$2; shift 2 ;;
@@ -32,8 +33,9 @@ while [ $# -gt 0 ]; do
     --route) route=$2; shift 2 ;;
     --plan-pose) plan_pose=$2; shift 2 ;;
     --passes) passes=$2; shift 2 ;;
+    --min-area) min_area=$2; shift 2 ;;
     --no-scan) scan=0; shift ;;
-    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
     *) echo "robot-step.sh: unknown argument $1 (see --help)" >&2; exit 64 ;;
   esac
 done
@@ -54,6 +56,7 @@ if [ -n "$mission" ]; then
   args=(--robot "$robot" --mission "$mission" --now "$now" --position "${plan_pose:-$pose}")
   [ -e "$route" ] && args+=(--previous "$route")
   [ -n "$passes" ] && args+=(--passes "$passes")
+  [ -n "$min_area" ] && args+=(--min-area "$min_area")
   mmm-plan lonely "$lib" "${args[@]}" -o "$route.new"
   mv "$route.new" "$route"
 fi

@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <fstream>
 #include <set>
+#include <sstream>
 
 #include "map/map_io.hpp"
 #include "map/voxel_grid.hpp"
@@ -79,8 +81,9 @@ TEST(MmmPlan, MissionsVisitEverySuperViewpointOnceAlongFreePolylines) {
   for (const std::string strategy : {"furthest", "nearest", "shortest"}) {
     SCOPED_TRACE(strategy);
     const std::string mission = d / (strategy + ".mmm");
+    // --min-area 0: every super viewpoint is planned (the default's smaller ones wait: below).
     const auto r = run(toolPath("mmm-plan") + " meeting " + f.host + " --robots " + f.robots + " --strategy " + strategy +
-                       " --now 10 --extra-time 5 -o " + mission + " --json " + (d / "s.json"));
+                       " --now 10 --extra-time 5 --min-area 0 -o " + mission + " --json " + (d / "s.json"));
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_TRUE(r.out.empty());
     const json m = info(mission);
@@ -110,6 +113,45 @@ TEST(MmmPlan, MissionsVisitEverySuperViewpointOnceAlongFreePolylines) {
   // each search is a heuristic under a time budget, so within 1%.
   EXPECT_LE(cost["shortest"], cost["furthest"] * 1.01);
   EXPECT_LE(cost["shortest"], cost["nearest"] * 1.01);
+}
+
+// --min-area: super viewpoints with less frontier area are left out of the mission while a larger
+// one remains (the default, 0.5 m^2, and the round's median area), and all are planned when none
+// is that large; the areas read back by mmm-info.
+TEST(MmmPlan, SmallSuperViewpointsWaitWhileALargerOneRemains) {
+  const auto& f = fixture();
+  test::TempDir d;
+  const json host = info(f.host);
+  std::vector<double> areas;
+  for (const auto& s : host["super_viewpoints"]) areas.push_back(s["area"].get<double>());
+  std::sort(areas.begin(), areas.end());
+  ASSERT_GT(areas.size(), 3u);
+  const double median = areas[areas.size() / 2];
+  std::size_t filtered = 0;
+  for (const double min_area : {0.5, median, areas.back() * 2}) {
+    SCOPED_TRACE(min_area);
+    std::multiset<std::uint32_t> expected;
+    const bool any = areas.back() >= min_area;
+    for (const auto& s : host["super_viewpoints"])
+      if (!any || s["area"].get<double>() >= min_area) expected.insert(s["id"].get<std::uint32_t>());
+    filtered += host["super_viewpoints"].size() - expected.size();
+    const std::string mission = d / "m.mmm";
+    std::ostringstream a;
+    a.precision(17);
+    a << min_area;
+    const auto r = run(toolPath("mmm-plan") + " meeting " + f.host + " --robots " + f.robots + " --now 10 --min-area " + a.str() +
+                       " -o " + mission);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const json m = info(mission);
+    std::multiset<std::uint32_t> planned = {m["meeting"]["super_viewpoint"].get<std::uint32_t>()};
+    for (const auto& route : m["routes"])
+      for (const auto& v : route["visits"]) planned.insert(v.get<std::uint32_t>());
+    EXPECT_EQ(planned, expected);
+  }
+  EXPECT_GT(filtered, 0u) << "no super viewpoint was small enough to wait: the test misses the filter";
+  const auto bad = run(toolPath("mmm-plan") + " meeting " + f.host + " --robots " + f.robots + " --min-area nan -o " + (d / "x.mmm"));
+  EXPECT_EQ(bad.code, 64) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(d / "x.mmm"));
 }
 
 TEST(MmmPlan, LonelyRoutesKeepTheDeadlineAndTheirWarmStart) {

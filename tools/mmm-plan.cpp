@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   cli.require_subcommand(1);
   cli.fallthrough();
   std::string library, robots_file, strategy = "furthest", output, mission_file, previous_file, instance_file, position_text;
-  double budget_ms = -1, makespan_weight = 0, extra_time = 0, now = 0, penalty = 1.0;
+  double budget_ms = -1, makespan_weight = 0, extra_time = 0, now = 0, penalty = 1.0, min_area = mmm::plan::kDefaultMinFrontierArea;
   std::uint32_t robot = 0;
   std::size_t passes = 0;
   auto* meeting = cli.add_subcommand("meeting", "The host's mission from a merged library: rendezvous, its time T_c, a route per robot");
@@ -64,7 +64,12 @@ int main(int argc, char** argv) {
     sub->add_option("--makespan-weight", makespan_weight, "J = sum of route times + W x the longest (0: the paper's J)");
   }
   meeting->add_option("--extra-time", extra_time, "T_e: time added to the rendezvous time for exploring on the way, s")->capture_default_str();
-  for (auto* sub : {meeting, lonely}) sub->add_option("--now", now, "The current time T_cur, s")->capture_default_str();
+  for (auto* sub : {meeting, lonely}) {
+    sub->add_option("--now", now, "The current time T_cur, s")->capture_default_str();
+    sub->add_option("--min-area", min_area,
+                    "Super viewpoints with less frontier area (m^2) are planned only once no larger one is left")
+        ->capture_default_str();
+  }
   for (auto* sub : {meeting, lonely, matrix}) {
     sub->add_option("--time-budget-ms", budget_ms, "Time for the local search (meeting 50, lonely 20; small instances are solved exactly)");
     sub->add_option("--passes", passes, "Stop the local search after N passes over its moves instead of by time: the same answer on any machine (mmm-sim's planning)")
@@ -80,6 +85,7 @@ int main(int argc, char** argv) {
         if (std::abs(now) > 1e12) throw mmm::UsageError("--now must be within 1e12 s");
         if (budget_ms != -1 && !(budget_ms >= 0 && budget_ms <= 600000)) throw mmm::UsageError("--time-budget-ms must be in [0, 600000]");
         if (!std::isfinite(penalty) || penalty < 0 || penalty > 1e6) throw mmm::UsageError("--penalty must be in [0, 1e6]");
+        if (!std::isfinite(min_area) || min_area < 0 || min_area > 1e6) throw mmm::UsageError("--min-area must be in [0, 1e6] m^2");
       },
       [&] {
         mmm::plan::SolveOptions solve;
@@ -144,6 +150,7 @@ int main(int argc, char** argv) {
           req.makespan_weight = makespan_weight;
           req.extra_time = extra_time;
           req.now = now;
+          req.min_area = min_area;
           const auto m = mmm::plan::planMission(lib, sfi, robots, req, name, &rep);
           mmm::writeOutput(output, mmm::plan::writeMissionFile(m));
           tool.summary()["meeting"] = {{"super_viewpoint", m.meeting_id},
@@ -163,6 +170,7 @@ int main(int argc, char** argv) {
           req.robot = robot;
           req.now = now;
           req.penalty = penalty;
+          req.min_area = min_area;
           req.mission_name = mmm::isStdio(mission_file) ? "<stdin>" : mission_file;
           req.solve = solve;
           if (!position_text.empty()) {

@@ -199,12 +199,21 @@ std::vector<formats::SuperViewpointRecord> worthVisiting(const frontier::Environ
   return out;
 }
 
+std::vector<bool> largeEnough(const std::vector<formats::SuperViewpointRecord>& svps, const std::vector<bool>& usable, double min_area) {
+  bool any = false;
+  for (std::size_t i = 0; i < svps.size(); ++i) any = any || (usable[i] && double(svps[i].area) >= min_area);
+  std::vector<bool> out(svps.size(), true);
+  if (any)
+    for (std::size_t i = 0; i < svps.size(); ++i) out[i] = double(svps[i].area) >= min_area;
+  return out;
+}
+
 MissionFile planMission(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi, const std::vector<RobotState>& robots,
                         const MeetingRequest& request, const std::string& name, PlanReport* report) {
   PlanReport rep;
   if (robots.empty()) throw UsageError("a meeting needs at least one robot");
-  const auto svps = worthVisiting(lib, sfi, request.looked_radius);
-  if (svps.empty())
+  const auto all = worthVisiting(lib, sfi, request.looked_radius);
+  if (all.empty())
     throw DataError(name, sfi.super_viewpoints.empty()
                               ? "the library has no super viewpoints (run mmm-cluster and mmm-viewpoint; none left means exploration is done)"
                               : "every super viewpoint of the library lies where a scan was made already: nothing left to look at");
@@ -212,22 +221,33 @@ MissionFile planMission(const frontier::EnvironmentLibrary& lib, const formats::
   const PoseGraph graph(lib);
   std::vector<Vec3> points;
   for (const auto& r : robots) points.push_back(r.position);
-  for (const auto& s : svps) points.push_back(s.position);
+  for (const auto& s : all) points.push_back(s.position);
   std::vector<std::size_t> last_index(robots.size(), 0);
   for (std::size_t k = 0; k < robots.size(); ++k)
     if (robots[k].last_mission_position) last_index[k] = points.size(), points.push_back(*robots[k].last_mission_position);
   PosePaths paths;
-  const auto len = poseLengths(graph, points, paths, rep, svps.size(), t0);
+  const auto len = poseLengths(graph, points, paths, rep, all.size(), t0);
   for (const auto& r : robots) requireInside(graph, r.position, r.id, name);
+  const std::size_t R = robots.size(), n = points.size();
+  // The minimum-area rule among the super viewpoints every robot can reach (a rendezvous must be).
+  std::vector<bool> usable(all.size(), true);
+  for (std::size_t v = 0; v < all.size(); ++v)
+    for (std::size_t k = 0; k < R; ++k) usable[v] = usable[v] && len[k * n + R + v] != kUnreachable;
+  const auto large = largeEnough(all, usable, request.min_area);
+  std::vector<formats::SuperViewpointRecord> svps;
+  std::vector<std::size_t> point_of;  // per terminal of the instance: its point (robots, then the kept super viewpoints)
+  for (std::size_t k = 0; k < R; ++k) point_of.push_back(k);
+  for (std::size_t v = 0; v < all.size(); ++v)
+    if (large[v]) svps.push_back(all[v]), point_of.push_back(R + v);
 
   MeetingInstance inst;
-  inst.robots = robots.size();
+  inst.robots = R;
   inst.nodes = svps.size();
   inst.makespan_weight = request.makespan_weight;
-  const std::size_t n = points.size(), T = inst.terminals();
+  const std::size_t T = inst.terminals();
   inst.length.resize(T * T);
   for (std::size_t a = 0; a < T; ++a)
-    for (std::size_t b = 0; b < T; ++b) inst.length[a * T + b] = len[a * n + b];
+    for (std::size_t b = 0; b < T; ++b) inst.length[a * T + b] = len[point_of[a] * n + point_of[b]];
   for (const auto& r : robots) inst.speed.push_back(r.speed);
   t0 = Clock::now();
   MeetingPlan plan;
@@ -253,7 +273,7 @@ MissionFile planMission(const frontier::EnvironmentLibrary& lib, const formats::
   m.total = plan.total;
   m.makespan = plan.makespan;
   m.cost = plan.cost;
-  const std::size_t meet = robots.size() + plan.meeting;
+  const std::size_t meet = point_of[R + plan.meeting];
   // T_c: everyone can finish the longest route, and everyone can come from its last rendezvous.
   double latest = plan.makespan + request.now;
   for (std::size_t k = 0; k < robots.size(); ++k) {
@@ -272,10 +292,10 @@ MissionFile planMission(const frontier::EnvironmentLibrary& lib, const formats::
     double t = request.now;
     std::size_t at = k;
     for (auto v : plan.routes[k]) {
-      const std::size_t term = robots.size() + v;
+      const std::size_t term = R + v;
       t += inst.time(k, at, term);
       r.visits.push_back({svps[v].id, svps[v].position, t, 0.0});
-      stops.push_back(term);
+      stops.push_back(point_of[term]);
       at = term;
     }
     stops.push_back(meet);
@@ -337,6 +357,14 @@ RouteFile planLonelyRoute(const frontier::EnvironmentLibrary& lib, const formats
     const bool theirs = near(s.position, true) && !near(s.position, false);
     inst.value.push_back(double(s.area) * (theirs ? 1.0 - request.penalty : 1.0));
   }
+  // The minimum-area rule among the super viewpoints worth a detour that the robot can visit and
+  // still make the deadline: the others are worth nothing (never visited).
+  std::vector<bool> usable(svps.size());
+  for (std::size_t v = 0; v < svps.size(); ++v)
+    usable[v] = inst.value[v] > 0 && inst.at(0, v + 2) + inst.at(v + 2, 1) <= inst.budget;
+  const auto large = largeEnough(svps, usable, request.min_area);
+  for (std::size_t v = 0; v < svps.size(); ++v)
+    if (!large[v]) inst.value[v] = 0;
   std::vector<std::uint32_t> warm;
   if (previous)
     for (const auto& v : previous->visits) {

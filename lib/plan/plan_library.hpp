@@ -29,6 +29,9 @@ struct RobotState {
 // Parses robots.json (text `json` read from `file`); DataError naming the file and the field.
 std::vector<RobotState> parseRobots(const std::string& json, const std::string& file);
 
+// Super viewpoints with less frontier area are planned only once no larger one is left (worthVisiting).
+inline constexpr double kDefaultMinFrontierArea = 0.5;  // m^2
+
 struct MeetingRequest {
   MeetingStrategy strategy = MeetingStrategy::furthest;
   SolveOptions solve;
@@ -36,6 +39,7 @@ struct MeetingRequest {
   double extra_time = 0;  // T_e
   double now = 0;         // T_cur
   double looked_radius = 0.5;  // metres: see worthVisiting
+  double min_area = kDefaultMinFrontierArea;  // m^2: see worthVisiting
 };
 
 struct PlanReport {
@@ -51,6 +55,14 @@ struct PlanReport {
 std::vector<formats::SuperViewpointRecord> worthVisiting(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi,
                                                          double radius);
 
+// The minimum-area rule, applied once the planner knows which super viewpoints it can use (reach):
+// per entry of `svps`, whether to plan it. Those with less than `min_area` m^2 of frontier are left
+// out while a usable one with more remains: slivers beside obstacles and in corners, half of a
+// library's super viewpoints in the tail of an exploration, would otherwise each cost a trip (and a
+// meeting's routes visit them all). Once no usable larger one is left, every one is planned again, so
+// that nothing is left unexplored; an unreachable large one never hides the small ones.
+std::vector<bool> largeEnough(const std::vector<formats::SuperViewpointRecord>& svps, const std::vector<bool>& usable, double min_area);
+
 // The host's mission: the rendezvous by the strategy, a route per robot, T_c as in the paper
 // (T_e + max(T_b + T_cur, max_k T_l^k + T_m(P_l^k, P_c)), T_b the longest route). Throws DataError
 // (naming `name`) when the library has no super viewpoints worth visiting, a robot lies outside its polytopes, or
@@ -65,6 +77,7 @@ struct LonelyRequest {
   double penalty = 1.0;          // a super viewpoint on another robot's route is worth (1 - penalty) x its area
   double match_radius = 1.0;     // metres: a super viewpoint this close to one of the mission's is that one
   double looked_radius = 0.5;    // metres: see worthVisiting
+  double min_area = kDefaultMinFrontierArea;  // m^2: see worthVisiting
   // Paths between super viewpoints are searched this far (metres); farther pairs go by way of the
   // robot or the meeting position (PoseGraph::lengths): real paths, upper bounds, far faster on big libraries.
   double search_radius = 30.0;

@@ -34,6 +34,7 @@
 #include "core/geometry.hpp"
 #include "freespace/star_options.hpp"
 #include "map/voxel_grid.hpp"
+#include "plan/plan_library.hpp"
 #include "plan/routing.hpp"
 
 namespace mmm::sim {
@@ -74,6 +75,9 @@ struct SimOptions {
   double target = 0.99;         // coverage at which a run has finished (above 1: never)
   std::size_t passes = 20;      // local-search passes of every plan (deterministic)
   plan::MeetingStrategy strategy = plan::MeetingStrategy::furthest;
+  // Super viewpoints with less frontier area are targets, for every method, only once no larger one
+  // is left (plan::worthVisiting; mmm-plan --min-area).
+  double min_area = plan::kDefaultMinFrontierArea;
   freespace::StarOptions star;  // the sensor (star.range is the sensor range)
   double coverage_cell = 0.5, clearance = 0.3;  // the coverage reference (sim/coverage.hpp)
   std::string record_dir;       // when set: libraries at each meeting, missions, scans, trajectories
