@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
   for (auto* sub : {meeting, lonely}) {
     sub->add_option("--now", now, "The current time T_cur, s")->capture_default_str();
     sub->add_option("--min-area", min_area,
-                    "Super viewpoints with less frontier area (m^2) are planned only once no larger one is left")
+                    "Super viewpoints with less frontier area (m^2) are planned only once no usable larger one is left (meeting: every robot reaches it; lonely: visited by the deadline)")
         ->capture_default_str();
   }
   for (auto* sub : {meeting, lonely, matrix}) {

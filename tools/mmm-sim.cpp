@@ -61,7 +61,7 @@ int main(int argc, char** argv) {
       ->check(mmm::IsMember({"furthest", "nearest", "shortest"}))
       ->capture_default_str();
   cli.add_option("--min-area", o.min_area,
-                 "Super viewpoints with less frontier area (m^2) are targets, for every method, only once no larger one is left (mmm-plan --min-area)")
+                 "Super viewpoints with less frontier area (m^2) are targets, for every method, only once no usable larger one is left (mmm-plan --min-area)")
       ->capture_default_str();
   cli.add_flag("--check-libraries", o.check_libraries,
                "At the end, write each robot's library, read it back and compute its frontiers afresh (library_valid in run.json; costs a library build per robot)");

@@ -29,7 +29,7 @@ struct RobotState {
 // Parses robots.json (text `json` read from `file`); DataError naming the file and the field.
 std::vector<RobotState> parseRobots(const std::string& json, const std::string& file);
 
-// Super viewpoints with less frontier area are planned only once no larger one is left (worthVisiting).
+// Super viewpoints with less frontier area wait while a usable larger one remains (largeEnough).
 inline constexpr double kDefaultMinFrontierArea = 0.5;  // m^2
 
 struct MeetingRequest {
@@ -39,7 +39,7 @@ struct MeetingRequest {
   double extra_time = 0;  // T_e
   double now = 0;         // T_cur
   double looked_radius = 0.5;  // metres: see worthVisiting
-  double min_area = kDefaultMinFrontierArea;  // m^2: see worthVisiting
+  double min_area = kDefaultMinFrontierArea;  // m^2: see largeEnough
 };
 
 struct PlanReport {
@@ -77,7 +77,7 @@ struct LonelyRequest {
   double penalty = 1.0;          // a super viewpoint on another robot's route is worth (1 - penalty) x its area
   double match_radius = 1.0;     // metres: a super viewpoint this close to one of the mission's is that one
   double looked_radius = 0.5;    // metres: see worthVisiting
-  double min_area = kDefaultMinFrontierArea;  // m^2: see worthVisiting
+  double min_area = kDefaultMinFrontierArea;  // m^2: see largeEnough
   // Paths between super viewpoints are searched this far (metres); farther pairs go by way of the
   // robot or the meeting position (PoseGraph::lengths): real paths, upper bounds, far faster on big libraries.
   double search_radius = 30.0;

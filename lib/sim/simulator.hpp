@@ -75,8 +75,8 @@ struct SimOptions {
   double target = 0.99;         // coverage at which a run has finished (above 1: never)
   std::size_t passes = 20;      // local-search passes of every plan (deterministic)
   plan::MeetingStrategy strategy = plan::MeetingStrategy::furthest;
-  // Super viewpoints with less frontier area are targets, for every method, only once no larger one
-  // is left (plan::worthVisiting; mmm-plan --min-area).
+  // Super viewpoints with less frontier area are targets, for every method, only once no usable
+  // larger one is left (plan::largeEnough; mmm-plan --min-area).
   double min_area = plan::kDefaultMinFrontierArea;
   freespace::StarOptions star;  // the sensor (star.range is the sensor range)
   double coverage_cell = 0.5, clearance = 0.3;  // the coverage reference (sim/coverage.hpp)
