@@ -73,8 +73,16 @@ void checkRun(const mmm::map::VoxelGrid& truth, const json& run, double comm_ran
       ASSERT_LE(p[3].get<double>(), z_start + 1 + 1e-9) << "robot " << r["id"] << " at " << p[0];
     }
   // Every meeting: the participants in one group by range and sight in the ground truth, each on
-  // time for the mission it completes, all holding the same library afterwards.
+  // time for the mission it completes, all holding the same library afterwards; a robot it reports
+  // presumed lost was given up at a meeting's timeout (this one or an earlier one), not merely
+  // released from the mission by an accidental meeting.
+  std::set<std::uint32_t> given_up;
   for (const auto& m : run["meetings"]) {
+    if (m["kind"] == "timeout")
+      for (auto p : m["presumed_lost"]) given_up.insert(p.get<std::uint32_t>());
+    for (auto p : m.value("presumed_lost", json::array()))
+      EXPECT_TRUE(given_up.count(p.get<std::uint32_t>())) << "meeting " << m["id"] << " (" << m["kind"] << ") reports robot " << p
+                                                          << " presumed lost, which no timeout gave up";
     const auto parts = m["participants"].get<std::vector<std::uint32_t>>();
     std::map<std::uint32_t, Vec3> pos;
     for (auto it = m["positions"].begin(); it != m["positions"].end(); ++it) pos[std::stoul(it.key())] = at(it.value());

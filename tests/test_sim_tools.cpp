@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
+#include <set>
 
 #include "png_reader.hpp"
 #include "support.hpp"
@@ -54,6 +56,29 @@ TEST(MmmSim, RunJsonAndTheRecordOfARound) {
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("001-robot-1.mmm differs"), std::string::npos) << bad.err;
   EXPECT_NE(bad.err.find("2 of 3 libraries and missions"), std::string::npos) << bad.err;
+}
+
+// Three robots in the small world: robots 2 and 3 meet by accident at 6.5 s and robot 3 is released
+// from the first mission; robots 1 and 2 then complete it early, without robot 3, whom nobody gave
+// up. That meeting reports no robot presumed lost (it had listed robot 3, from robot 1's copy).
+TEST(MmmSim, ARobotReleasedByAnAccidentalMeetingIsNotReportedLost) {
+  test::TempDir dir;
+  const auto r = run(toolPath("mmm-sim") + " --world small --world-seed 3 --robots 3 --seed 3 --stop-after-meetings 3 --json " + (dir / "run.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(test::slurp(dir / "run.json"));
+  std::set<std::uint32_t> released;
+  bool completed_without = false;
+  for (const auto& m : j["meetings"]) {
+    if (m["kind"] == "accidental")
+      for (auto p : m["released"]) released.insert(p.get<std::uint32_t>());
+    if (m["kind"] == "early" || m["kind"] == "mission") {
+      const auto parts = m["participants"].get<std::vector<std::uint32_t>>();
+      for (auto p : released) completed_without |= std::find(parts.begin(), parts.end(), p) == parts.end();
+      EXPECT_TRUE(m["presumed_lost"].empty()) << "meeting " << m["id"] << ": " << m["presumed_lost"];
+    }
+  }
+  EXPECT_TRUE(completed_without) << "no mission was completed without a robot an accidental meeting released: the test misses the case";
+  for (const auto& rb : j["robots"]) EXPECT_TRUE(rb["presumes_lost"].empty()) << "robot " << rb["id"];
 }
 
 TEST(MmmSim, ADeterministicRunJsonOnStdoutAndAProgressBarOnlyOnATerminal) {

@@ -728,9 +728,11 @@ class Simulation {
         arrivals[std::to_string(p)] = r.arrived ? *r.arrived : t;
       }
       entry["arrivals"] = arrivals;
+      // The absent whom the participants presume lost (a timeout's, now or earlier): not those an
+      // accidental meeting released from the mission, whom a participant's copy may still list.
       std::vector<std::uint32_t> lost;
       for (auto p : done->participants)
-        if (!std::count(parts.begin(), parts.end(), p)) lost.push_back(p);
+        if (!std::count(parts.begin(), parts.end(), p) && robot(parts.front()).known_lost.count(p)) lost.push_back(p);
       entry["presumed_lost"] = lost;
       for (auto p : parts) {
         auto& q = robot(p).missions;
