@@ -80,27 +80,25 @@ class EnvironmentLibrary::CellCache {
     Cell& c = cells_[v];
     const int sx = s.x & 7, sy = s.y & 7, sz = s.z & 7;
     if (!c.refined && learn && ++c.queries >= kRefineAfter) refine(v, cellOf(s));
+    if (!(x.z() >= c.z_lo && x.z() <= c.z_hi)) return false;  // below every listed floor or above every cap
+    auto holds = [&](const Boundary& b) { return b.spans(x.z()) && b.table->contains(x); };
     if (!c.refined) {
-      if (!(x.z() >= c.z_lo && x.z() <= c.z_hi)) return false;
       for (const Boundary& b : c.boundary)
-        if (b.spans(x.z()) && b.table->contains(x)) return true;
+        if (holds(b)) return true;
       return false;
     }
     const InOut& m = masks_[std::size_t(v) * kSub + std::size_t(sz)];
     const std::uint64_t bit = std::uint64_t(1) << (sy * kSub + sx);
     if (m.in & bit) return true;
     if (m.out & bit) return false;
-    if (!(x.z() >= c.z_lo && x.z() <= c.z_hi)) return false;  // below every listed floor or above every cap
     // The polytope that last held a point of this layer first (it likely holds this one too: the
     // nearest origins often do not, e.g. under a band's cap, whose lid near the origin is lower).
     std::uint8_t& hint = c.hint[std::size_t(sz)];
-    if (hint < c.boundary.size()) {
-      const Boundary& b = c.boundary[hint];
-      if ((b.touched.layer[std::size_t(sz)] & bit) && b.spans(x.z()) && b.table->contains(x)) return true;
-    }
+    auto touches = [&](const Boundary& b) { return (b.touched.layer[std::size_t(sz)] & bit) != 0; };
+    if (hint < c.boundary.size() && touches(c.boundary[hint]) && holds(c.boundary[hint])) return true;
     for (std::size_t i = 0; i < c.boundary.size(); ++i) {
       const Boundary& b = c.boundary[i];
-      if (i != hint && (b.touched.layer[std::size_t(sz)] & bit) && b.spans(x.z()) && b.table->contains(x)) {
+      if (i != hint && touches(b) && holds(b)) {
         hint = std::uint8_t(std::min<std::size_t>(i, 255));
         return true;
       }
@@ -221,8 +219,6 @@ class EnvironmentLibrary::CellCache {
             if (v != kNone) {
               unrefine(cells_[v]);
               std::vector<Boundary>().swap(cells_[v].boundary);
-              cells_[v].z_lo = HUGE_VALF;
-              cells_[v].z_hi = -HUGE_VALF;
             }
             v = kInside | index;
           }
