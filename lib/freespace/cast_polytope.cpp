@@ -290,6 +290,16 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   // ones that fall short as refinement rays; probe facet centres and pull in the facets that fall
   // short; grow the hull by them; a few rounds at most.
   const double tol = 0.5 * grid.resolution();
+  // A lower bound of formats::maxRayLength(rec, d) without its hypot (a fifth of an edge probe's
+  // set-up): the horizontal reach is at least the range (less a margin for hypot's last bit), the
+  // band's limit is the same division. Where a probe's chord is shorter, the chord is its length
+  // either way.
+  auto shortestSample = [&](const Vec3& d) {
+    double len = double(p.range) * (1 - 1e-12);
+    if (d.z() > 0) len = std::min(len, (double(p.z_max) - position.z()) / d.z());
+    if (d.z() < 0) len = std::min(len, (double(p.z_min) - position.z()) / d.z());
+    return len;
+  };
   // Membership only (the probes run in facet order), so hash sets.
   // One pair per thread, kept: fresh tables each call cost page faults and cold caches (8% of the
   // stage in perf).
@@ -306,14 +316,26 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   std::optional<GrowingHull> hull;
   auto hullId = [&](std::size_t ray) { return std::uint32_t(ray < hull_rays ? ray : ray + 1); };
   std::size_t builds = 0, growths = 0;
+  // The rounds need only the hull's facets, in the polytope's canonical order, and which vertex is
+  // the origin; the polytope itself (vertices, the record's copy, the volume check) is built once,
+  // after the last round.
+  struct Mesh {
+    std::vector<std::array<std::uint32_t, 3>> facets;
+    std::uint32_t origin = 0;  // the origin's vertex index: the ray count when the mesh was made
+    bool touchesOrigin(const std::array<std::uint32_t, 3>& f) const { return f[0] == origin || f[1] == origin || f[2] == origin; }
+  };
+  auto meshOf = [&](std::vector<std::array<std::uint32_t, 3>> facets) {
+    if (facets.size() < 4) throw DataError(map_name, "degenerate polytope: its rays span no volume (all in one plane?)");
+    return Mesh{canonicalFacets(std::move(facets), rec.range.size() + 1), std::uint32_t(rec.range.size())};
+  };
   auto rebuild = [&] {
     ++builds;
     hull.emplace(flippedPoints(rec, offsets));
     hull_rays = rec.range.size();
     radius = flipRadius(rec);
-    return polytopeFromHull(rec, offsets, *hull->facets(), map_name);
+    return meshOf(*hull->facets());
   };
-  StarConvexPolytope poly = rebuild();
+  Mesh poly = rebuild();
   // The last round's facets off the origin, sorted as polytopeFromHull sorts, and the rays it pulled
   // in. A facet this round still has (kKept) has its edges in `probed` already; if none of its rays
   // was pulled in (kUnchanged), its key is in `probed_facets` too (or it is not risky, and still is
@@ -334,7 +356,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     }
     std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
     std::vector<std::size_t> add;  // edges whose probe fell short: the probe is the new ray
-    std::vector<double> chords, full_length;  // per edge: its chord, its direction's full ray length
+    std::vector<double> chords;  // per edge: where the ray of its mid direction meets it
     std::vector<Vec3> edge_dir;
     queries.clear();
     for (std::size_t fi = 0; fi < poly.facets.size(); ++fi) {
@@ -343,7 +365,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       for (int k = 0; k < 3; ++k) {
         std::uint32_t a = f[k], b = f[(k + 1) % 3];
         if (a > b) std::swap(a, b);
-        if (b == poly.originIndex() || !probed.insert(std::uint64_t(a) << 32 | b)) continue;
+        if (b == poly.origin || !probed.insert(std::uint64_t(a) << 32 | b)) continue;
         if (!obstacle[a] && !obstacle[b] && std::abs(dist[a] - dist[b]) <= tol) continue;
         const Vec3 d = (0.5 * (offsets[a] + offsets[b])).normalized();
         // Where the chord Pa-Pb meets the ray of direction d (d lies in the plane of the two rays):
@@ -354,9 +376,8 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         if (chord < 0) continue;
         edges.push_back({a, b});
         chords.push_back(chord);
-        full_length.push_back(formats::maxRayLength(rec, d));
         edge_dir.push_back(d);
-        queries.push_back({position, d, std::min(full_length.back(), chord)});
+        queries.push_back({position, d, chord < shortestSample(d) ? chord : std::min(formats::maxRayLength(rec, d), chord)});
       }
     }
     map::castRays(grid, queries, edge_hits);
@@ -434,7 +455,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       // length: the full-length walk stops there too, after the same steps (counted once).
       map::RayHit walked = edge_hits[i];
       walked.steps = 0;
-      addMidRay(edges[i].first, edges[i].second, edge_dir[i], full_length[i], walked);
+      addMidRay(edges[i].first, edges[i].second, edge_dir[i], formats::maxRayLength(rec, edge_dir[i]), walked);
     }
     rec.obstacle = obstacle;
     if (flipRadius(rec) != radius) {
@@ -457,9 +478,10 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     for (auto& f : *facets)
       for (auto& v : f) v = v < hull_rays ? v : v == hull_rays ? origin : v - 1;
     ++growths;
-    poly = polytopeFromHull(rec, offsets, std::move(*facets), map_name);
+    poly = meshOf(std::move(*facets));
   }
-  if (polytope) *polytope = std::move(poly);
+  StarConvexPolytope built = polytopeFromHull(rec, offsets, std::move(poly.facets), map_name);
+  if (polytope) *polytope = std::move(built);
   if (stats) {
     stats->base_rays = base;
     stats->refinement_rays = rec.extra.size();

@@ -55,20 +55,27 @@ StarConvexPolytope polytopeFromHull(const formats::PolytopeRecord& rec, const st
   }
   P.vertices[n] = rec.origin;
   if (facets.size() < 4) throw DataError(file, "degenerate polytope: its rays span no volume (all in one plane?)");
-  for (auto& f : facets) std::rotate(f.begin(), std::min_element(f.begin(), f.end()), f.end());
-  // Sorted by first index with a counting pass, then each first index's few facets by the other
-  // two: the order std::sort gives, in a third of its time (castPolytope sorts once a round).
-  std::vector<std::uint32_t> start(n + 2, 0);
-  for (const auto& f : facets) ++start[f[0] + 1];
-  for (std::size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
-  P.facets.resize(facets.size());
-  for (const auto& f : facets) P.facets[start[f[0]]++] = f;
-  for (std::size_t i = 0, begin = 0; i <= n; begin = start[i++])
-    std::sort(P.facets.begin() + std::ptrdiff_t(begin), P.facets.begin() + std::ptrdiff_t(start[i]));
+  P.facets = canonicalFacets(std::move(facets), n + 1);
   // Coplanar rays give a flat, two-sided "hull": no volume to speak of.
   const double scale = std::max(P.max_radius, double(rec.quantum));
   if (!(P.volume() > 1e-9 * scale * scale * scale)) throw DataError(file, "degenerate polytope: its rays span no volume (all in one plane?)");
   return P;
+}
+
+std::vector<std::array<std::uint32_t, 3>> canonicalFacets(std::vector<std::array<std::uint32_t, 3>> facets, std::size_t vertices) {
+  for (auto& f : facets) std::rotate(f.begin(), std::min_element(f.begin(), f.end()), f.end());
+  // Sorted by first index with a counting pass, then each first index's few facets by the other
+  // two: the order std::sort gives, in a third of its time (castPolytope sorts once a round).
+  std::vector<std::uint32_t> start(vertices + 1, 0);
+  for (const auto& f : facets) ++start[f[0] + 1];
+  for (std::size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
+  std::vector<std::array<std::uint32_t, 3>> sorted(facets.size());
+  for (const auto& f : facets) sorted[start[f[0]]++] = f;
+  // A vertex starts a few facets (six at most, mostly): insertion sort, not a std::sort call each.
+  for (std::size_t i = 0, begin = 0; i < vertices; begin = start[i++])
+    for (std::size_t j = begin + 1; j < start[i]; ++j)
+      for (std::size_t k = j; k > begin && sorted[k] < sorted[k - 1]; --k) std::swap(sorted[k], sorted[k - 1]);
+  return sorted;
 }
 
 StarConvexPolytope seenPolytope(const StarConvexPolytope& p, double margin) {

@@ -60,5 +60,8 @@ Vec3 flipRay(const formats::PolytopeRecord& record, const Vec3& offset, std::siz
 std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& record, const std::vector<Vec3>& offsets);
 StarConvexPolytope polytopeFromHull(const formats::PolytopeRecord& record, const std::vector<Vec3>& offsets,
                                     std::vector<std::array<std::uint32_t, 3>> facets, const std::string& file);
+// The facets as StarConvexPolytope keeps them: each rotated so its smallest index comes first, all
+// sorted. `vertices`: one more than the largest index (rays plus the origin).
+std::vector<std::array<std::uint32_t, 3>> canonicalFacets(std::vector<std::array<std::uint32_t, 3>> facets, std::size_t vertices);
 
 }  // namespace mmm::freespace
