@@ -3,6 +3,7 @@
 // after the flip (against CGAL), covering, deterministic, rebuilt bit for bit from the record.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <random>
 #include <set>
@@ -276,6 +277,30 @@ TEST(StarPolytope, DegenerateRaysAreADataError) {
 
 namespace mmm {
 namespace {
+
+// canonicalFacets against the plain definition (rotate each facet to its smallest index, std::sort),
+// on shuffled real facets and on a fan whose apex starts thousands of facets (the long-run path).
+TEST(StarPolytope, CanonicalFacetsAreRotatedAndSortedAsStdSortSortsThem) {
+  auto reference = [](std::vector<std::array<std::uint32_t, 3>> f) {
+    for (auto& t : f) std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+    std::sort(f.begin(), f.end());
+    return f;
+  };
+  std::mt19937_64 rng(11);
+  std::size_t compared = 0;
+  for (const auto& [sc, b] : polytopes()) {
+    auto shuffled = b.poly.facets;
+    std::shuffle(shuffled.begin(), shuffled.end(), rng);
+    for (auto& t : shuffled) std::rotate(t.begin(), t.begin() + std::ptrdiff_t(rng() % 3), t.end());
+    ASSERT_EQ(freespace::canonicalFacets(shuffled, b.poly.vertices.size()), reference(shuffled)) << sc->name;
+    ASSERT_EQ(freespace::canonicalFacets(shuffled, b.poly.vertices.size()), b.poly.facets) << sc->name;
+    ++compared;
+  }
+  EXPECT_GT(compared, 0u);
+  std::vector<std::array<std::uint32_t, 3>> fan;
+  for (std::uint32_t i = 1; i < 5000; ++i) fan.push_back({std::uint32_t(1 + (i * 7919) % 4999), 0, std::uint32_t(1 + (i * 7919 + 1) % 4999)});
+  EXPECT_EQ(freespace::canonicalFacets(fan, 5000), reference(fan));
+}
 
 TEST(ConvexHull, FlatInputGivesNoFacetsInBothBackends) {
   std::vector<Vec3> plane, line, spot(5, Vec3(1, 2, 3));

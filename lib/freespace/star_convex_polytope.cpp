@@ -71,10 +71,16 @@ std::vector<std::array<std::uint32_t, 3>> canonicalFacets(std::vector<std::array
   for (std::size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
   std::vector<std::array<std::uint32_t, 3>> sorted(facets.size());
   for (const auto& f : facets) sorted[start[f[0]]++] = f;
-  // A vertex starts a few facets (six at most, mostly): insertion sort, not a std::sort call each.
-  for (std::size_t i = 0, begin = 0; i < vertices; begin = start[i++])
+  // Most vertices start two or three facets: insertion sort for those, not a std::sort call each
+  // (std::sort for the rare long run, such as a fan's apex in a crafted record).
+  for (std::size_t i = 0, begin = 0; i < vertices; begin = start[i++]) {
+    if (start[i] - begin > 16) {
+      std::sort(sorted.begin() + std::ptrdiff_t(begin), sorted.begin() + std::ptrdiff_t(start[i]));
+      continue;
+    }
     for (std::size_t j = begin + 1; j < start[i]; ++j)
       for (std::size_t k = j; k > begin && sorted[k] < sorted[k - 1]; --k) std::swap(sorted[k], sorted[k - 1]);
+  }
   return sorted;
 }
 
