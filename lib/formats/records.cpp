@@ -71,12 +71,23 @@ std::vector<Vec3> sampleOffsets(const PolytopeRecord& rec, const std::string& fi
   return out;
 }
 
+namespace {
+// How far a ray of direction d runs before it leaves the band (infinite along it).
+double bandLength(const PolytopeRecord& rec, const Vec3& d) {
+  if (d.z() > 0) return (double(rec.pattern.z_max) - rec.origin.z()) / d.z();
+  if (d.z() < 0) return (double(rec.pattern.z_min) - rec.origin.z()) / d.z();
+  return std::numeric_limits<double>::infinity();
+}
+}  // namespace
+
 double maxRayLength(const PolytopeRecord& rec, const Vec3& d) {
   const double horizontal = std::hypot(d.x(), d.y());
-  double len = horizontal > 0 ? double(rec.pattern.range) / horizontal : std::numeric_limits<double>::infinity();
-  if (d.z() > 0) len = std::min(len, (double(rec.pattern.z_max) - rec.origin.z()) / d.z());
-  if (d.z() < 0) len = std::min(len, (double(rec.pattern.z_min) - rec.origin.z()) / d.z());
-  return std::max(len, 0.0);
+  const double len = horizontal > 0 ? double(rec.pattern.range) / horizontal : std::numeric_limits<double>::infinity();
+  return std::max(std::min(len, bandLength(rec, d)), 0.0);
+}
+
+double maxRayLengthLowerBound(const PolytopeRecord& rec, const Vec3& d) {
+  return std::max(std::min(double(rec.pattern.range) * (1 - 1e-12), bandLength(rec, d)), 0.0);
 }
 
 std::vector<Vec3> rayEndPoints(const PolytopeRecord& rec, const std::vector<Vec3>& offsets) {

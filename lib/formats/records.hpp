@@ -78,6 +78,10 @@ std::vector<Vec3> sampleOffsets(const PolytopeRecord& rec, const std::string& fi
 // Maximum length of a ray of direction `dir` (unit): to the boundary of the sensor region, the
 // cylinder of radius `range` cut by the band (SPEC.md, "Sampling pattern").
 double maxRayLength(const PolytopeRecord& rec, const Vec3& dir);
+// A lower bound of maxRayLength without its hypot, for callers that only need to know whether a
+// length falls short of it: the horizontal reach is at least `range` (less a margin for hypot's last
+// bit), the band's limit is maxRayLength's own division.
+double maxRayLengthLowerBound(const PolytopeRecord& rec, const Vec3& dir);
 // Ray end points, origin + direction * range * quantum.
 std::vector<Vec3> rayEndPoints(const PolytopeRecord& rec, const std::vector<Vec3>& offsets);
 

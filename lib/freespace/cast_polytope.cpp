@@ -290,16 +290,6 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   // ones that fall short as refinement rays; probe facet centres and pull in the facets that fall
   // short; grow the hull by them; a few rounds at most.
   const double tol = 0.5 * grid.resolution();
-  // A lower bound of formats::maxRayLength(rec, d) without its hypot (a fifth of an edge probe's
-  // set-up): the horizontal reach is at least the range (less a margin for hypot's last bit), the
-  // band's limit is the same division. Where a probe's chord is shorter, the chord is its length
-  // either way.
-  auto shortestSample = [&](const Vec3& d) {
-    double len = double(p.range) * (1 - 1e-12);
-    if (d.z() > 0) len = std::min(len, (double(p.z_max) - position.z()) / d.z());
-    if (d.z() < 0) len = std::min(len, (double(p.z_min) - position.z()) / d.z());
-    return len;
-  };
   // Membership only (the probes run in facet order), so hash sets.
   // One pair per thread, kept: fresh tables each call cost page faults and cold caches (8% of the
   // stage in perf).
@@ -377,7 +367,9 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         edges.push_back({a, b});
         chords.push_back(chord);
         edge_dir.push_back(d);
-        queries.push_back({position, d, chord < shortestSample(d) ? chord : std::min(formats::maxRayLength(rec, d), chord)});
+        // Where the chord falls short of the lower bound, it is the probe's length either way, and the
+        // bound spares maxRayLength's hypot (a fifth of an edge probe's set-up).
+        queries.push_back({position, d, chord < formats::maxRayLengthLowerBound(rec, d) ? chord : std::min(formats::maxRayLength(rec, d), chord)});
       }
     }
     map::castRays(grid, queries, edge_hits);
@@ -480,7 +472,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     ++growths;
     poly = meshOf(std::move(*facets));
   }
-  StarConvexPolytope built = polytopeFromHull(rec, offsets, std::move(poly.facets), map_name);
+  StarConvexPolytope built = polytopeFromCanonicalFacets(rec, offsets, std::move(poly.facets), map_name);
   if (polytope) *polytope = std::move(built);
   if (stats) {
     stats->base_rays = base;

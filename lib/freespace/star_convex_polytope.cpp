@@ -41,6 +41,11 @@ std::vector<Vec3> flippedPoints(const formats::PolytopeRecord& rec, const std::s
 
 StarConvexPolytope polytopeFromHull(const formats::PolytopeRecord& rec, const std::vector<Vec3>& offsets,
                                     std::vector<std::array<std::uint32_t, 3>> facets, const std::string& file) {
+  return polytopeFromCanonicalFacets(rec, offsets, canonicalFacets(std::move(facets), offsets.size() + 1), file);
+}
+
+StarConvexPolytope polytopeFromCanonicalFacets(const formats::PolytopeRecord& rec, const std::vector<Vec3>& offsets,
+                                               std::vector<std::array<std::uint32_t, 3>> facets, const std::string& file) {
   StarConvexPolytope P;
   P.record = rec;
   P.origin = rec.origin;
@@ -55,7 +60,7 @@ StarConvexPolytope polytopeFromHull(const formats::PolytopeRecord& rec, const st
   }
   P.vertices[n] = rec.origin;
   if (facets.size() < 4) throw DataError(file, "degenerate polytope: its rays span no volume (all in one plane?)");
-  P.facets = canonicalFacets(std::move(facets), n + 1);
+  P.facets = std::move(facets);
   // Coplanar rays give a flat, two-sided "hull": no volume to speak of.
   const double scale = std::max(P.max_radius, double(rec.quantum));
   if (!(P.volume() > 1e-9 * scale * scale * scale)) throw DataError(file, "degenerate polytope: its rays span no volume (all in one plane?)");

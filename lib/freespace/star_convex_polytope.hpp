@@ -63,5 +63,8 @@ StarConvexPolytope polytopeFromHull(const formats::PolytopeRecord& record, const
 // The facets as StarConvexPolytope keeps them: each rotated so its smallest index comes first, all
 // sorted. `vertices`: one more than the largest index (rays plus the origin).
 std::vector<std::array<std::uint32_t, 3>> canonicalFacets(std::vector<std::array<std::uint32_t, 3>> facets, std::size_t vertices);
+// polytopeFromHull for facets already in that order (castPolytope keeps them so across its rounds).
+StarConvexPolytope polytopeFromCanonicalFacets(const formats::PolytopeRecord& record, const std::vector<Vec3>& offsets,
+                                               std::vector<std::array<std::uint32_t, 3>> facets, const std::string& file);
 
 }  // namespace mmm::freespace
