@@ -60,9 +60,9 @@ def cell_order(key):
 
 def table(cells):
     out = []
-    out.append("| world | robots | method | finished | time to 90% (s) | 95% (s) | 99% (s) | repeated % | independent % "
-               "| trajectory (m) | bytes a run | bytes a meeting |")
-    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    out.append("| world | robots | method | finished | time to 90% (s) | 95% (s) | 99% (s) | repeated % | re-explored % "
+               "| independent % | trajectory (m) | bytes a run | bytes a meeting |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for key in sorted(cells, key=cell_order):
         world, robots = key
         for method in METHODS:
@@ -71,10 +71,13 @@ def table(cells):
                 continue
             done = [r for r in runs if r["finished"]]
             times = {c: [r["exploration_time"][c] for r in runs if r["exploration_time"][c] is not None] for c in ("90", "95", "99")}
-            out.append("| {} | {} | {} | {}/{} | {} | {} | {} | {} | {} | {} | {} | {} |".format(
+            out.append("| {} | {} | {} | {}/{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |".format(
                 world + (f" ({SIZES[world]:,} m²)" if world in SIZES else ""), robots, method, len(done), len(runs),
                 spread(times["90"]), spread(times["95"]), spread(times["99"]),
-                spread([r["repeated_percent"] for r in runs], 1), spread([r["independent_percent"] for r in runs], 1),
+                spread([r["repeated_percent"] for r in runs], 1),
+                # Runs from binaries before the column existed have no re-explored share.
+                spread([r["reexplored_percent"] for r in runs], 1) if all("reexplored_percent" in r for r in runs) else "-",
+                spread([r["independent_percent"] for r in runs], 1),
                 spread([r["trajectory_length"]["mean"] for r in runs]), spread([r["bytes"]["total"] for r in runs]),
                 spread([r["bytes"]["per_meeting"] for r in runs if r["meetings"]])))
     return "\n".join(out)

@@ -197,6 +197,50 @@ TEST(Coverage, CountsReachableClearCellsAndMarksByBruteForce) {
   EXPECT_EQ(marked.knownCells(), in2);
   EXPECT_NEAR(marked.repeatedShare(), double(in1) / double(in2), 1e-12);
   EXPECT_NEAR(marked.coverage(), double(in2) / double(expect), 1e-12);
+  // Without `known`, a second sight is a second exploration.
+  EXPECT_NEAR(marked.reexploredShare(), double(in1) / double(in2), 1e-12);
+
+  // Re-explored: robot 1 explores the ball of 2 m; robot 2 sees the ball of 1.5 m around a point 1 m
+  // away, while its library holds the half-space x < 3 (merged from robot 1); robot 3 sees that ball
+  // with a library that holds nothing but what robot 2 explored (none of which it has).
+  mmm::sim::CoverageGrid re(w.grid, w.start, co);
+  const Vec3 c2 = c + Vec3(1, 0, 0);
+  auto in_ball2 = [&](const Vec3& x) { return (x - c2).norm() <= 1.5; };
+  re.markSeen(box, 0, [&](const Vec3& x) { return (x - c).norm() <= 2; });
+  re.markSeen(box, 1, in_ball2, [&](const Vec3& x) { return x.x() < 3; });
+  const double after_two = re.reexploredShare();
+  re.markSeen(box, 2, in_ball2, [](const Vec3&) { return false; });
+  // The same counts cell by cell: explorers of each cell, by the rule written out.
+  std::size_t known = 0, known_two = 0, twice = 0, explored_twice = 0, explored_twice_two = 0;
+  for (double z = co.cell / 2; z < 2; z += co.cell)
+    for (double y = co.cell / 2; y < 5; y += co.cell)
+      for (double x = co.cell / 2; x < 6; x += co.cell) {
+        const Vec3 p(x, y, z);
+        mmm::sim::CoverageGrid one(w.grid, w.start, co);
+        mmm::Box3 b;
+        b.extend(p), b.extend(p);
+        one.markSeen(b, 5, [&](const Vec3& q) { return (q - p).norm() < 1e-6; });
+        if (one.knownCells() == 0) continue;  // not a counted cell
+        const bool s1 = (p - c).norm() <= 2, s2 = in_ball2(p);
+        const int seers = int(s1) + 2 * int(s2);
+        if (seers == 0) continue;
+        ++known;
+        twice += seers >= 2;
+        // Robot 1 explores what it sees; robot 2 what it sees outside its library, or everything
+        // when nobody explored the cell before it; robot 3 everything it sees (its library is empty).
+        const int explorers_two = int(s1) + int(s2 && (!s1 || p.x() >= 3));
+        explored_twice_two += explorers_two >= 2;
+        explored_twice += explorers_two + int(s2) >= 2;
+        known_two += s1 || s2;
+      }
+  ASSERT_GT(known, 0u);
+  ASSERT_GT(explored_twice_two, 0u);
+  EXPECT_LT(explored_twice_two, explored_twice);  // robot 2's library spared some cells
+  EXPECT_NEAR(after_two, double(explored_twice_two) / double(known_two), 1e-12);
+  EXPECT_EQ(re.knownCells(), known);
+  EXPECT_NEAR(re.repeatedShare(), double(twice) / double(known), 1e-12);
+  EXPECT_NEAR(re.reexploredShare(), double(explored_twice) / double(known), 1e-12);
+  EXPECT_LT(re.reexploredShare(), re.repeatedShare() + 1e-12);
 }
 
 // 2, 3 and 4 robots on seeded worlds reach 99% within the time limit, and every run satisfies the protocol.
@@ -343,6 +387,7 @@ TEST(Simulator, OneRobotExploresAloneByMissionsToItself) {
   EXPECT_TRUE(run["finished"].get<bool>()) << run["end"] << " at " << run["coverage"];
   EXPECT_EQ(run["independent_percent"].get<double>(), 0.0);
   EXPECT_EQ(run["repeated_percent"].get<double>(), 0.0);
+  EXPECT_EQ(run["reexplored_percent"].get<double>(), 0.0);
   checkRun(w.grid, run, o.comm_range, "one robot");
 }
 

@@ -151,7 +151,8 @@ int main(int argc, char** argv) {
         out << name << ", " << o.robots << " robots: " << state
             << " at " << run["time"].get<double>() << " s, coverage " << 100 * run["coverage"].get<double>() << "%\n"
             << "  exploration time 90% " << when(et["90"]) << ", 95% " << when(et["95"]) << ", 99% " << when(et["99"]) << "\n"
-            << "  repeated " << run["repeated_percent"].get<double>() << "%, independent " << run["independent_percent"].get<double>()
+            << "  repeated " << run["repeated_percent"].get<double>() << "% (re-explored "
+            << run["reexplored_percent"].get<double>() << "%), independent " << run["independent_percent"].get<double>()
             << "%, trajectory " << run["trajectory_length"]["mean"].get<double>() << " m a robot\n"
             << "  meetings " << run["meetings"].size() << ", exchanges " << run["exchanges"].size() << ", bytes sent "
             << run["bytes"]["total"].get<std::uint64_t>() << "\n"

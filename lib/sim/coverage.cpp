@@ -19,6 +19,7 @@ CoverageGrid::CoverageGrid(const map::VoxelGrid& truth, const Vec3& start, const
   const std::size_t n = std::size_t(dims_.x()) * std::size_t(dims_.y()) * std::size_t(dims_.z());
   counted_.assign(n, 0);
   seen_.assign(n, 0);
+  explored_.assign(n, 0);
   first_.assign(n, 0);
   const auto reach = map::floodFree(truth, truth.indexOf(start));
   const int r = int(std::ceil(o.clearance / truth.resolution() - 1e-9));
@@ -58,7 +59,8 @@ CoverageGrid::CoverageGrid(const map::VoxelGrid& truth, const Vec3& start, const
       }
 }
 
-void CoverageGrid::markSeen(const Box3& box, std::uint32_t robot, const std::function<bool(const Vec3&)>& contains) {
+void CoverageGrid::markSeen(const Box3& box, std::uint32_t robot, const std::function<bool(const Vec3&)>& contains,
+                            const std::function<bool(const Vec3&)>& known) {
   if (box.empty() || dims_.minCoeff() <= 0) return;
   const std::uint64_t bit = std::uint64_t(1) << (robot % 64);
   Eigen::Vector3i lo, hi;
@@ -71,11 +73,17 @@ void CoverageGrid::markSeen(const Box3& box, std::uint32_t robot, const std::fun
       for (int i = lo.x(); i <= hi.x(); ++i) {
         const std::size_t c = std::size_t(i) + std::size_t(dims_.x()) * (std::size_t(j) + std::size_t(dims_.y()) * std::size_t(k));
         if (!counted_[c] || (seen_[c] & bit)) continue;
-        if (!contains(origin_ + (Vec3(i, j, k).array() + 0.5).matrix() * cell_)) continue;
+        const Vec3 x = origin_ + (Vec3(i, j, k).array() + 0.5).matrix() * cell_;
+        if (!contains(x)) continue;
         const int before = std::popcount(seen_[c]);
         seen_[c] |= bit;
         if (before == 0) ++known_, first_[c] = std::uint8_t(1 + robot % 64);
         else if (before == 1) ++repeated_;
+        // Only a cell someone else explored can become re-explored; asking the library costs more
+        // than the rest of the loop, so it is asked only then.
+        if (explored_[c] && known && known(x)) continue;
+        if (std::popcount(explored_[c]) == 1) ++reexplored_;
+        explored_[c] |= bit;
       }
 }
 

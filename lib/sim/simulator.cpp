@@ -262,7 +262,9 @@ class Simulation {
     if (!added.duplicate) {
       const std::size_t idx = r.lib.size() - 1;
       Stopwatch c(timings_.coverage);
-      coverage_->markSeen(box, r.id - 1, [&](const Vec3& x) { return r.lib.polytopeContains(idx, x); });
+      coverage_->markSeen(
+          box, r.id - 1, [&](const Vec3& x) { return r.lib.polytopeContains(idx, x); },
+          [&](const Vec3& x) { return r.lib.contains(x, std::pair{r.id, seq}); });
     }
     refreshSfi(r, before);
     if (!mmm() && !exchanging_ && !added.duplicate) share(r, t);
@@ -1205,6 +1207,7 @@ class Simulation {
     for (const auto& [ts, c] : curve_) curve.push_back({ts, c});
     out["coverage_over_time"] = curve;
     out["repeated_percent"] = 100 * coverage_->repeatedShare();
+    out["reexplored_percent"] = 100 * coverage_->reexploredShare();
     double alone = 0, alive = 0, length = 0;
     json per = json::array();
     for (const auto& r : robots_) {
