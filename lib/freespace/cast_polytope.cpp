@@ -4,6 +4,8 @@
 #include <bit>
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
+#include <limits>
 #include <optional>
 
 #include "core/error.hpp"
@@ -290,6 +292,23 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   // ones that fall short as refinement rays; probe facet centres and pull in the facets that fall
   // short; grow the hull by them; a few rounds at most.
   const double tol = 0.5 * grid.resolution();
+  // What a probe need not walk. The probe along the unit d runs between rays (two for an edge,
+  // three for a facet) that are free as far as their ranges; a point of it at radius r lies within
+  // r |d x e| of ray e's point at that radius, so up to s / max |d x e| (and no further than the
+  // shortest of those ranges) nothing on it is deeper than one voxel s inside an obstacle or
+  // unknown space: the facets over it cannot hold the samples safety forbids (issue 3: none
+  // deeper than one voxel). The walk starts there; an edge or facet whose rays' end points all lie
+  // within a voxel of one another (every point of it and of its cone within s of a ray) is not
+  // probed at all.
+  const double res = grid.resolution();
+  auto probeStart = [&](const Vec3& d, std::initializer_list<std::uint32_t> rays) {
+    double sin_max = 0, free_to = std::numeric_limits<double>::infinity();
+    for (auto v : rays) {
+      sin_max = std::max(sin_max, d.cross(dirs[v]).norm());
+      free_to = std::min(free_to, dist[v]);
+    }
+    return sin_max * free_to <= res ? free_to : res / sin_max;
+  };
   // Membership only (the probes run in facet order), so hash sets.
   // One pair per thread, kept: fresh tables each call cost page faults and cold caches (8% of the
   // stage in perf).
@@ -348,6 +367,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     std::vector<std::size_t> add;  // edges whose probe fell short: the probe is the new ray
     std::vector<double> chords;  // per edge: where the ray of its mid direction meets it
     std::vector<Vec3> edge_dir;
+    std::vector<double> edge_start;  // per edge: where its probe's walk starts, along d
     queries.clear();
     for (std::size_t fi = 0; fi < poly.facets.size(); ++fi) {
       if (status[fi] != kNew) continue;
@@ -362,21 +382,26 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         // the plane through the chord, perpendicular to that plane.
         const Vec3 pa = dirs[a] * dist[a], pb = dirs[b] * dist[b];
         const Vec3 e = pb - pa;
+        if (e.squaredNorm() <= 4 * res * res) continue;  // every point of the chord within s of A or B
         const double chord = alongToPlane(pa, e.cross(d.cross(e)), d);
         if (chord < 0) continue;
+        // Where the chord falls short of the lower bound, it is the probe's length either way, and the
+        // bound spares maxRayLength's hypot (a fifth of an edge probe's set-up).
+        const double length = chord < formats::maxRayLengthLowerBound(rec, d) ? chord : std::min(formats::maxRayLength(rec, d), chord);
+        const double start = probeStart(d, {a, b});
+        if (start >= length || start >= chord - tol) continue;
         edges.push_back({a, b});
         chords.push_back(chord);
         edge_dir.push_back(d);
-        // Where the chord falls short of the lower bound, it is the probe's length either way, and the
-        // bound spares maxRayLength's hypot (a fifth of an edge probe's set-up).
-        queries.push_back({position, d, chord < formats::maxRayLengthLowerBound(rec, d) ? chord : std::min(formats::maxRayLength(rec, d), chord)});
+        edge_start.push_back(start);
+        queries.push_back({position + d * start, d, length - start});
       }
     }
     map::castRays(grid, queries, edge_hits);
     for (std::size_t i = 0; i < edges.size(); ++i) {
       const map::RayHit& h = edge_hits[i];
       steps += h.steps;
-      if (h.stop != map::Occupancy::free && h.distance < chords[i] - tol) add.push_back(i);
+      if (h.stop != map::Occupancy::free && edge_start[i] + h.distance < chords[i] - tol) add.push_back(i);
     }
     // Facet interiors: where the map is shorter than a risky facet along its centre direction, pull
     // the facet's vertices in so that it passes there. Ranges only shrink, so safety only grows.
@@ -391,23 +416,40 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     auto risky = [&](const std::array<std::uint32_t, 3>& f) {
       return !poly.touchesOrigin(f) && (obstacle[f[0]] || obstacle[f[1]] || obstacle[f[2]]);
     };
-    // The probe of a facet: its centre direction and the distance to the facet along it.
+    // The probe of a facet: its centre direction, the distance to the facet along it, and where
+    // its walk starts (probeStart); `walk` false when it need not walk at all.
+    struct FacetProbe {
+      map::RayQuery query;  // from the walk's start, to the facet
+      double start = 0, surface = 0;
+      bool walk = false;
+    };
     auto facetProbe = [&](const std::array<std::uint32_t, 3>& f) {
       const Vec3 pa = dirs[f[0]] * dist[f[0]], pb = dirs[f[1]] * dist[f[1]], pc = dirs[f[2]] * dist[f[2]];
+      FacetProbe out;
+      // Corners within sqrt(3) s of one another: every point of the facet within s of a corner.
+      const double near = 3 * res * res;
+      if ((pa - pb).squaredNorm() <= near && (pb - pc).squaredNorm() <= near && (pc - pa).squaredNorm() <= near) return out;
       const Vec3 d = (pa + pb + pc).normalized();
-      return map::RayQuery{position, d, alongToPlane(pa, (pb - pa).cross(pc - pa), d)};
+      out.surface = alongToPlane(pa, (pb - pa).cross(pc - pa), d);
+      if (!(out.surface > tol)) return out;
+      out.start = probeStart(d, {f[0], f[1], f[2]});
+      out.walk = out.start < out.surface - tol;
+      out.query = {position + d * out.start, d, out.surface - out.start};
+      return out;
     };
     // The probes are cast together with the ranges as the round found them; a facet whose ranges
     // an earlier facet of this round pulled in is measured and probed again alone, as one by one
     // would. (A facet none of whose rays was pulled has the probe, key and answer of the first pass.)
     queries.clear();
     std::vector<std::uint32_t> query_of(poly.facets.size(), ~0u);
+    std::vector<FacetProbe> facet_probes;
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
       if (status[i] == kUnchanged || !risky(f) || probed_facets.contains(facetKey(f))) continue;
-      if (const map::RayQuery r = facetProbe(f); r.max_length > tol) {
+      if (const FacetProbe r = facetProbe(f); r.walk) {
         query_of[i] = std::uint32_t(queries.size());
-        queries.push_back(r);
+        queries.push_back(r.query);
+        facet_probes.push_back(r);
       }
     }
     map::castRays(grid, queries, hits);
@@ -417,14 +459,14 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       const bool pulled_since = pulled[f[0]] || pulled[f[1]] || pulled[f[2]];
       if (!pulled_since && query_of[i] == ~0u) continue;  // unchanged, not risky, probed before, or too close
       if (!risky(f) || !probed_facets.insert(facetKey(f))) continue;
-      const map::RayQuery r = pulled_since ? facetProbe(f) : queries[query_of[i]];
-      const Vec3& d = r.dir;
-      const double surface = r.max_length;
-      if (!(surface > tol)) continue;
-      const map::RayHit h = pulled_since ? grid.castRay(position, d, surface) : hits[query_of[i]];
+      const FacetProbe r = pulled_since ? facetProbe(f) : facet_probes[query_of[i]];
+      if (!r.walk) continue;
+      const double surface = r.surface;
+      const map::RayHit h = pulled_since ? grid.castRay(r.query.from, r.query.dir, r.query.max_length) : hits[query_of[i]];
       steps += h.steps;
-      if (h.stop == map::Occupancy::free || h.distance >= surface - tol) continue;
-      const double scale = std::max(0.0, h.distance - tol) / surface;
+      const double stop = r.start + h.distance;
+      if (h.stop == map::Occupancy::free || stop >= surface - tol) continue;
+      const double scale = std::max(0.0, stop - tol) / surface;
       for (auto v : f) {
         const double units = std::floor(dist[v] * scale / q);
         if (units * q < dist[v]) {
@@ -443,11 +485,18 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     const std::size_t old_rays = rec.range.size();
     for (std::size_t i : add) {
       if (rec.range.size() >= formats::kMaxRays) break;
-      // The probe walked the new ray's own direction and stopped at a voxel before its shorter
-      // length: the full-length walk stops there too, after the same steps (counted once).
+      // The probe walked the new ray's own direction from its start and stopped at a voxel before
+      // its shorter length; the new ray is walked from the origin (it may stop sooner, before the
+      // probe's start). When the probe started at the origin, that walk is the probe's, steps and
+      // all (counted once).
+      const double full = formats::maxRayLength(rec, edge_dir[i]);
       map::RayHit walked = edge_hits[i];
       walked.steps = 0;
-      addMidRay(edges[i].first, edges[i].second, edge_dir[i], formats::maxRayLength(rec, edge_dir[i]), walked);
+      if (edge_start[i] > 0) {
+        walked = grid.castRay(position, edge_dir[i], full);
+        steps += walked.steps;
+      }
+      addMidRay(edges[i].first, edges[i].second, edge_dir[i], full, walked);
     }
     rec.obstacle = obstacle;
     if (flipRadius(rec) != radius) {
