@@ -163,6 +163,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   std::vector<Vec3> dirs;
   std::vector<double> dist;
   std::vector<std::uint8_t> obstacle;
+  std::vector<std::uint8_t> stopped;  // per ray: the map stopped it short (an obstacle or unknown space)
   dirs.reserve(base * 2);
   dist.reserve(base * 2);
   obstacle.reserve(base * 2);
@@ -184,6 +185,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     dirs.push_back(d);
     dist.push_back(units * q);
     obstacle.push_back(h.stop == map::Occupancy::occupied ? 1 : 0);
+    stopped.push_back(h.stop != map::Occupancy::free ? 1 : 0);
     rec.range.push_back(std::uint16_t(units));
   };
   // Rays that do not wait on each other are cast together (map::castRays: several side by side in
@@ -413,8 +415,12 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
                                           std::uint64_t(rec.range[f[0]]) << 32 | std::uint64_t(rec.range[f[1]]) << 16 |
                                               rec.range[f[2]]};
     };
+    // Risky: a facet off the origin with a ray the map stopped short, at an obstacle or at unknown
+    // space (a facet between rays that unknown space stopped can span space no ray saw, such as the
+    // lid over the unsampled cone above the steepest rays: a fifth of the unsafe samples over random
+    // poses of fr_078_tidyup.bt when only obstacle rays counted).
     auto risky = [&](const std::array<std::uint32_t, 3>& f) {
-      return !poly.touchesOrigin(f) && (obstacle[f[0]] || obstacle[f[1]] || obstacle[f[2]]);
+      return !poly.touchesOrigin(f) && (stopped[f[0]] || stopped[f[1]] || stopped[f[2]]);
     };
     // The probe of a facet: its centre direction, the distance to the facet along it, and where
     // its walk starts (probeStart); `walk` false when it need not walk at all.
