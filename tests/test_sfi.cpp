@@ -602,7 +602,7 @@ TEST(Viewpoints, RememberedFailuresGiveTheSameSfiAsSearchingAgain) {
   std::size_t remembered = 0, recovered = 0, steps = 0;
   for (std::size_t s = 0; s < 3; ++s) {
     const auto& sc = test::scenes()[s];
-    const auto recs = test::trajectory(sc, 171 + s, 18, 0);
+    const auto recs = test::trajectory(sc, 171 + s, 60, 0);
     frontier::EnvironmentLibrary lib;
     formats::SfiRecords with, without;
     sfi::ViewpointFailures failures;

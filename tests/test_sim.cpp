@@ -346,7 +346,7 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
   const auto w = smallWorld(12, 28, 10, false);
   auto o = options(2, w.start, 3);
   o.meeting_timeout = 10;
-  o.target = 0.999;  // (so that the run is not done before the second rendezvous)
+  o.target = 1.0;  // (so that the run is not done before the second rendezvous)
   o.min_area = 0;    // (every super viewpoint planned: with the default, robot 1 meets robot 2 early, standing)
   // (Without delays the robots meet early first; robot 2 is then held up on the way to the second rendezvous.)
   if (mmm::test::testScale() >= 1) {  // (the sanitizer pass checks the second case alone)

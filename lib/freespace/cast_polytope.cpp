@@ -422,39 +422,53 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     auto risky = [&](const std::array<std::uint32_t, 3>& f) {
       return !poly.touchesOrigin(f) && (stopped[f[0]] || stopped[f[1]] || stopped[f[2]]);
     };
-    // The probe of a facet: its centre direction, the distance to the facet along it, and where
-    // its walk starts (probeStart); `walk` false when it need not walk at all.
+    // The probes of a facet: its centre direction, the distance to the facet along it, and where
+    // its walk starts (probeStart); none when it need not walk at all. A facet whose corners' rays
+    // lie more than 30 degrees apart is probed at the centres of its three corner sub-triangles
+    // too: such a facet (the lid over the unsampled cone above the steepest rays, or below the
+    // lowest) spans directions no ray looked along, where one probe at its centre misses what the
+    // map holds near its corners.
     struct FacetProbe {
-      map::RayQuery query;  // from the walk's start, to the facet
-      double start = 0, surface = 0;
-      bool walk = false;
+      map::RayQuery query[4];  // from each walk's start, to the facet
+      double start[4] = {}, surface[4] = {};
+      int count = 0;
     };
+    const double cos_wide = std::cos(30.0 * kPi / 180.0);
     auto facetProbe = [&](const std::array<std::uint32_t, 3>& f) {
       const Vec3 pa = dirs[f[0]] * dist[f[0]], pb = dirs[f[1]] * dist[f[1]], pc = dirs[f[2]] * dist[f[2]];
       FacetProbe out;
       // Corners within sqrt(3) s of one another: every point of the facet within s of a corner.
       const double near = 3 * res * res;
       if ((pa - pb).squaredNorm() <= near && (pb - pc).squaredNorm() <= near && (pc - pa).squaredNorm() <= near) return out;
-      const Vec3 d = (pa + pb + pc).normalized();
-      out.surface = alongToPlane(pa, (pb - pa).cross(pc - pa), d);
-      if (!(out.surface > tol)) return out;
-      out.start = probeStart(d, {f[0], f[1], f[2]});
-      out.walk = out.start < out.surface - tol;
-      out.query = {position + d * out.start, d, out.surface - out.start};
+      const Vec3 n = (pb - pa).cross(pc - pa);
+      const bool wide = std::min({dirs[f[0]].dot(dirs[f[1]]), dirs[f[1]].dot(dirs[f[2]]), dirs[f[2]].dot(dirs[f[0]])}) < cos_wide;
+      const Vec3 points[4] = {pa + pb + pc, 4 * pa + pb + pc, pa + 4 * pb + pc, pa + pb + 4 * pc};
+      for (int k = 0; k < (wide ? 4 : 1); ++k) {
+        const Vec3 d = points[k].normalized();
+        const double surface = alongToPlane(pa, n, d);
+        if (!(surface > tol)) continue;
+        const double start = probeStart(d, {f[0], f[1], f[2]});
+        if (start >= surface - tol) continue;
+        out.query[out.count] = {position + d * start, d, surface - start};
+        out.start[out.count] = start;
+        out.surface[out.count++] = surface;
+      }
       return out;
     };
     // The probes are cast together with the ranges as the round found them; a facet whose ranges
     // an earlier facet of this round pulled in is measured and probed again alone, as one by one
-    // would. (A facet none of whose rays was pulled has the probe, key and answer of the first pass.)
+    // would. (A facet none of whose rays was pulled has the probes, key and answers of the first pass.)
     queries.clear();
-    std::vector<std::uint32_t> query_of(poly.facets.size(), ~0u);
+    std::vector<std::uint32_t> probe_of(poly.facets.size(), ~0u);  // index into facet_probes
     std::vector<FacetProbe> facet_probes;
+    std::vector<std::uint32_t> first_query;  // per entry of facet_probes: its first query
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
       if (status[i] == kUnchanged || !risky(f) || probed_facets.contains(facetKey(f))) continue;
-      if (const FacetProbe r = facetProbe(f); r.walk) {
-        query_of[i] = std::uint32_t(queries.size());
-        queries.push_back(r.query);
+      if (const FacetProbe r = facetProbe(f); r.count > 0) {
+        probe_of[i] = std::uint32_t(facet_probes.size());
+        first_query.push_back(std::uint32_t(queries.size()));
+        for (int k = 0; k < r.count; ++k) queries.push_back(r.query[k]);
         facet_probes.push_back(r);
       }
     }
@@ -463,16 +477,23 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
       const bool pulled_since = pulled[f[0]] || pulled[f[1]] || pulled[f[2]];
-      if (!pulled_since && query_of[i] == ~0u) continue;  // unchanged, not risky, probed before, or too close
+      if (!pulled_since && probe_of[i] == ~0u) continue;  // unchanged, not risky, probed before, or too close
       if (!risky(f) || !probed_facets.insert(facetKey(f))) continue;
-      const FacetProbe r = pulled_since ? facetProbe(f) : facet_probes[query_of[i]];
-      if (!r.walk) continue;
-      const double surface = r.surface;
-      const map::RayHit h = pulled_since ? grid.castRay(r.query.from, r.query.dir, r.query.max_length) : hits[query_of[i]];
-      steps += h.steps;
-      const double stop = r.start + h.distance;
-      if (h.stop == map::Occupancy::free || stop >= surface - tol) continue;
-      const double scale = std::max(0.0, stop - tol) / surface;
+      const FacetProbe r = pulled_since ? facetProbe(f) : facet_probes[probe_of[i]];
+      // The facet passes where every probe reaches it; else all three corners are pulled in by the
+      // smallest ratio of the map's distance to the facet's (which scales the facet's plane so).
+      double scale = 1;
+      bool short_of_it = false;
+      for (int k = 0; k < r.count; ++k) {
+        const map::RayHit h = pulled_since ? grid.castRay(r.query[k].from, r.query[k].dir, r.query[k].max_length)
+                                           : hits[first_query[probe_of[i]] + std::uint32_t(k)];
+        steps += h.steps;
+        const double stop = r.start[k] + h.distance;
+        if (h.stop == map::Occupancy::free || stop >= r.surface[k] - tol) continue;
+        scale = std::min(scale, std::max(0.0, stop - tol) / r.surface[k]);
+        short_of_it = true;
+      }
+      if (!short_of_it) continue;
       for (auto v : f) {
         const double units = std::floor(dist[v] * scale / q);
         if (units * q < dist[v]) {
