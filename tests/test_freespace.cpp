@@ -80,9 +80,10 @@ TEST(StarPolytope, SafeAtLeast999PerMilleFreeTheRestWithinOneVoxelOfTheSurface) 
       deep += !near;
     }
     EXPECT_LE(bad, 100u) << sc->name << " at " << b.rec.origin.transpose() << ": " << bad << " of 100,000 not free";
-    // Issue 3 asks for none deeper than one voxel. Measured: none on 39 of 40 polytopes, 5 on one in
-    // pillar.pcd (a facet from a pillar face to a free vertex below the pillar's edge cuts its corner;
-    // BENCHMARKS.md). This asserts the measured bound; the issue's is open work.
+    // Issue 3 asks for none deeper than one voxel. Measured: none on 39 of 40 polytopes, 2 on one in
+    // pillar.pcd, and over 800 random clear poses of the shared maps (bench/star_safety) 10 samples on
+    // 2 polytopes, both in pillar.pcd, just outside the vertical field of view (BENCHMARKS.md). This
+    // asserts the measured bound; the issue's is open work.
     EXPECT_LE(deep, 5u) << sc->name << " at " << b.rec.origin.transpose() << ": deeper than one voxel";
     std::cout << "safety " << sc->name << ": " << bad << " not free, " << deep << " deeper than one voxel, of 100,000\n";
   }
