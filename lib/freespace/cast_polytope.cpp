@@ -167,6 +167,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   dirs.reserve(base * 2);
   dist.reserve(base * 2);
   obstacle.reserve(base * 2);
+  stopped.reserve(base * 2);
   std::size_t steps = 0;
   const double q = o.quantum;
   const double margin = o.margin < 0 ? 2 * grid.resolution() : o.margin;
@@ -292,7 +293,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   // the mid direction, the polytope would cut into an obstacle or unknown space. Probe the
   // mid-point ray of every hull edge that could (an obstacle end or a depth change) and add the
   // ones that fall short as refinement rays; probe facet centres and pull in the facets that fall
-  // short; grow the hull by them; a few rounds at most.
+  // short; grow the hull by them; until a round changes nothing (safety_rounds at most).
   const double tol = 0.5 * grid.resolution();
   // What a probe need not walk. The probe along the unit d runs between rays (two for an edge,
   // three for a facet) that are free as far as their ranges; a point of it at radius r lies within
@@ -459,17 +460,20 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     // an earlier facet of this round pulled in is measured and probed again alone, as one by one
     // would. (A facet none of whose rays was pulled has the probes, key and answers of the first pass.)
     queries.clear();
-    std::vector<std::uint32_t> probe_of(poly.facets.size(), ~0u);  // index into facet_probes
-    std::vector<FacetProbe> facet_probes;
-    std::vector<std::uint32_t> first_query;  // per entry of facet_probes: its first query
+    std::vector<std::uint32_t> first_query(poly.facets.size(), ~0u);  // per facet: its probes' first query
+    std::vector<std::uint8_t> probes(poly.facets.size(), 0);          // and how many
+    std::vector<double> probe_start, probe_surface;                    // per query
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
       if (status[i] == kUnchanged || !risky(f) || probed_facets.contains(facetKey(f))) continue;
       if (const FacetProbe r = facetProbe(f); r.count > 0) {
-        probe_of[i] = std::uint32_t(facet_probes.size());
-        first_query.push_back(std::uint32_t(queries.size()));
-        for (int k = 0; k < r.count; ++k) queries.push_back(r.query[k]);
-        facet_probes.push_back(r);
+        first_query[i] = std::uint32_t(queries.size());
+        probes[i] = std::uint8_t(r.count);
+        for (int k = 0; k < r.count; ++k) {
+          queries.push_back(r.query[k]);
+          probe_start.push_back(r.start[k]);
+          probe_surface.push_back(r.surface[k]);
+        }
       }
     }
     map::castRays(grid, queries, hits);
@@ -477,20 +481,23 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
       const bool pulled_since = pulled[f[0]] || pulled[f[1]] || pulled[f[2]];
-      if (!pulled_since && probe_of[i] == ~0u) continue;  // unchanged, not risky, probed before, or too close
+      if (!pulled_since && first_query[i] == ~0u) continue;  // unchanged, not risky, probed before, or too close
       if (!risky(f) || !probed_facets.insert(facetKey(f))) continue;
-      const FacetProbe r = pulled_since ? facetProbe(f) : facet_probes[probe_of[i]];
+      FacetProbe again;  // (only when its rays were pulled in this round)
+      if (pulled_since) again = facetProbe(f);
+      const int count = pulled_since ? again.count : probes[i];
       // The facet passes where every probe reaches it; else all three corners are pulled in by the
       // smallest ratio of the map's distance to the facet's (which scales the facet's plane so).
       double scale = 1;
       bool short_of_it = false;
-      for (int k = 0; k < r.count; ++k) {
-        const map::RayHit h = pulled_since ? grid.castRay(r.query[k].from, r.query[k].dir, r.query[k].max_length)
-                                           : hits[first_query[probe_of[i]] + std::uint32_t(k)];
+      for (int k = 0; k < count; ++k) {
+        const std::size_t at = first_query[i] + std::size_t(k);
+        const map::RayHit h = pulled_since ? grid.castRay(again.query[k].from, again.query[k].dir, again.query[k].max_length) : hits[at];
         steps += h.steps;
-        const double stop = r.start[k] + h.distance;
-        if (h.stop == map::Occupancy::free || stop >= r.surface[k] - tol) continue;
-        scale = std::min(scale, std::max(0.0, stop - tol) / r.surface[k]);
+        const double start = pulled_since ? again.start[k] : probe_start[at], surface = pulled_since ? again.surface[k] : probe_surface[at];
+        const double stop = start + h.distance;
+        if (h.stop == map::Occupancy::free || stop >= surface - tol) continue;
+        scale = std::min(scale, std::max(0.0, stop - tol) / surface);
         short_of_it = true;
       }
       if (!short_of_it) continue;
