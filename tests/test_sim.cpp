@@ -202,7 +202,7 @@ TEST(Coverage, CountsReachableClearCellsAndMarksByBruteForce) {
 
   // Re-explored: robot 1 explores the ball of 2 m; robot 2 sees the ball of 1.5 m around a point 1 m
   // away, while its library holds the half-space x < 3 (merged from robot 1); robot 3 sees that ball
-  // with a library that holds nothing but what robot 2 explored (none of which it has).
+  // with an empty library.
   mmm::sim::CoverageGrid re(w.grid, w.start, co);
   const Vec3 c2 = c + Vec3(1, 0, 0);
   auto in_ball2 = [&](const Vec3& x) { return (x - c2).norm() <= 1.5; };
@@ -346,7 +346,7 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
   const auto w = smallWorld(12, 28, 10, false);
   auto o = options(2, w.start, 3);
   o.meeting_timeout = 10;
-  o.target = 1.0;  // (so that the run is not done before the second rendezvous)
+  o.target = 1.0;    // (so that the run is not done before the second rendezvous)
   o.min_area = 0;    // (every super viewpoint planned: with the default, robot 1 meets robot 2 early, standing)
   // (Without delays the robots meet early first; robot 2 is then held up on the way to the second rendezvous.)
   if (mmm::test::testScale() >= 1) {  // (the sanitizer pass checks the second case alone)
