@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
   cli.add_option("--refine-depth", o.refine_depth, "At most this many bisections of one neighbour pair")->capture_default_str();
   cli.add_option("--margin", o.margin, "Rays stopped by a voxel end this far short of it, metres (negative: two voxels)")
       ->capture_default_str();
-  cli.add_option("--safety-rounds", o.safety_rounds, "Rounds of probing hull edges and facets against the map")
+  cli.add_option("--safety-rounds", o.safety_rounds, "At most this many rounds of probing hull edges and facets against the map (they stop at one that changes nothing)")
       ->capture_default_str();
   cli.add_option("--quantum", o.quantum, "Range quantum of the stored form, metres")->capture_default_str();
   cli.add_option("--resolution", mo.resolution, "Voxel size for point-cloud maps, metres")->capture_default_str();
