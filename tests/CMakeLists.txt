@@ -80,7 +80,7 @@ gtest_discover_tests(test_export_interop PROPERTIES LABELS tool FIXTURES_REQUIRE
 add_dependencies(test_export_interop mmm-info mmm-frontier mmm-export)
 # mmm-render on libraries, polytopes, missions and routes: the round's outputs again.
 add_executable(test_render_tools test_render_tools.cpp)
-target_link_libraries(test_render_tools PRIVATE GTest::gtest_main mmm_core nlohmann_json::nlohmann_json PNG::PNG)
+target_link_libraries(test_render_tools PRIVATE GTest::gtest_main mmm_core mmm_render nlohmann_json::nlohmann_json PNG::PNG)
 target_include_directories(test_render_tools PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(test_render_tools PRIVATE MMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MMM_TOOLS_DIR="$<TARGET_FILE_DIR:mmm-info>"
                                                      MMM_ROUND_DIR="${MMM_ROUND_DIR}")

@@ -7,12 +7,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include "png_reader.hpp"
+#include "render/canvas.hpp"
 #include "support.hpp"
 
 namespace mmm {
@@ -59,6 +61,29 @@ std::map<std::string, std::size_t> svgCounts(const std::string& svg) {
   std::map<std::string, std::size_t> c;
   in >> c["polygon"] >> c["polyline"] >> c["circle"];
   return c;
+}
+
+// The PNG font: every letter, digit and mark the captions and legends use draws something (before
+// 2026-12-24 lowercase letters but s and m drew blanks: "mmm, 3 robots" came out as "mmm, 3     s").
+TEST(RasterCanvas, EveryLetterDigitAndCaptionMarkHasAGlyph) {
+  const std::string chars = "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789%.:,-/()+=^_'";
+  render::RasterCanvas canvas(int(6 * chars.size()) + 2, 10);
+  canvas.text(1, 1, chars, 8, {0, 0, 0});  // one pixel a dot: glyph k in columns 1 + 6k .. 5 + 6k
+  test::TempDir dir;
+  const Bytes png = canvas.finish("glyphs");
+  std::ofstream(dir / "glyphs.png", std::ios::binary).write(reinterpret_cast<const char*>(png.data()), std::streamsize(png.size()));
+  const auto d = test::decodePng(dir / "glyphs.png");
+  ASSERT_EQ(d.width, int(6 * chars.size()) + 2);
+  std::set<std::vector<bool>> shapes;
+  for (std::size_t k = 0; k < chars.size(); ++k) {
+    std::vector<bool> shape;
+    for (int y = 1; y < 8; ++y)
+      for (int x = 1 + 6 * int(k); x < 6 + 6 * int(k); ++x) shape.push_back(d.px[std::size_t(y * d.width + x)][0] < 128);
+    EXPECT_TRUE(std::count(shape.begin(), shape.end(), true) > 0) << "'" << chars[k] << "' draws nothing";
+    shapes.insert(shape);
+  }
+  // No two characters look the same but the few that do in any 5x7 font: 0/O and l/1/I stay apart here.
+  EXPECT_EQ(shapes.size(), chars.size());
 }
 
 TEST(MmmRender, LibraryWithMissionFromAboveAndTheSideAtTheRequestedSizeShowingWhatItHolds) {
