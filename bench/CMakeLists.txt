@@ -9,6 +9,7 @@ mmm_bench(bench_raycast mmm_world)
 mmm_bench(bench_star mmm_freespace mmm_world)
 mmm_bench(profile_star mmm_freespace)
 mmm_bench(star_safety mmm_freespace)
+target_include_directories(star_safety PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # safety_check.hpp: the tests' rule
 mmm_bench(bench_library mmm_frontier mmm_world)
 mmm_bench(bench_sfi mmm_sfi mmm_world)
 mmm_bench(bench_merge mmm_merge mmm_world)

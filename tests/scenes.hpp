@@ -10,6 +10,7 @@
 #include "freespace/star_convex_polytope.hpp"
 #include "map/map_io.hpp"
 #include "map/voxel_grid.hpp"
+#include "safety_check.hpp"
 #include "support.hpp"
 #include "world/world.hpp"
 
@@ -24,14 +25,6 @@ struct Scene {
   std::vector<Vec3> poses;
   bool open = false;  // few obstacles: the coverage target applies
 };
-
-inline bool clearAround(const VoxelGrid& g, const Vec3& p, double r) {
-  for (double dz : {-r, 0.0, r})
-    for (double dy : {-r, 0.0, r})
-      for (double dx : {-r, 0.0, r})
-        if (g.state(p + Vec3(dx, dy, dz)) != Occupancy::free) return false;
-  return true;
-}
 
 inline std::vector<Vec3> randomPoses(const VoxelGrid& g, std::uint64_t seed, int n, double zlo, double zhi) {
   std::mt19937_64 rng(seed);

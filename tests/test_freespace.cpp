@@ -66,18 +66,7 @@ TEST(StarPolytope, SafeAtLeast999PerMilleFreeTheRestWithinOneVoxelOfTheSurface) 
       ++bad;
       // Not free: it must lie within one voxel (metric distance) of free space, the surface it
       // crossed when a facet clipped a corner.
-      const auto i = sc->grid.indexOf(x);
-      const double res = sc->grid.resolution();
-      bool near = false;
-      for (int dz = -2; dz <= 2 && !near; ++dz)
-        for (int dy = -2; dy <= 2 && !near; ++dy)
-          for (int dx = -2; dx <= 2 && !near; ++dx) {
-            const map::Index3 j = i + map::Index3(dx, dy, dz);
-            if (sc->grid.at(j) != Occupancy::free) continue;
-            const Vec3 lo = sc->grid.origin() + j.cast<double>() * res, hi = lo + Vec3::Constant(res);
-            near = (x.cwiseMax(lo).cwiseMin(hi) - x).norm() <= res;
-          }
-      deep += !near;
+      deep += !test::withinOneVoxelOfFree(sc->grid, x);
     }
     EXPECT_LE(bad, 100u) << sc->name << " at " << b.rec.origin.transpose() << ": " << bad << " of 100,000 not free";
     // Issue 3 asks for none deeper than one voxel. Measured: none on 39 of 40 polytopes, 2 on one in

@@ -7,12 +7,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <map>
 #include <set>
 #include <sstream>
 
+#include "core/file_io.hpp"
 #include "png_reader.hpp"
 #include "render/canvas.hpp"
 #include "support.hpp"
@@ -71,7 +71,7 @@ TEST(RasterCanvas, EveryLetterDigitAndCaptionMarkHasAGlyph) {
   canvas.text(1, 1, chars, 8, {0, 0, 0});  // one pixel a dot: glyph k in columns 1 + 6k .. 5 + 6k
   test::TempDir dir;
   const Bytes png = canvas.finish("glyphs");
-  std::ofstream(dir / "glyphs.png", std::ios::binary).write(reinterpret_cast<const char*>(png.data()), std::streamsize(png.size()));
+  writeOutput(dir / "glyphs.png", png);
   const auto d = test::decodePng(dir / "glyphs.png");
   ASSERT_EQ(d.width, int(6 * chars.size()) + 2);
   std::set<std::vector<bool>> shapes;
