@@ -69,13 +69,37 @@ TEST(StarPolytope, SafeAtLeast999PerMilleFreeTheRestWithinOneVoxelOfTheSurface) 
       deep += !test::withinOneVoxelOfFree(sc->grid, x);
     }
     EXPECT_LE(bad, 100u) << sc->name << " at " << b.rec.origin.transpose() << ": " << bad << " of 100,000 not free";
-    // Issue 3 asks for none deeper than one voxel. Measured: none on 39 of 40 polytopes, 2 on one in
-    // pillar.pcd, and over 800 random clear poses of the shared maps (bench/star_safety) 10 samples on
-    // 2 polytopes, both in pillar.pcd, just outside the vertical field of view (BENCHMARKS.md). This
-    // asserts the measured bound; the issue's is open work.
-    EXPECT_LE(deep, 5u) << sc->name << " at " << b.rec.origin.transpose() << ": deeper than one voxel";
+    EXPECT_EQ(deep, 0u) << sc->name << " at " << b.rec.origin.transpose() << ": deeper than one voxel";
     std::cout << "safety " << sc->name << ": " << bad << " not free, " << deep << " deeper than one voxel, of 100,000\n";
   }
+}
+
+// The same bound over more poses than the five a scene: random clear poses at the heights of the
+// scene's own (bench/star_safety runs hundreds a map; before the lattice probes and the probes of
+// facets between free rays, about 1 polytope in 100 held samples deeper than a voxel there).
+TEST(StarPolytope, SafeAtManyMoreRandomPosesOfEveryScene) {
+  std::size_t polytopes = 0;
+  for (const auto& sc : scenes()) {
+    double zlo = sc.poses.front().z(), zhi = zlo;
+    for (const auto& p : sc.poses) zlo = std::min(zlo, p.z()), zhi = std::max(zhi, p.z());
+    const auto poses = test::randomPoses(sc.grid, 11, test::scaled(24, 4), zlo, zhi);
+    EXPECT_GE(poses.size(), 4u) << sc.name;
+    for (std::size_t i = 0; i < poses.size(); ++i) {
+      const auto rec = freespace::castPolytope(sc.grid, sc.name, poses[i], 0, freespace::StarOptions{}, {1, std::uint32_t(i), 0});
+      const auto poly = freespace::buildPolytope(rec);
+      std::mt19937_64 rng(1000 + i);
+      std::size_t bad = 0, deep = 0;
+      for (const auto& x : poly.sampleInside(rng, 100000)) {
+        if (sc.grid.state(x) == Occupancy::free) continue;
+        ++bad;
+        deep += !test::withinOneVoxelOfFree(sc.grid, x);
+      }
+      EXPECT_LE(bad, 100u) << sc.name << " at " << poses[i].transpose() << ": " << bad << " of 100,000 not free";
+      EXPECT_EQ(deep, 0u) << sc.name << " at " << poses[i].transpose() << ": deeper than one voxel";
+      ++polytopes;
+    }
+  }
+  std::cout << "safety at " << polytopes << " random poses\n";
 }
 
 TEST(StarPolytope, StarConvexSegmentsToTheOriginStayInside) {

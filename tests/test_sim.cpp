@@ -350,8 +350,8 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
   o.min_area = 0;    // (every super viewpoint planned: with the default, robot 1 meets robot 2 early, standing)
   // (Without delays the robots meet early first; robot 2 is then held up on the way to the second rendezvous.)
   if (mmm::test::testScale() >= 1) {  // (the sanitizer pass checks the second case alone)
-    // Robot 2 stands still from 10 s to 116 s: it comes late, within the timeout; robot 1 waits for it.
-    o.delays.push_back({2, 10, 106});
+    // Robot 2 stands still from 10 s to 122 s: it comes late, within the timeout; robot 1 waits for it.
+    o.delays.push_back({2, 10, 112});
     const json waited = mmm::sim::simulate(w.grid, "w", o);
     EXPECT_TRUE(waited["finished"].get<bool>()) << waited["end"];
     ASSERT_GE(waited["meetings"].size(), 2u);
@@ -360,7 +360,7 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
     EXPECT_GT(late["time"].get<double>(), late["mission_time"].get<double>());
     EXPECT_LT(late["time"].get<double>(), late["mission_time"].get<double>() + o.meeting_timeout);
     EXPECT_TRUE(late["presumed_lost"].empty());
-    checkRun(w.grid, waited, o.comm_range, "held up 106 s", false);
+    checkRun(w.grid, waited, o.comm_range, "held up 112 s", false);
   }
   // Until 146 s: past the timeout. Robot 1 gives it up at its rendezvous and explores on alone by
   // missions to itself; robot 2, moving again, is not lost for good.

@@ -107,7 +107,7 @@ void validateOptions(const StarOptions& o) {
   check(std::isfinite(o.refine_angle) && o.refine_angle > 0 && o.refine_angle <= 180,
         "--refine-angle must be in (0, 180] degrees");
   check(o.refine_depth >= 0 && o.refine_depth <= 12, "--refine-depth must be between 0 and 12");
-  check(o.safety_rounds >= 0 && o.safety_rounds <= 20, "--safety-rounds must be between 0 and 20");
+  check(o.safety_rounds >= 0 && o.safety_rounds <= 100, "--safety-rounds must be between 0 and 100");
   check(std::isfinite(o.margin) && o.margin <= 5, "--margin must be at most 5 m (negative: two voxels of the map)");
   check(std::isfinite(o.quantum) && o.quantum >= 0.001 && o.quantum <= 0.1, "--quantum must be between 0.001 and 0.1 m");
   check(o.range / o.quantum < 65000, "--range / --quantum must stay below 65,000 (ranges are 16-bit)");
@@ -297,20 +297,22 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   const double tol = 0.5 * grid.resolution();
   // What a probe need not walk. The probe along the unit d runs between rays (two for an edge,
   // three for a facet) that are free as far as their ranges; a point of it at radius r lies within
-  // r |d x e| of ray e's point at that radius, so up to s / max |d x e| (and no further than the
-  // shortest of those ranges) nothing on it is deeper than one voxel s inside an obstacle or
-  // unknown space: the facets over it cannot hold the samples safety forbids (issue 3: none
-  // deeper than one voxel). The walk starts there; an edge or facet whose rays' end points all lie
-  // within a voxel of one another (every point of it and of its cone within s of a ray) is not
-  // probed at all.
+  // r |d x e| of ray e's segment while r stays within e's range, so up to
+  // min(range of e, s / |d x e|) for the nearest such ray e nothing on it is deeper than one
+  // voxel s inside an obstacle or unknown space: the facets over it cannot hold the samples safety
+  // forbids (issue 3: none deeper than one voxel). The walk starts there; an edge or facet whose
+  // rays' end points all lie within a voxel of one another (every point of it and of its cone
+  // within s of a ray) is not probed at all. (The farthest of the rays, as this took before,
+  // walked more for little: 7.4 against 5.8 ms a polytope on fr_078_tidyup.bt, and 0.020% of the
+  // samples not free against 0.027% over 200 random poses there, both far inside the 0.1% bound.)
   const double res = grid.resolution();
   auto probeStart = [&](const Vec3& d, std::initializer_list<std::uint32_t> rays) {
-    double sin_max = 0, free_to = std::numeric_limits<double>::infinity();
+    double start = 0;
     for (auto v : rays) {
-      sin_max = std::max(sin_max, d.cross(dirs[v]).norm());
-      free_to = std::min(free_to, dist[v]);
+      const double sin = d.cross(dirs[v]).norm();
+      start = std::max(start, sin * dist[v] <= res ? dist[v] : res / sin);
     }
-    return sin_max * free_to <= res ? free_to : res / sin_max;
+    return start;
   };
   // Membership only (the probes run in facet order), so hash sets.
   // One pair per thread, kept: fresh tables each call cost page faults and cold caches (8% of the
@@ -350,8 +352,8 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   Mesh poly = rebuild();
   // The last round's facets off the origin, sorted as polytopeFromHull sorts, and the rays it pulled
   // in. A facet this round still has (kKept) has its edges in `probed` already; if none of its rays
-  // was pulled in (kUnchanged), its key is in `probed_facets` too (or it is not risky, and still is
-  // not): nothing to look up. (Facets on the last round's origin are left out: that index is a new
+  // was pulled in (kUnchanged), its key is in `probed_facets` too (or it needed no walk, and still
+  // needs none): nothing to look up. (Facets on the last round's origin are left out: that index is a new
   // ray's now.)
   std::vector<std::array<std::uint32_t, 3>> before;
   std::vector<std::uint8_t> pulled_before;
@@ -406,8 +408,8 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       steps += h.steps;
       if (h.stop != map::Occupancy::free && edge_start[i] + h.distance < chords[i] - tol) add.push_back(i);
     }
-    // Facet interiors: where the map is shorter than a risky facet along its centre direction, pull
-    // the facet's vertices in so that it passes there. Ranges only shrink, so safety only grows.
+    // Facet interiors: where the map is shorter than a facet along a probe's direction, pull the
+    // facet's vertices in so that it passes there. Ranges only shrink, so safety only grows.
     std::vector<std::uint32_t> moved;
     // A facet that passed before with the same three ranges passes again: probe it once.
     // (Ray indices are below 2^20 and ranges 16-bit: the six fit in two words.)
@@ -416,45 +418,56 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
                                           std::uint64_t(rec.range[f[0]]) << 32 | std::uint64_t(rec.range[f[1]]) << 16 |
                                               rec.range[f[2]]};
     };
-    // Risky: a facet off the origin with a ray the map stopped short, at an obstacle or at unknown
-    // space (a facet between rays that unknown space stopped can span space no ray saw, such as the
-    // lid over the unsampled cone above the steepest rays: a fifth of the unsafe samples over random
-    // poses of fr_078_tidyup.bt when only obstacle rays counted).
-    auto risky = [&](const std::array<std::uint32_t, 3>& f) {
-      return !poly.touchesOrigin(f) && (stopped[f[0]] || stopped[f[1]] || stopped[f[2]]);
-    };
-    // The probes of a facet: its centre direction, the distance to the facet along it, and where
-    // its walk starts (probeStart); none when it need not walk at all. A facet whose corners' rays
-    // lie more than 30 degrees apart is probed at the centres of its three corner sub-triangles
-    // too: such a facet (the lid over the unsampled cone above the steepest rays, or below the
-    // lowest) spans directions no ray looked along, where one probe at its centre misses what the
-    // map holds near its corners.
-    struct FacetProbe {
-      map::RayQuery query[4];  // from each walk's start, to the facet
-      double start[4] = {}, surface[4] = {};
-      int count = 0;
-    };
+    // Every facet off the origin is probed. Facets with a ray the map stopped short (at an obstacle
+    // or at unknown space) were the only ones once; but three rays free to their full 10 m can
+    // hold a pocket of unknown space between them (pillar.pcd: 92 samples deeper than a voxel in
+    // one polytope of 200, unknown from 9.82 m under a facet at 10 m). Those are looked at more
+    // cheaply (facetProbe).
+    auto probedFacet = [&](const std::array<std::uint32_t, 3>& f) { return !poly.touchesOrigin(f); };
+    // The probes of a facet: directions through it, the distance to the facet along each, and where
+    // each walk starts (probeStart); none where a walk need not run. A facet is probed at its
+    // centre. A wide one (corners' rays more than 30 degrees apart: the lid over the unsampled cone
+    // above the steepest rays or below the lowest, or a facet over a gap in the rays) spans
+    // directions no ray looked along, where a few probes miss what the map holds nearer its corners
+    // and edges (pillar.pcd: a 60-degree facet over a column of unknown space, free at its centre
+    // and at its corner sub-triangles' centres): it is cut into n x n sub-triangles, n its widest
+    // angle over 10 degrees (2 to 8), and probed at each one's centre (n = 2: the centre and the
+    // three corner sub-triangles'). Appends to the three lists; returns how many.
     const double cos_wide = std::cos(30.0 * kPi / 180.0);
-    auto facetProbe = [&](const std::array<std::uint32_t, 3>& f) {
+    constexpr double kWideStep = 10.0 * kPi / 180.0;
+    auto facetProbe = [&](const std::array<std::uint32_t, 3>& f, std::vector<map::RayQuery>& out_query,
+                          std::vector<double>& out_start, std::vector<double>& out_surface) {
       const Vec3 pa = dirs[f[0]] * dist[f[0]], pb = dirs[f[1]] * dist[f[1]], pc = dirs[f[2]] * dist[f[2]];
-      FacetProbe out;
       // Corners within sqrt(3) s of one another: every point of the facet within s of a corner.
       const double near = 3 * res * res;
-      if ((pa - pb).squaredNorm() <= near && (pb - pc).squaredNorm() <= near && (pc - pa).squaredNorm() <= near) return out;
+      if ((pa - pb).squaredNorm() <= near && (pb - pc).squaredNorm() <= near && (pc - pa).squaredNorm() <= near) return 0;
       const Vec3 n = (pb - pa).cross(pc - pa);
-      const bool wide = std::min({dirs[f[0]].dot(dirs[f[1]]), dirs[f[1]].dot(dirs[f[2]]), dirs[f[2]].dot(dirs[f[0]])}) < cos_wide;
-      const Vec3 points[4] = {pa + pb + pc, 4 * pa + pb + pc, pa + 4 * pb + pc, pa + pb + 4 * pc};
-      for (int k = 0; k < (wide ? 4 : 1); ++k) {
-        const Vec3 d = points[k].normalized();
+      const double cos_min = std::min({dirs[f[0]].dot(dirs[f[1]]), dirs[f[1]].dot(dirs[f[2]]), dirs[f[2]].dot(dirs[f[0]])});
+      const int pieces = cos_min >= cos_wide ? 1 : std::clamp(int(std::ceil(std::acos(std::max(-1.0, cos_min)) / kWideStep)), 2, 8);
+      int count = 0;
+      // A facet whose three rays the map did not stop (each free to its full length) is walked only
+      // where the map is not free one voxel inside it. Such facets make up most of an open scene;
+      // a pocket of unknown space between their rays lies at the rim of what was seen, against the
+      // facet; and walking them all cost 16% on the open world, against 3% for this look.
+      const bool all_free = !stopped[f[0]] && !stopped[f[1]] && !stopped[f[2]];
+      auto probe = [&](double u, double v) {  // at barycentric (u, v, pieces - u - v) / pieces
+        const Vec3 d = (u * pa + v * pb + (pieces - u - v) * pc).normalized();
         const double surface = alongToPlane(pa, n, d);
-        if (!(surface > tol)) continue;
+        if (!(surface > tol)) return;
+        if (all_free && grid.state(position + d * (surface - res)) == map::Occupancy::free) return;
         const double start = probeStart(d, {f[0], f[1], f[2]});
-        if (start >= surface - tol) continue;
-        out.query[out.count] = {position + d * start, d, surface - start};
-        out.start[out.count] = start;
-        out.surface[out.count++] = surface;
-      }
-      return out;
+        if (start >= surface - tol) return;
+        out_query.push_back({position + d * start, d, surface - start});
+        out_start.push_back(start);
+        out_surface.push_back(surface);
+        ++count;
+      };
+      for (int i = 0; i < pieces; ++i)
+        for (int j = 0; i + j < pieces; ++j) {
+          probe(i + 1.0 / 3, j + 1.0 / 3);                          // the sub-triangle pointing as the facet does
+          if (i + j + 2 <= pieces) probe(i + 2.0 / 3, j + 2.0 / 3);  // and the one upside down beside it
+        }
+      return count;
     };
     // The probes are cast together with the ranges as the round found them; a facet whose ranges
     // an earlier facet of this round pulled in is measured and probed again alone, as one by one
@@ -463,17 +476,15 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     std::vector<std::uint32_t> first_query(poly.facets.size(), ~0u);  // per facet: its probes' first query
     std::vector<std::uint8_t> probes(poly.facets.size(), 0);          // and how many
     std::vector<double> probe_start, probe_surface;                    // per query
+    std::vector<map::RayQuery> again_query;                            // a facet probed again, alone
+    std::vector<double> again_start, again_surface;
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
-      if (status[i] == kUnchanged || !risky(f) || probed_facets.contains(facetKey(f))) continue;
-      if (const FacetProbe r = facetProbe(f); r.count > 0) {
-        first_query[i] = std::uint32_t(queries.size());
-        probes[i] = std::uint8_t(r.count);
-        for (int k = 0; k < r.count; ++k) {
-          queries.push_back(r.query[k]);
-          probe_start.push_back(r.start[k]);
-          probe_surface.push_back(r.surface[k]);
-        }
+      if (status[i] == kUnchanged || !probedFacet(f) || probed_facets.contains(facetKey(f))) continue;
+      const std::uint32_t first = std::uint32_t(queries.size());
+      if (const int count = facetProbe(f, queries, probe_start, probe_surface); count > 0) {
+        first_query[i] = first;
+        probes[i] = std::uint8_t(count);  // at most 8 x 8
       }
     }
     map::castRays(grid, queries, hits);
@@ -481,20 +492,19 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
       const bool pulled_since = pulled[f[0]] || pulled[f[1]] || pulled[f[2]];
-      if (!pulled_since && first_query[i] == ~0u) continue;  // unchanged, not risky, probed before, or too close
-      if (!risky(f) || !probed_facets.insert(facetKey(f))) continue;
-      FacetProbe again;  // (only when its rays were pulled in this round)
-      if (pulled_since) again = facetProbe(f);
-      const int count = pulled_since ? again.count : probes[i];
+      if (!pulled_since && first_query[i] == ~0u) continue;  // unchanged, on the origin, probed before, or too close
+      if (!probedFacet(f) || !probed_facets.insert(facetKey(f))) continue;
+      again_query.clear(), again_start.clear(), again_surface.clear();
+      const int count = pulled_since ? facetProbe(f, again_query, again_start, again_surface) : probes[i];
       // The facet passes where every probe reaches it; else all three corners are pulled in by the
       // smallest ratio of the map's distance to the facet's (which scales the facet's plane so).
       double scale = 1;
       bool short_of_it = false;
       for (int k = 0; k < count; ++k) {
         const std::size_t at = first_query[i] + std::size_t(k);
-        const map::RayHit h = pulled_since ? grid.castRay(again.query[k].from, again.query[k].dir, again.query[k].max_length) : hits[at];
+        const map::RayHit h = pulled_since ? grid.castRay(again_query[k].from, again_query[k].dir, again_query[k].max_length) : hits[at];
         steps += h.steps;
-        const double start = pulled_since ? again.start[k] : probe_start[at], surface = pulled_since ? again.surface[k] : probe_surface[at];
+        const double start = pulled_since ? again_start[k] : probe_start[at], surface = pulled_since ? again_surface[k] : probe_surface[at];
         const double stop = start + h.distance;
         if (h.stop == map::Occupancy::free || stop >= surface - tol) continue;
         scale = std::min(scale, std::max(0.0, stop - tol) / surface);

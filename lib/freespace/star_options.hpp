@@ -18,7 +18,7 @@ struct StarOptions {
   double refine_distance = 2.0;  // bisect neighbours whose end points are further apart, metres
   double refine_angle = 30.0;    // and neighbours whose directions are further apart, degrees
   int refine_depth = 5;          // at most this many bisections of one neighbour pair
-  int safety_rounds = 8;  // at most this many rounds of probing hull edges and facets against the map (0: none)
+  int safety_rounds = 20;  // at most this many rounds of probing hull edges and facets against the map (0: none)
   // Rays that stop at an obstacle or unknown voxel end this far short of it; negative: two voxels
   // of the map. Keeps facets laid on voxelised walls out of the wall.
   double margin = -1;
