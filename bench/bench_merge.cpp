@@ -38,7 +38,7 @@ const formats::LibraryFile& library(std::uint32_t robot, std::size_t n) {
     for (std::size_t i = 0; i < n; ++i) lib.add(explorer(robot)[i]);
     f = lib.toFile();
     sfi::updateClusters(f.sfi, f.frontiers, sfi::ClusteringOptions{});
-    sfi::updateViewpoints(f.sfi, sfi::LibraryFreeSpace(lib), sfi::ViewpointOptions{}, -1e7, 1e7);
+    sfi::updateViewpoints(f.sfi, sfi::LibraryFreeSpace(lib), sfi::ViewpointOptions{}, -1e7, 1e7, sfi::viewingElevationLimit(lib));
   }
   return f;
 }
@@ -79,7 +79,7 @@ void ApplyPacket(benchmark::State& state) {
     for (std::size_t i = 0; i < 80; ++i) lib.add(explorer(0)[i]);
     formats::LibraryFile f = lib.toFile();
     sfi::updateClusters(f.sfi, f.frontiers, sfi::ClusteringOptions{});
-    sfi::updateViewpoints(f.sfi, sfi::LibraryFreeSpace(lib), sfi::ViewpointOptions{}, -1e7, 1e7);
+    sfi::updateViewpoints(f.sfi, sfi::LibraryFreeSpace(lib), sfi::ViewpointOptions{}, -1e7, 1e7, sfi::viewingElevationLimit(lib));
     const Bytes wire = formats::writePacketFile(merge::makePacket(library(0, kMaxPolytopes), f.versions));
     return std::pair{f, formats::readPacketFile(formats::parseContainer(wire, "p"), "p")};
   }();

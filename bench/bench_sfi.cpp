@@ -148,7 +148,7 @@ void ViewpointPerCluster(benchmark::State& state) {
     found = tried = 0;
     for (const auto& c : s.clusters) {
       formats::ViewpointRecord v;
-      found += sfi::generateViewpoint(c, free, o, -1e3, 1e3, v, &tried);
+      found += sfi::generateViewpoint(c, free, o, -1e3, 1e3, sfi::viewingElevationLimit(library()), v, &tried);
     }
   }
   state.SetItemsProcessed(std::int64_t(state.iterations() * s.clusters.size()));
@@ -193,7 +193,7 @@ void SfiRefreshAfterOnePolytope(benchmark::State& state) {
   auto before = lib.frontiers();
   if (!s.has_clusters) {
     sfi::updateClusters(s, before, co);
-    sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), vo, -1e3, 1e3);
+    sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), vo, -1e3, 1e3, sfi::viewingElevationLimit(lib));
   }
   std::size_t reclustered = 0, generated = 0, frontiers = 0;
   double ms[3] = {0, 0, 0};  // reconcile, cluster, viewpoints
@@ -210,7 +210,7 @@ void SfiRefreshAfterOnePolytope(benchmark::State& state) {
     const auto t1 = std::chrono::steady_clock::now();
     const auto cu = sfi::updateClusters(s, after, co);
     const auto t2 = std::chrono::steady_clock::now();
-    const auto vu = sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), vo, -1e3, 1e3);
+    const auto vu = sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), vo, -1e3, 1e3, sfi::viewingElevationLimit(lib));
     const auto t3 = std::chrono::steady_clock::now();
     state.SetIterationTime(std::chrono::duration<double>(t3 - t0).count());
     each.push_back(std::chrono::duration<double, std::milli>(t3 - t0).count());

@@ -58,7 +58,7 @@ inline formats::LibraryFile sampleClusteredLibrary() {
   const auto lib = frontier::EnvironmentLibrary::fromFile(f, "library-sfi.mmm");
   f.sfi = clusters;
   sfi::updateViewpoints(f.sfi, sfi::LibraryFreeSpace(lib), sfi::ViewpointOptions{}, f.header.region.min.z(),
-                        f.header.region.max.z());
+                        f.header.region.max.z(), sfi::viewingElevationLimit(lib));
   return f;
 }
 

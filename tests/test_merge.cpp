@@ -48,7 +48,8 @@ LibraryFile merged(const std::vector<LibraryFile>& libs, std::optional<std::uint
 formats::SfiRecords sfiFromScratch(const frontier::EnvironmentLibrary& lib) {
   formats::SfiRecords s;
   sfi::updateClusters(s, lib.frontiers(), sfi::ClusteringOptions{});
-  sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), sfi::ViewpointOptions{}, lib.region()->min.z(), lib.region()->max.z());
+  sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), sfi::ViewpointOptions{}, lib.region()->min.z(), lib.region()->max.z(),
+                        sfi::viewingElevationLimit(lib));
   return s;
 }
 
@@ -64,7 +65,7 @@ LibraryFile robotLibrary(std::uint32_t owner, const Box3& region, const std::vec
     const auto after = lib.frontiers();
     if (s.has_clusters) sfi::reconcile(s, before, after);
     sfi::updateClusters(s, after, sfi::ClusteringOptions{});
-    sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), sfi::ViewpointOptions{}, region.min.z(), region.max.z());
+    sfi::updateViewpoints(s, sfi::LibraryFreeSpace(lib), sfi::ViewpointOptions{}, region.min.z(), region.max.z(), sfi::viewingElevationLimit(lib));
     before = after;
   }
   LibraryFile f = lib.toFile();

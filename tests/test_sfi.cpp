@@ -475,18 +475,25 @@ ViewpointCase viewpointCase(const test::Scene& sc, std::uint64_t seed) {
   return c;
 }
 
-// The exhaustive minimum over the same candidate set, no early exit.
-double exhaustiveBest(const formats::ClusterRecord& c, const sfi::FreeSpace& free, const sfi::ViewpointOptions& o) {
+// Whether x sees the centre c within `max_elevation` of the horizontal, written out.
+bool withinElevation(const Vec3& x, const Vec3& c, double max_elevation) {
+  const Vec3 d = c - x;
+  return std::atan2(std::abs(d.z()), std::hypot(d.x(), d.y())) <= max_elevation + 1e-9;
+}
+
+// The exhaustive minimum over the same candidate set (every height and radius), no early exit.
+double exhaustiveBest(const formats::ClusterRecord& c, const sfi::FreeSpace& free, const sfi::ViewpointOptions& o, double max_elevation) {
   double best = std::numeric_limits<double>::infinity();
   const Vec3 n(c.normal[0], c.normal[1], c.normal[2]);
-  for (const auto& k : sfi::viewpointCandidates(c.centre, n, o, -1e3, 1e3))
-    if (free.isFree(k.position, o.clearance) && free.segmentFree(k.position, c.centre, sfi::kSegmentTail))
+  for (const auto& k : sfi::viewpointCandidates(c.centre, n, o, -1e3, 1e3, sfi::kAnyElevation))
+    if (withinElevation(k.position, c.centre, max_elevation) && free.isFree(k.position, o.clearance) &&
+        free.segmentFree(k.position, c.centre, sfi::kSegmentTail))
       best = std::min(best, k.score);
   return best;
 }
 
 // A finer search: radii every 0.05 m, azimuths every degree, the same heights.
-double fineBest(const formats::ClusterRecord& c, const sfi::FreeSpace& free, const sfi::ViewpointOptions& o) {
+double fineBest(const formats::ClusterRecord& c, const sfi::FreeSpace& free, const sfi::ViewpointOptions& o, double max_elevation) {
   double best = std::numeric_limits<double>::infinity();
   const Vec3 n(c.normal[0], c.normal[1], c.normal[2]);
   for (double dz : {0.0, -0.5, 0.5, -1.0, 1.0})
@@ -496,7 +503,9 @@ double fineBest(const formats::ClusterRecord& c, const sfi::FreeSpace& free, con
         const Vec3 p = c.centre + Vec3(r * std::cos(phi), r * std::sin(phi), dz);
         const Vec3 d = p - c.centre;
         const double score = o.w_theta * std::acos(std::clamp(d.dot(n) / d.norm(), -1.0, 1.0)) + o.w_r * std::abs(d.norm() - o.r_opt);
-        if (score < best && free.isFree(p, o.clearance) && free.segmentFree(p, c.centre, sfi::kSegmentTail)) best = score;
+        if (score < best && withinElevation(p, c.centre, max_elevation) && free.isFree(p, o.clearance) &&
+            free.segmentFree(p, c.centre, sfi::kSegmentTail))
+          best = score;
       }
   return best;
 }
@@ -510,7 +519,9 @@ TEST(Viewpoints, ValidInTheGroundTruthAndTheBestOfTheirCandidates) {
   const sfi::MapFreeSpace truth(sc.grid);
   sfi::ViewpointOptions o;
   o.map_checked = 1;
-  const auto u = sfi::updateViewpoints(c.sfi, truth, o, -1e3, 1e3);
+  const double max_elevation = sfi::viewingElevationLimit(c.lib);
+  EXPECT_NEAR(max_elevation, 15 * kPi / 180, 1e-9);  // the scenes' polytopes: +-15 degrees
+  const auto u = sfi::updateViewpoints(c.sfi, truth, o, -1e3, 1e3, max_elevation);
   ASSERT_GT(u.found, 5u);
   EXPECT_EQ(u.without + c.sfi.viewpoints.size(), c.sfi.clusters.size());
   const double slack = o.w_theta * sfi::kAzimuthStep + o.w_r * sfi::kRadialStep;
@@ -525,8 +536,9 @@ TEST(Viewpoints, ValidInTheGroundTruthAndTheBestOfTheirCandidates) {
     // f32 records; acos amplifies rounding near 0 (1e-4 rad is 0.006 degrees).
     EXPECT_NEAR(v.angle_error, std::acos(std::clamp(d.normalized().dot(Vec3(cl.normal[0], cl.normal[1], cl.normal[2])), -1.0, 1.0)), 1e-4);
     const double score = o.w_theta * v.angle_error + o.w_r * std::abs(v.distance - o.r_opt);
-    EXPECT_NEAR(score, exhaustiveBest(cl, truth, o), 1e-4) << "cluster " << cl.id;
-    within += score <= fineBest(cl, truth, o) + slack + 1e-4;
+    EXPECT_TRUE(withinElevation(v.position, cl.centre, max_elevation)) << "cluster " << cl.id;
+    EXPECT_NEAR(score, exhaustiveBest(cl, truth, o, max_elevation), 1e-4) << "cluster " << cl.id;
+    within += score <= fineBest(cl, truth, o, max_elevation) + slack + 1e-4;
   }
   // A narrow free gap can hold a fine candidate and no coarse one; that must be rare.
   EXPECT_GE(double(within), 0.9 * double(c.sfi.viewpoints.size())) << within << " of " << c.sfi.viewpoints.size();
@@ -534,6 +546,28 @@ TEST(Viewpoints, ValidInTheGroundTruthAndTheBestOfTheirCandidates) {
 }
 
 // Without a map, the library's known free space decides; those viewpoints are free in the truth.
+// Viewpoints made without the field-of-view limit (as before it existed, or for polytopes of a wider
+// sensor) and then updated with it: those beyond it are searched again, the others kept, and the
+// result is the SFI made with the limit from the start.
+TEST(Viewpoints, ThoseBeyondTheFieldOfViewAreSearchedAgain) {
+  const auto& sc = test::scenes()[0];
+  auto c = viewpointCase(sc, 71);
+  const sfi::LibraryFreeSpace known(c.lib);
+  const sfi::ViewpointOptions o;
+  const double limit = sfi::viewingElevationLimit(c.lib);
+  formats::SfiRecords wide = c.sfi, narrow = c.sfi;
+  sfi::updateViewpoints(wide, known, o, -1e3, 1e3, sfi::kAnyElevation);
+  std::size_t beyond = 0;
+  for (const auto& v : wide.viewpoints) beyond += std::abs(v.direction[2]) > std::sin(limit) + 1e-6;
+  EXPECT_GT(beyond, 0u) << "no viewpoint beyond the limit: the case checks nothing";
+  const std::size_t without_any = wide.clusters.size() - wide.viewpoints.size();
+  const auto u = sfi::updateViewpoints(wide, known, o, -1e3, 1e3, limit);
+  EXPECT_EQ(u.generated, beyond + without_any);  // the others kept
+  sfi::updateViewpoints(narrow, known, o, -1e3, 1e3, limit);
+  EXPECT_TRUE(wide == narrow);
+  for (const auto& v : narrow.viewpoints) EXPECT_LE(std::abs(v.direction[2]), std::sin(limit) + 1e-6);
+}
+
 TEST(Viewpoints, FromTheLibraryAloneAreFreeInTheGroundTruth) {
   for (std::size_t s = 0; s < 2; ++s) {
     const auto& sc = test::scenes()[s];
@@ -541,7 +575,7 @@ TEST(Viewpoints, FromTheLibraryAloneAreFreeInTheGroundTruth) {
     const sfi::LibraryFreeSpace known(c.lib);
     const sfi::MapFreeSpace truth(sc.grid);
     const sfi::ViewpointOptions o;
-    const auto u = sfi::updateViewpoints(c.sfi, known, o, -1e3, 1e3);
+    const auto u = sfi::updateViewpoints(c.sfi, known, o, -1e3, 1e3, sfi::viewingElevationLimit(c.lib));
     ASSERT_GT(u.found, 3u);
     for (const auto& v : c.sfi.viewpoints) {
       const auto& cl = *std::find_if(c.sfi.clusters.begin(), c.sfi.clusters.end(), [&](const auto& x) { return x.id == v.cluster; });
@@ -585,7 +619,7 @@ TEST(Viewpoints, EverythingASearchAsksLiesWithinItsReach) {
         r.centre = cl.centre;
         r.points_free = points_free;
         formats::ViewpointRecord v;
-        EXPECT_FALSE(sfi::generateViewpoint(cl, r, o, -1e3, 1e3, v));
+        EXPECT_FALSE(sfi::generateViewpoint(cl, r, o, -1e3, 1e3, sfi::kAnyElevation, v));
         farthest = std::max(farthest, r.farthest);
       }
       EXPECT_LE(farthest, reach);
@@ -620,8 +654,8 @@ TEST(Viewpoints, RememberedFailuresGiveTheSameSfiAsSearchingAgain) {
         sfi::updateClusters(*x, after, sfi::ClusteringOptions{});
       }
       const sfi::LibraryFreeSpace known(lib);
-      remembered += sfi::updateViewpoints(with, known, o, -1e3, 1e3, &failures).remembered;
-      EXPECT_EQ(sfi::updateViewpoints(without, known, o, -1e3, 1e3).remembered, 0u);
+      remembered += sfi::updateViewpoints(with, known, o, -1e3, 1e3, sfi::viewingElevationLimit(lib), &failures).remembered;
+      EXPECT_EQ(sfi::updateViewpoints(without, known, o, -1e3, 1e3, sfi::viewingElevationLimit(lib)).remembered, 0u);
       ASSERT_TRUE(with == without) << "scene " << s << ", after polytope " << r.sequence;
       for (const auto& c : without.clusters) {
         const bool has = std::any_of(without.viewpoints.begin(), without.viewpoints.end(), [&](const auto& v) { return v.cluster == c.id; });
@@ -650,7 +684,7 @@ TEST(Viewpoints, SuperViewpointsPartitionTheClustersWithViewpoints) {
   const sfi::LibraryFreeSpace known(c.lib);
   sfi::ViewpointOptions o;
   o.svp_radius = 2.5;
-  sfi::updateViewpoints(c.sfi, known, o, -1e3, 1e3);
+  sfi::updateViewpoints(c.sfi, known, o, -1e3, 1e3, sfi::viewingElevationLimit(c.lib));
   ASSERT_FALSE(c.sfi.viewpoints.empty());
   std::map<std::uint32_t, std::uint32_t> count;
   for (const auto& v : c.sfi.viewpoints) ++count[v.super_viewpoint];
@@ -738,7 +772,7 @@ TEST(Viewpoints, SuperViewpointGroupingEqualsTheQuadraticRule) {
 formats::LibraryFile clusteredFile() {
   auto c = viewpointCase(test::scenes()[0], 101);
   const sfi::LibraryFreeSpace known(c.lib);
-  sfi::updateViewpoints(c.sfi, known, sfi::ViewpointOptions{}, -1e3, 1e3);
+  sfi::updateViewpoints(c.sfi, known, sfi::ViewpointOptions{}, -1e3, 1e3, sfi::viewingElevationLimit(c.lib));
   formats::LibraryFile f = c.lib.toFile();
   f.sfi = c.sfi;
   return f;

@@ -342,42 +342,73 @@ TEST(Simulator, DuplicatedAndOvertakenPacketsChangeNothingButTheBytes) {
   checkRun(w.grid, faulty, o.comm_range, "duplicated and overtaken packets");
 }
 
+// Where a robot of the run was at time t (its last trajectory point at or before t).
+Vec3 positionAt(const json& run, std::uint32_t robot, double t) {
+  Vec3 p = Vec3::Zero();
+  for (const auto& q : run["robots"][robot - 1]["trajectory"]) {
+    if (q[0].get<double>() > t + 1e-9) break;
+    p = Vec3(q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+  }
+  return p;
+}
+
 TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
   const auto w = smallWorld(12, 28, 10, false);
   auto o = options(2, w.start, 3);
   o.meeting_timeout = 10;
   o.target = 1.0;    // (so that the run is not done before the second rendezvous)
   o.min_area = 0;    // (every super viewpoint planned: with the default, robot 1 meets robot 2 early, standing)
-  // (Without delays the robots meet early first; robot 2 is then held up on the way to the second rendezvous.)
-  if (mmm::test::testScale() >= 1) {  // (the sanitizer pass checks the second case alone)
-    // Robot 2 stands still from 10 s to 122 s: it comes late, within the timeout; robot 1 waits for it.
-    o.delays.push_back({2, 10, 112});
-    const json waited = mmm::sim::simulate(w.grid, "w", o);
-    EXPECT_TRUE(waited["finished"].get<bool>()) << waited["end"];
-    ASSERT_GE(waited["meetings"].size(), 2u);
-    const json& late = waited["meetings"][1];
-    EXPECT_EQ(late["participants"], json::array({1, 2}));
-    EXPECT_GT(late["time"].get<double>(), late["mission_time"].get<double>());
-    EXPECT_LT(late["time"].get<double>(), late["mission_time"].get<double>() + o.meeting_timeout);
-    EXPECT_TRUE(late["presumed_lost"].empty());
-    checkRun(w.grid, waited, o.comm_range, "held up 112 s", false);
+  // The first meeting (at the start) plans mission 1: rendezvous R at time T. Robot 2 is held where
+  // it is at 10 s until some time E; the later E, the later it comes. Each E ends in a meeting
+  // before T, or robot 1 waits for it past T, or gives it up at T + timeout. The rule is checked in
+  // every run; the E's are spread so that both of the last two happen (where they fall moves with
+  // every change to the polytopes, so they are not fixed).
+  const json on_time = mmm::sim::simulate(w.grid, "w", o);
+  ASSERT_GE(on_time["meetings"].size(), 2u);
+  const json& plan = on_time["meetings"][0]["next"];
+  ASSERT_EQ(plan["mission"], 1);
+  const double T = plan["time"].get<double>();
+  const Vec3 R = at(plan["rendezvous"]);
+  ASSERT_GT((positionAt(on_time, 2, 10) - R).norm(), o.comm_range + 1) << "robot 2 is held too close to its rendezvous";
+  std::vector<double> ends = {T + 30};
+  if (mmm::test::testScale() >= 1) ends = {T - 30, T - 20, T - 10, T - 5, T, T + 5, T + 30};  // (the sanitizer pass: the timeout alone)
+  bool waited = false, given_up = false;
+  for (double end : ends) {
+    o.delays = {{2, 10, end - 10}};
+    const json run = mmm::sim::simulate(w.grid, "w", o);
+    const std::string what = "held until " + std::to_string(end) + " s (T = " + std::to_string(T) + " s)";
+    SCOPED_TRACE(what);
+    EXPECT_TRUE(run["finished"].get<bool>()) << run["end"];
+    // Mission 1 as robot 1 saw it (robot 2, coming after it gave up, gives robot 1 up in turn).
+    const json* m = nullptr;
+    for (const auto& x : run["meetings"])
+      if (!m && x.value("mission", 0) == 1 && x["participants"][0] == 1) m = &x;
+    ASSERT_NE(m, nullptr) << "mission 1 never met";
+    EXPECT_EQ((*m)["mission_time"].get<double>(), T);
+    if ((*m)["participants"].size() == 2 && (*m)["time"].get<double>() > T) {
+      // Late, within the timeout: robot 1 waited; the meeting is when robot 2 came in reach.
+      waited = true;
+      EXPECT_EQ((*m)["participants"], json::array({1, 2}));
+      EXPECT_LE((*m)["time"].get<double>(), T + o.meeting_timeout + o.dt + 1e-9);
+      EXPECT_EQ((*m)["arrivals"]["2"].get<double>(), (*m)["time"].get<double>());
+      EXPECT_TRUE((*m)["presumed_lost"].empty());
+      EXPECT_TRUE(run["robots"][0]["presumes_lost"].empty());
+    } else if ((*m)["kind"] == "timeout") {
+      // Given up: robot 2 was not in reach at T + timeout; robot 1 explores on alone by missions to
+      // itself, and robot 2, moving again, is not lost for good (they may meet again).
+      given_up = true;
+      EXPECT_EQ((*m)["participants"], json::array({1}));
+      EXPECT_EQ((*m)["presumed_lost"], json::array({2}));
+      EXPECT_NEAR((*m)["time"].get<double>(), T + o.meeting_timeout, o.dt + 1e-9);
+      EXPECT_GT((positionAt(run, 2, T + o.meeting_timeout) - R).norm(), o.comm_range - 1e-9);
+      EXPECT_TRUE(run["robots"][1]["alive"].get<bool>());
+      const auto& tr = run["robots"][1]["trajectory"];
+      EXPECT_GT(tr.back()[0].get<double>(), end) << "robot 2 never moved again";
+    }
+    checkRun(w.grid, run, o.comm_range, what, false);
   }
-  // Until 146 s: past the timeout. Robot 1 gives it up at its rendezvous and explores on alone by
-  // missions to itself; robot 2, moving again, is not lost for good.
-  o.delays = {{2, 10, 136}};
-  const json given_up = mmm::sim::simulate(w.grid, "w", o);
-  EXPECT_TRUE(given_up["finished"].get<bool>()) << given_up["end"];
-  ASSERT_GE(given_up["meetings"].size(), 2u);
-  const json& timeout = given_up["meetings"][1];
-  EXPECT_EQ(timeout["kind"], "timeout");
-  EXPECT_EQ(timeout["participants"], json::array({1}));
-  EXPECT_EQ(timeout["presumed_lost"], json::array({2}));
-  EXPECT_NEAR(timeout["time"].get<double>(), timeout["mission_time"].get<double>() + o.meeting_timeout, o.dt + 1e-9);
-  EXPECT_EQ(given_up["robots"][0]["presumes_lost"], json::array({2}));
-  EXPECT_TRUE(given_up["robots"][1]["alive"].get<bool>());
-  const auto& tr = given_up["robots"][1]["trajectory"];
-  EXPECT_GT(tr.back()[0].get<double>(), 146.0) << "robot 2 never moved again";
-  checkRun(w.grid, given_up, o.comm_range, "held up 136 s", false);
+  EXPECT_TRUE(given_up);
+  if (mmm::test::testScale() >= 1) EXPECT_TRUE(waited);
 }
 
 TEST(Simulator, OneRobotExploresAloneByMissionsToItself) {

@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
         std::optional<mmm::sfi::MapFreeSpace> mapped;
         if (grid) mapped.emplace(*grid);
         const mmm::sfi::FreeSpace& free = mapped ? static_cast<const mmm::sfi::FreeSpace&>(*mapped) : known;
-        const auto u = mmm::sfi::updateViewpoints(sfi, free, o, z_min, z_max);
+        const auto u = mmm::sfi::updateViewpoints(sfi, free, o, z_min, z_max, mmm::sfi::viewingElevationLimit(lib));
         tool.setTiming("viewpoints", mmm::msSince(t0));
 
         t0 = std::chrono::steady_clock::now();

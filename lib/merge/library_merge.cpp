@@ -125,7 +125,7 @@ formats::SfiRecords freshSfi(const frontier::EnvironmentLibrary& lib, const std:
   sfi::updateClusters(out, frontiers, *params.clusters);
   if (params.viewpoints) {
     const double z_min = lib.region() ? lib.region()->min.z() : -1e7, z_max = lib.region() ? lib.region()->max.z() : 1e7;
-    sfi::updateViewpoints(out, sfi::LibraryFreeSpace(lib), *params.viewpoints, z_min, z_max);
+    sfi::updateViewpoints(out, sfi::LibraryFreeSpace(lib), *params.viewpoints, z_min, z_max, sfi::viewingElevationLimit(lib));
   }
   return out;
 }

@@ -123,10 +123,11 @@ ClusterUpdate updateClusters(formats::SfiRecords& sfi, const std::vector<Frontie
 }
 
 ViewpointUpdate updateViewpoints(formats::SfiRecords& sfi, const FreeSpace& free, const ViewpointOptions& o, double z_min,
-                                 double z_max, ViewpointFailures* failures) {
+                                 double z_max, double max_elevation, ViewpointFailures* failures) {
   ViewpointUpdate u;
-  if (failures && !(failures->parameters == o && failures->z_min == z_min && failures->z_max == z_max)) {
-    *failures = ViewpointFailures{o, z_min, z_max, {}};
+  if (failures && !(failures->parameters == o && failures->z_min == z_min && failures->z_max == z_max &&
+                    failures->max_elevation == max_elevation)) {
+    *failures = ViewpointFailures{o, z_min, z_max, max_elevation, {}};
   }
   const double reach = viewpointReach(o);
   // The failures of clusters still held (the list and the clusters both by id), for this update.
@@ -144,7 +145,12 @@ ViewpointUpdate updateViewpoints(formats::SfiRecords& sfi, const FreeSpace& free
     sfi.has_viewpoints = true;
     sfi.viewpoint_parameters = o;
   }
-  std::erase_if(sfi.viewpoints, [&](const auto& v) { return clusterIndex(sfi.clusters, v.cluster) == sfi.clusters.size(); });
+  // Gone with their clusters, or beyond the elevation limit (a library given polytopes of a narrower
+  // field of view; 1e-6: the f32 direction's rounding).
+  const double max_dz = std::sin(std::min(max_elevation, kAnyElevation)) + 1e-6;
+  std::erase_if(sfi.viewpoints, [&](const auto& v) {
+    return clusterIndex(sfi.clusters, v.cluster) == sfi.clusters.size() || std::abs(double(v.direction[2])) > max_dz;
+  });
   std::vector<formats::ViewpointRecord> out;
   out.reserve(sfi.clusters.size());
   std::size_t have = 0;
@@ -162,7 +168,7 @@ ViewpointUpdate updateViewpoints(formats::SfiRecords& sfi, const FreeSpace& free
     ++u.generated;
     formats::ViewpointRecord v;
     const std::size_t revision = free.revision();
-    if (generateViewpoint(c, free, o, z_min, z_max, v, &u.candidates)) {
+    if (generateViewpoint(c, free, o, z_min, z_max, max_elevation, v, &u.candidates)) {
       ++u.found;
       out.push_back(v);
     } else {

@@ -55,14 +55,16 @@ struct ViewpointUpdate {
 // all candidates tested were in searches that failed, most of them again and again.
 struct ViewpointFailures {
   formats::ViewpointParameters parameters;
-  double z_min = 0, z_max = 0;
+  double z_min = 0, z_max = 0, max_elevation = 0;
   std::vector<std::pair<formats::ClusterRecord, std::size_t>> failed;  // the cluster, free.revision() then; by cluster id
 };
 
-// Needs sfi.has_clusters. `z_min, z_max`: the height band candidates must stay in. `failures`: see
-// ViewpointFailures; the result is the same with it or without.
+// Needs sfi.has_clusters. `z_min, z_max`: the height band candidates must stay in; `max_elevation`:
+// how far above or below the horizontal a viewpoint may see its cluster's centre (radians; a
+// library's: viewingElevationLimit). A viewpoint held that sees its centre beyond it is searched
+// again. `failures`: see ViewpointFailures; the result is the same with it or without.
 ViewpointUpdate updateViewpoints(formats::SfiRecords& sfi, const FreeSpace& free, const ViewpointOptions& o, double z_min,
-                                 double z_max, ViewpointFailures* failures = nullptr);
+                                 double z_max, double max_elevation, ViewpointFailures* failures = nullptr);
 
 // Drops viewpoints whose cluster is gone and regroups the super viewpoints (after clusters changed).
 void refreshSuperViewpoints(formats::SfiRecords& sfi);

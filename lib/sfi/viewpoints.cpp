@@ -91,8 +91,20 @@ bool MapFreeSpace::segmentFree(const Vec3& viewpoint, const Vec3& target, double
   return true;
 }
 
+namespace {
+// A ring of candidates (height offset dz, radius r) sees the centre at atan(|dz| / r) from the
+// horizontal, the same all round (1e-9: a ring exactly at the limit counts).
+bool seesCentre(double dz, double r, double max_elevation) { return std::atan2(std::abs(dz), r) <= max_elevation + 1e-9; }
+}  // namespace
+
+double viewingElevationLimit(const frontier::EnvironmentLibrary& lib) {
+  double fov = 180;
+  for (std::size_t i = 0; i < lib.size(); ++i) fov = std::min(fov, double(lib.record(i).pattern.fov_v));
+  return std::min(kAnyElevation, fov / 2 * kPi / 180);
+}
+
 std::vector<ViewpointCandidate> viewpointCandidates(const Vec3& centre, const Vec3& normal, const ViewpointOptions& o,
-                                                   double z_min, double z_max) {
+                                                   double z_min, double z_max, double max_elevation) {
   std::vector<ViewpointCandidate> out;
   const int radii = std::max(1, int(std::floor((o.r_max - o.r_min) / kRadialStep + 1e-9)) + 1);
   const int azimuths = int(std::lround(2 * kPi / kAzimuthStep));
@@ -103,6 +115,7 @@ std::vector<ViewpointCandidate> viewpointCandidates(const Vec3& centre, const Ve
     if (z < z_min || z > z_max) continue;
     for (int ri = 0; ri < radii; ++ri) {
       const double r = std::min<double>(o.r_max, o.r_min + ri * kRadialStep);
+      if (!seesCentre(dz, r, max_elevation)) continue;
       for (int ai = 0; ai < azimuths; ++ai) {
         const double phi = ai * kAzimuthStep;
         const Vec3 p(centre.x() + r * std::cos(phi), centre.y() + r * std::sin(phi), z);
@@ -181,7 +194,7 @@ double viewpointReach(const ViewpointOptions& o) {
 }
 
 bool generateViewpoint(const formats::ClusterRecord& cluster, const FreeSpace& free, const ViewpointOptions& o,
-                       double z_min, double z_max, formats::ViewpointRecord& out, std::size_t* tried) {
+                       double z_min, double z_max, double max_elevation, formats::ViewpointRecord& out, std::size_t* tried) {
   const Vec3 normal = Vec3(cluster.normal[0], cluster.normal[1], cluster.normal[2]).normalized();
   const int radii = std::max(1, int(std::floor((o.r_max - o.r_min) / kRadialStep + 1e-9)) + 1);
   const int azimuths = int(std::lround(2 * kPi / kAzimuthStep));
@@ -189,7 +202,10 @@ bool generateViewpoint(const formats::ClusterRecord& cluster, const FreeSpace& f
   for (double dz : kHeights) {
     const double z = cluster.centre.z() + dz;
     if (z < z_min || z > z_max) continue;
-    for (int ri = 0; ri < radii; ++ri) rings.emplace_back(cluster.centre, normal, dz, std::min<double>(o.r_max, o.r_min + ri * kRadialStep), o, azimuths);
+    for (int ri = 0; ri < radii; ++ri) {
+      const double r = std::min<double>(o.r_max, o.r_min + ri * kRadialStep);
+      if (seesCentre(dz, r, max_elevation)) rings.emplace_back(cluster.centre, normal, dz, r, o, azimuths);
+    }
   }
   // A k-way merge of the rings, best score first (ties by ring, then azimuth): candidates are tried
   // in the order of the sorted candidate list without generating or sorting all of them.

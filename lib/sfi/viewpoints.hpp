@@ -6,8 +6,8 @@
 // m, kept inside the library's height band), each scored by w_theta * angle_error + w_r * |r - r_opt|,
 // where angle_error is the angle between (candidate - C) and the cluster normal N (which points
 // into the known free space). The best candidate that is valid wins: free with the clearance, with a
-// free segment to C. Candidates are tried best score first, so the first valid one is the exact
-// minimum over the candidate set.
+// free segment to C, seeing C within the sensor's vertical field of view. Candidates are tried best
+// score first, so the first valid one is the exact minimum over the candidate set.
 //
 // Super viewpoints: viewpoints taken in order of (x, y, z, cluster id); each one not yet grouped
 // seeds a super viewpoint at its own position, which takes every ungrouped viewpoint within
@@ -73,8 +73,19 @@ class MapFreeSpace final : public FreeSpace {
   const map::VoxelGrid& grid_;
 };
 
+// A viewpoint must see its cluster's centre within the sensor's vertical field of view: the segment
+// from the viewpoint to the centre at most `max_elevation` (radians) above or below the horizontal.
+// A viewpoint 1 m below a cluster 2 m away (29.7 degrees) sees nothing of it with a sensor of
+// +-15 degrees: the robot goes there, scans, and the frontier stays (17% of the viewpoints of a
+// 2-robot run on the small world were such, and exploration could stall on them). The limit of a
+// library is half the smallest vertical field of view of its polytopes (each records its sensor's),
+// so every reader derives the same; kAnyElevation (no polytope) sets none.
+inline constexpr double kAnyElevation = 3.14159265358979323846 / 2;
+double viewingElevationLimit(const frontier::EnvironmentLibrary& lib);
+
 // The candidate set of Algorithm 1 around a cluster (centre, unit normal), each with its score,
-// best first (ties by candidate order). Heights outside [z_min, z_max] are left out.
+// best first (ties by candidate order). Heights outside [z_min, z_max] are left out, and so are
+// candidates that see the centre more than max_elevation above or below the horizontal.
 struct ViewpointCandidate {
   Vec3 position;
   double score;
@@ -82,7 +93,7 @@ struct ViewpointCandidate {
   double distance;     // from the cluster centre
 };
 std::vector<ViewpointCandidate> viewpointCandidates(const Vec3& centre, const Vec3& normal, const ViewpointOptions& o,
-                                                   double z_min, double z_max);
+                                                   double z_min, double z_max, double max_elevation);
 // The candidate spacing, for tests: radial step (m) and azimuth step (radians).
 inline constexpr double kRadialStep = 0.25, kAzimuthStep = 5.0 * 3.14159265358979323846 / 180.0;
 inline constexpr double kSegmentTail = 0.3;  // metres before the cluster centre that need not be known
@@ -93,7 +104,8 @@ double viewpointReach(const ViewpointOptions& o);
 
 // The best valid viewpoint of a cluster, or none. `tried` (when given) counts candidates tested.
 bool generateViewpoint(const formats::ClusterRecord& cluster, const FreeSpace& free, const ViewpointOptions& o,
-                       double z_min, double z_max, formats::ViewpointRecord& out, std::size_t* tried = nullptr);
+                       double z_min, double z_max, double max_elevation, formats::ViewpointRecord& out,
+                       std::size_t* tried = nullptr);
 
 // Groups viewpoints (their super_viewpoint fields are set) into super viewpoints with ids 0..m-1.
 // `clusters` (ascending id) gives each cluster's frontier area.

@@ -278,7 +278,7 @@ class Simulation {
     sfi::reconcile(r.sfi, before, after);
     sfi::updateClusters(r.sfi, after, sfi::ClusteringOptions{}, sfi::Eigensolver::automatic);
     const sfi::LibraryFreeSpace known(r.lib);
-    sfi::updateViewpoints(r.sfi, known, sfi::ViewpointOptions{}, z_min_, z_max_, &r.viewpoint_failures);
+    sfi::updateViewpoints(r.sfi, known, sfi::ViewpointOptions{}, z_min_, z_max_, sfi::viewingElevationLimit(r.lib), &r.viewpoint_failures);
   }
 
   // mmm-plan lonely toward the first mission held (the baselines: a new target).
