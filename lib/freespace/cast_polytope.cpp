@@ -454,7 +454,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         const Vec3 d = (u * pa + v * pb + (pieces - u - v) * pc).normalized();
         const double surface = alongToPlane(pa, n, d);
         if (!(surface > tol)) return;
-        if (all_free && grid.state(position + d * (surface - res)) == map::Occupancy::free) return;
+        if (all_free && grid.state(position + d * std::max(0.0, surface - res)) == map::Occupancy::free) return;
         const double start = probeStart(d, {f[0], f[1], f[2]});
         if (start >= surface - tol) return;
         out_query.push_back({position + d * start, d, surface - start});
