@@ -545,7 +545,6 @@ TEST(Viewpoints, ValidInTheGroundTruthAndTheBestOfTheirCandidates) {
   RecordProperty("within_resolution", std::to_string(within) + "/" + std::to_string(c.sfi.viewpoints.size()));
 }
 
-// Without a map, the library's known free space decides; those viewpoints are free in the truth.
 // Viewpoints made without the field-of-view limit (as before it existed, or for polytopes of a wider
 // sensor) and then updated with it: those beyond it are searched again, the others kept, and the
 // result is the SFI made with the limit from the start.
@@ -568,6 +567,7 @@ TEST(Viewpoints, ThoseBeyondTheFieldOfViewAreSearchedAgain) {
   for (const auto& v : narrow.viewpoints) EXPECT_LE(std::abs(v.direction[2]), std::sin(limit) + 1e-6);
 }
 
+// Without a map, the library's known free space decides; those viewpoints are free in the truth.
 TEST(Viewpoints, FromTheLibraryAloneAreFreeInTheGroundTruth) {
   for (std::size_t s = 0; s < 2; ++s) {
     const auto& sc = test::scenes()[s];
