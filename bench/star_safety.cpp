@@ -70,12 +70,7 @@ int run(int argc, char** argv) {
     const auto rec = freespace::castPolytope(grid, argv[1], p, 0, o, {0, std::uint32_t(kept), 0});
     const auto poly = freespace::buildPolytope(rec);
     std::mt19937_64 srng(99 + kept);
-    std::size_t bad = 0, d = 0;
-    for (const auto& x : poly.sampleInside(srng, std::size_t(samples))) {
-      if (grid.state(x) == map::Occupancy::free) continue;
-      ++bad;
-      d += !test::withinOneVoxelOfFree(grid, x);
-    }
+    const auto [bad, d] = test::sampleSafety(grid, poly.sampleInside(srng, std::size_t(samples)));
     const bool over = double(bad) > 1e-3 * samples;
     if (over || d > 0)
       std::printf("pose %zu (%.3f, %.3f, %.3f): %zu not free, %zu deeper than a voxel, of %d\n", kept, p.x(), p.y(), p.z(), bad, d,

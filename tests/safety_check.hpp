@@ -3,6 +3,9 @@
 // (clear of anything not free), and whether a sample that is not free lies within one voxel (metric
 // distance) of free space, the surface a facet crossed when it clipped a corner. Header only, no
 // GoogleTest: bench/star_safety includes it too.
+#include <cstddef>
+#include <vector>
+
 #include "core/geometry.hpp"
 #include "map/voxel_grid.hpp"
 
@@ -30,6 +33,21 @@ inline bool withinOneVoxelOfFree(const map::VoxelGrid& g, const Vec3& x) {
         if ((x.cwiseMax(lo).cwiseMin(hi) - x).norm() <= res) return true;
       }
   return false;
+}
+
+// Of `samples` (points inside a polytope), how many are not free in the map, and how many of those
+// lie deeper than withinOneVoxelOfFree allows.
+struct SampleSafety {
+  std::size_t not_free = 0, deep = 0;
+};
+inline SampleSafety sampleSafety(const map::VoxelGrid& g, const std::vector<Vec3>& samples) {
+  SampleSafety s;
+  for (const auto& x : samples) {
+    if (g.state(x) == map::Occupancy::free) continue;
+    ++s.not_free;
+    s.deep += !withinOneVoxelOfFree(g, x);
+  }
+  return s;
 }
 
 }  // namespace mmm::test

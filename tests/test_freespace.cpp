@@ -59,15 +59,9 @@ TEST(StarPolytope, ScenesHavePoses) {
 TEST(StarPolytope, SafeAtLeast999PerMilleFreeTheRestWithinOneVoxelOfTheSurface) {
   std::mt19937_64 rng(99);
   for (const auto& [sc, b] : polytopes()) {
-    const auto samples = b.poly.sampleInside(rng, 100000);
-    std::size_t bad = 0, deep = 0;
-    for (const auto& x : samples) {
-      if (sc->grid.state(x) == Occupancy::free) continue;
-      ++bad;
-      // Not free: it must lie within one voxel (metric distance) of free space, the surface it
-      // crossed when a facet clipped a corner.
-      deep += !test::withinOneVoxelOfFree(sc->grid, x);
-    }
+    // Not free: it must lie within one voxel (metric distance) of free space, the surface it
+    // crossed when a facet clipped a corner.
+    const auto [bad, deep] = test::sampleSafety(sc->grid, b.poly.sampleInside(rng, 100000));
     EXPECT_LE(bad, 100u) << sc->name << " at " << b.rec.origin.transpose() << ": " << bad << " of 100,000 not free";
     EXPECT_EQ(deep, 0u) << sc->name << " at " << b.rec.origin.transpose() << ": deeper than one voxel";
     std::cout << "safety " << sc->name << ": " << bad << " not free, " << deep << " deeper than one voxel, of 100,000\n";
@@ -88,12 +82,7 @@ TEST(StarPolytope, SafeAtManyMoreRandomPosesOfEveryScene) {
       const auto rec = freespace::castPolytope(sc.grid, sc.name, poses[i], 0, freespace::StarOptions{}, {1, std::uint32_t(i), 0});
       const auto poly = freespace::buildPolytope(rec);
       std::mt19937_64 rng(1000 + i);
-      std::size_t bad = 0, deep = 0;
-      for (const auto& x : poly.sampleInside(rng, 100000)) {
-        if (sc.grid.state(x) == Occupancy::free) continue;
-        ++bad;
-        deep += !test::withinOneVoxelOfFree(sc.grid, x);
-      }
+      const auto [bad, deep] = test::sampleSafety(sc.grid, poly.sampleInside(rng, 100000));
       EXPECT_LE(bad, 100u) << sc.name << " at " << poses[i].transpose() << ": " << bad << " of 100,000 not free";
       EXPECT_EQ(deep, 0u) << sc.name << " at " << poses[i].transpose() << ": deeper than one voxel";
       ++polytopes;

@@ -408,7 +408,9 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
     checkRun(w.grid, run, o.comm_range, what, false);
   }
   EXPECT_TRUE(given_up);
-  if (mmm::test::testScale() >= 1) EXPECT_TRUE(waited);
+  if (mmm::test::testScale() >= 1) {
+    EXPECT_TRUE(waited);
+  }
 }
 
 TEST(Simulator, OneRobotExploresAloneByMissionsToItself) {
@@ -535,12 +537,7 @@ std::vector<std::vector<Vec3>> positionsByStep(const json& run, double dt) {
   const double end = run["time"].get<double>();
   for (double t = 0; t <= end + 1e-9; t += dt) {
     std::vector<Vec3> at_t;
-    for (const auto& r : run["robots"]) {
-      Vec3 p = Vec3::Zero();
-      for (const auto& q : r["trajectory"])
-        if (q[0].get<double>() <= t + 1e-9) p = Vec3(q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
-      at_t.push_back(p);
-    }
+    for (std::uint32_t k = 1; k <= run["robots"].size(); ++k) at_t.push_back(positionAt(run, k, t));
     out.push_back(at_t);
   }
   return out;

@@ -423,7 +423,6 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     // hold a pocket of unknown space between them (pillar.pcd: 92 samples deeper than a voxel in
     // one polytope of 200, unknown from 9.82 m under a facet at 10 m). Those are looked at more
     // cheaply (facetProbe).
-    auto probedFacet = [&](const std::array<std::uint32_t, 3>& f) { return !poly.touchesOrigin(f); };
     // The probes of a facet: directions through it, the distance to the facet along each, and where
     // each walk starts (probeStart); none where a walk need not run. A facet is probed at its
     // centre. A wide one (corners' rays more than 30 degrees apart: the lid over the unsampled cone
@@ -480,7 +479,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     std::vector<double> again_start, again_surface;
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
-      if (status[i] == kUnchanged || !probedFacet(f) || probed_facets.contains(facetKey(f))) continue;
+      if (status[i] == kUnchanged || poly.touchesOrigin(f) || probed_facets.contains(facetKey(f))) continue;
       const std::uint32_t first = std::uint32_t(queries.size());
       if (const int count = facetProbe(f, queries, probe_start, probe_surface); count > 0) {
         first_query[i] = first;
@@ -493,7 +492,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       const auto& f = poly.facets[i];
       const bool pulled_since = pulled[f[0]] || pulled[f[1]] || pulled[f[2]];
       if (!pulled_since && first_query[i] == ~0u) continue;  // unchanged, on the origin, probed before, or too close
-      if (!probedFacet(f) || !probed_facets.insert(facetKey(f))) continue;
+      if (poly.touchesOrigin(f) || !probed_facets.insert(facetKey(f))) continue;
       again_query.clear(), again_start.clear(), again_surface.clear();
       const int count = pulled_since ? facetProbe(f, again_query, again_start, again_surface) : probes[i];
       // The facet passes where every probe reaches it; else all three corners are pulled in by the
