@@ -6,7 +6,9 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -183,6 +185,51 @@ TEST(MmmPlan, LonelyRoutesKeepTheDeadlineAndTheirWarmStart) {
   const json late = info(route)["route"];
   EXPECT_TRUE(late["late"].get<bool>());
   EXPECT_EQ(late["visits"].size(), 0u);
+}
+
+// A visit is worth its super viewpoint's frontier area times exp(-T / discount), T the robot's shortest
+// travel time to it: the first visit's T is its arrival (its leg starts at the robot), every later one's
+// at most its arrival. Penalised super viewpoints (on robot 2's route) are worth nothing (penalty 1).
+TEST(MmmPlan, LonelyValuesAreDiscountedByTravelTime) {
+  const auto& f = fixture();
+  test::TempDir d;
+  const std::string mission = d / "m.mmm", route = d / "r.mmm";
+  ASSERT_EQ(run(toolPath("mmm-plan") + " meeting " + f.host + " --robots " + f.robots + " -o " + mission).code, 0);
+  const std::string lib = f.round + "/library.mmm";
+  const json held = info(lib);
+  std::map<std::uint32_t, double> area;
+  for (const auto& s : held["super_viewpoints"]) area[s["id"].get<std::uint32_t>()] = s["area"].get<double>();
+  ASSERT_GT(area.size(), 3u);
+  std::size_t discounted = 0;
+  for (const double discount : {0.0, 100.0, 20.0}) {
+    SCOPED_TRACE(discount);
+    const auto r = run(toolPath("mmm-plan") + " lonely " + lib + " --robot 1 --mission " + mission + " --now 12 --min-area 0 --discount " +
+                       std::to_string(discount) + " -o " + route);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const json a = info(route)["route"];
+    ASSERT_GT(a["visits"].size(), 0u);
+    double sum = 0;
+    for (std::size_t k = 0; k < a["visits"].size(); ++k) {
+      const auto& v = a["visits"][k];
+      const double full = area.at(v["super_viewpoint"].get<std::uint32_t>()), value = v["value"].get<double>();
+      const double t = v["arrival"].get<double>() - 12;
+      sum += value;
+      if (discount == 0) {
+        EXPECT_NEAR(value, full, 1e-4 * full);
+      } else if (k == 0) {
+        EXPECT_NEAR(value, full * std::exp(-t / discount), 1e-4 * full);
+      } else {
+        EXPECT_LE(value, full * (1 + 1e-6));
+        EXPECT_GE(value, full * std::exp(-t / discount) * (1 - 1e-6));
+      }
+      discounted += discount > 0 && value < full * 0.99;
+    }
+    EXPECT_NEAR(a["value"].get<double>(), sum, 1e-9 * std::max(1.0, sum));
+  }
+  EXPECT_GT(discounted, 0u) << "no visit was far enough to be discounted: the test misses the rule";
+  const auto bad = run(toolPath("mmm-plan") + " lonely " + lib + " --robot 1 --mission " + mission + " --discount -1 -o " + (d / "x.mmm"));
+  EXPECT_EQ(bad.code, 64) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(d / "x.mmm"));
 }
 
 TEST(MmmPlan, MatrixModeAnswersAsJson) {

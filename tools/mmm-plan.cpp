@@ -37,7 +37,8 @@ int main(int argc, char** argv) {
   cli.require_subcommand(1);
   cli.fallthrough();
   std::string library, robots_file, strategy = "furthest", output, mission_file, previous_file, instance_file, position_text;
-  double budget_ms = -1, makespan_weight = 0, extra_time = 0, now = 0, penalty = 1.0, min_area = mmm::plan::kDefaultMinFrontierArea;
+  double budget_ms = -1, makespan_weight = 0, extra_time = 0, now = 0, penalty = 1.0, min_area = mmm::plan::kDefaultMinFrontierArea,
+         discount = mmm::plan::kDefaultLonelyDiscount;
   std::uint32_t robot = 0;
   std::size_t passes = 0;
   auto* meeting = cli.add_subcommand("meeting", "The host's mission from a merged library: rendezvous, its time T_c, a route per robot");
@@ -52,6 +53,9 @@ int main(int argc, char** argv) {
   lonely->add_option("--position", position_text, "The robot's position (default: the origin of its latest polytope in the library)")
       ->type_name("X,Y,Z");
   lonely->add_option("--penalty", penalty, "A super viewpoint on another robot's route is worth (1 - PENALTY) x its frontier area")
+      ->capture_default_str();
+  lonely->add_option("--discount", discount,
+                     "A super viewpoint's value is discounted by exp(-T / DISCOUNT), T the robot's travel time to it, s (0: no discount)")
       ->capture_default_str();
   lonely->add_option("-o,--output", output, "Output route file (- for stdout)")->required();
   auto* matrix = cli.add_subcommand("matrix", "The same solvers on a cost matrix (instance.json, formats/PLANNING.md); the answer as JSON");
@@ -86,6 +90,7 @@ int main(int argc, char** argv) {
         if (budget_ms != -1 && !(budget_ms >= 0 && budget_ms <= 600000)) throw mmm::UsageError("--time-budget-ms must be in [0, 600000]");
         if (!std::isfinite(penalty) || penalty < 0 || penalty > 1e6) throw mmm::UsageError("--penalty must be in [0, 1e6]");
         if (!std::isfinite(min_area) || min_area < 0 || min_area > 1e6) throw mmm::UsageError("--min-area must be in [0, 1e6] m^2");
+        if (!std::isfinite(discount) || discount < 0 || discount > 1e7) throw mmm::UsageError("--discount must be in [0, 1e7] s");
       },
       [&] {
         mmm::plan::SolveOptions solve;
@@ -171,6 +176,7 @@ int main(int argc, char** argv) {
           req.now = now;
           req.penalty = penalty;
           req.min_area = min_area;
+          req.discount = discount;
           req.mission_name = mmm::isStdio(mission_file) ? "<stdin>" : mission_file;
           req.solve = solve;
           if (!position_text.empty()) {

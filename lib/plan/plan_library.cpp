@@ -365,6 +365,10 @@ RouteFile planLonelyRoute(const frontier::EnvironmentLibrary& lib, const formats
   const auto large = largeEnough(svps, usable, request.min_area);
   for (std::size_t v = 0; v < svps.size(); ++v)
     if (!large[v]) inst.value[v] = 0;
+  // What is near is worth more than what is far: a robot sweeps the frontiers around it before it
+  // crosses the map, instead of leaving slivers behind that later each cost a trip back.
+  if (request.discount > 0)
+    for (std::size_t v = 0; v < svps.size(); ++v) inst.value[v] *= std::exp(-inst.at(0, v + 2) / request.discount);
   std::vector<std::uint32_t> warm;
   if (previous)
     for (const auto& v : previous->visits) {

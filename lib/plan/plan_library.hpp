@@ -31,6 +31,9 @@ std::vector<RobotState> parseRobots(const std::string& json, const std::string& 
 
 // Super viewpoints with less frontier area wait while a usable larger one remains (largeEnough).
 inline constexpr double kDefaultMinFrontierArea = 0.5;  // m^2
+// Lonely routes: a super viewpoint's value is discounted by exp(-T / this), T the robot's travel time
+// to it (s); 0 = no discount (formats/PLANNING.md, "Lonely routes").
+inline constexpr double kDefaultLonelyDiscount = 100;
 
 struct MeetingRequest {
   MeetingStrategy strategy = MeetingStrategy::furthest;
@@ -78,6 +81,7 @@ struct LonelyRequest {
   double match_radius = 1.0;     // metres: a super viewpoint this close to one of the mission's is that one
   double looked_radius = 0.5;    // metres: see worthVisiting
   double min_area = kDefaultMinFrontierArea;  // m^2: see largeEnough
+  double discount = kDefaultLonelyDiscount;   // s: see kDefaultLonelyDiscount
   // Paths between super viewpoints are searched this far (metres); farther pairs go by way of the
   // robot or the meeting position (PoseGraph::lengths): real paths, upper bounds, far faster on big libraries.
   double search_radius = 30.0;

@@ -78,6 +78,7 @@ struct SimOptions {
   // Super viewpoints with less frontier area are targets, for every method, only once no usable
   // larger one is left (plan::largeEnough; mmm-plan --min-area).
   double min_area = plan::kDefaultMinFrontierArea;
+  double discount = plan::kDefaultLonelyDiscount;  // s, MMM's lonely routes (mmm-plan lonely --discount)
   freespace::StarOptions star;  // the sensor (star.range is the sensor range)
   double coverage_cell = 0.5, clearance = 0.3;  // the coverage reference (sim/coverage.hpp)
   std::string record_dir;       // when set: libraries at each meeting, missions, scans, trajectories
