@@ -311,6 +311,95 @@ struct GraphScene {
   }
 };
 
+// Super viewpoints worth visiting (plan::worthVisiting), against brute force over random SFI on a
+// real library: a seed farther than the radius from every polytope origin stays as it is; a seed
+// looked from is stood in for by its member viewpoint not looked from whose cluster has the most
+// frontier (the first of equals), worth the frontier of all such members; with none it is left out.
+TEST(SuperViewpoints, ALookedFromSeedStandsInWithTheMembersNotLookedFrom) {
+  const GraphScene scene(5);
+  std::mt19937_64 rng(17);
+  frontier::EnvironmentLibrary lib(1);
+  Vec3 at = scene.w.start;
+  for (std::uint32_t k = 0; k < 12; ++k) {
+    lib.add(freespace::castPolytope(scene.w.grid, "world", at, 0, scene.o, {1, k, double(k)}));
+    at = scene.nextPose(at, lib, rng);
+  }
+  std::vector<Vec3> origins;
+  for (std::size_t i = 0; i < lib.size(); ++i) origins.push_back(lib.record(i).origin);
+  const double radius = 0.5;
+  auto looked = [&](const Vec3& p) {
+    for (const auto& o : origins)
+      if ((o - p).norm() <= radius) return true;
+    return false;
+  };
+  std::uniform_real_distribution<double> u(0, 1);
+  // A point at an origin (within 0.3 m) or anywhere in the world's floor plan.
+  auto somewhere = [&](bool at_origin) {
+    if (at_origin) return Vec3(origins[std::size_t(u(rng) * double(origins.size())) % origins.size()] + Vec3(0.2 * u(rng), 0.2 * u(rng), 0));
+    return Vec3(30 * u(rng), 20 * u(rng), 1.0);
+  };
+  std::size_t kept = 0, stood_in = 0, left_out = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    formats::SfiRecords sfi;
+    const std::uint32_t clusters = 1 + std::uint32_t(u(rng) * 30), svps = 1 + std::uint32_t(u(rng) * std::min<double>(clusters, 8));
+    for (std::uint32_t c = 0; c < clusters; ++c) {
+      formats::ClusterRecord cr;
+      cr.id = 2 * c + 1;  // ids with gaps
+      cr.area = float(u(rng) < 0.2 ? 1.0 : 3 * u(rng));  // some equal areas: the tie rule
+      sfi.clusters.push_back(cr);
+      formats::ViewpointRecord v;
+      v.cluster = cr.id;
+      v.super_viewpoint = 3 * std::uint32_t(u(rng) * svps);
+      v.position = somewhere(u(rng) < 0.5);
+      v.direction = {float(u(rng)), 1.f, 0.f};
+      sfi.viewpoints.push_back(v);
+    }
+    for (std::uint32_t k = 0; k < svps; ++k) {
+      formats::SuperViewpointRecord s;
+      s.id = 3 * k;
+      s.position = somewhere(u(rng) < 0.6);
+      s.area = 100 + float(k);
+      sfi.super_viewpoints.push_back(s);
+    }
+    const auto got = plan::worthVisiting(lib, sfi, radius);
+    std::vector<formats::SuperViewpointRecord> want;
+    for (const auto& s : sfi.super_viewpoints) {
+      if (!looked(s.position)) {
+        want.push_back(s), ++kept;
+        continue;
+      }
+      const formats::ViewpointRecord* best = nullptr;
+      double best_area = -1, area = 0;
+      for (const auto& v : sfi.viewpoints) {
+        if (v.super_viewpoint != s.id || looked(v.position)) continue;
+        double a = 0;
+        for (const auto& c : sfi.clusters)
+          if (c.id == v.cluster) a = c.area;
+        area += a;
+        if (a > best_area) best_area = a, best = &v;
+      }
+      if (!best) {
+        ++left_out;
+        continue;
+      }
+      auto w = s;
+      w.position = best->position, w.direction = best->direction, w.area = float(area);
+      want.push_back(w), ++stood_in;
+    }
+    ASSERT_EQ(got.size(), want.size()) << "trial " << trial;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].id, want[i].id);
+      EXPECT_EQ(got[i].position, want[i].position);
+      EXPECT_EQ(got[i].direction, want[i].direction);
+      EXPECT_FLOAT_EQ(got[i].area, want[i].area);
+    }
+  }
+  // Every case occurred.
+  EXPECT_GT(kept, 10u);
+  EXPECT_GT(stood_in, 10u);
+  EXPECT_GT(left_out, 5u);
+}
+
 // The pose graph a robot keeps between plans (PoseGraphCache: the last graph extended in place while
 // the library only grows, a build reusing its edges otherwise) is the fresh build's, neighbour for neighbour and in the same order, as its library grows scan by
 // scan; so is a build from a graph of the same polytopes in another order or of a larger library.

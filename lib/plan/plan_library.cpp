@@ -194,8 +194,45 @@ MatrixProblem parseMatrixInstance(const std::string& text, const std::string& fi
 std::vector<formats::SuperViewpointRecord> worthVisiting(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi,
                                                          double radius) {
   std::vector<formats::SuperViewpointRecord> out;
-  for (const auto& s : sfi.super_viewpoints)
-    if (!lib.originWithin(s.position, radius)) out.push_back(s);
+  // Member viewpoints by super viewpoint, for those whose seed was looked from (ids ascend).
+  std::vector<const formats::ViewpointRecord*> members;
+  std::vector<std::size_t> first;
+  for (const auto& s : sfi.super_viewpoints) {
+    if (!lib.originWithin(s.position, radius)) {
+      out.push_back(s);
+      continue;
+    }
+    if (first.empty()) {
+      // Built once, on the first looked-from seed: counting sort of the viewpoints by super viewpoint.
+      const std::uint32_t ids = sfi.super_viewpoints.back().id + 1;
+      first.assign(std::size_t(ids) + 1, 0);
+      for (const auto& v : sfi.viewpoints)
+        if (v.super_viewpoint < ids) ++first[v.super_viewpoint + 1];
+      for (std::size_t i = 1; i < first.size(); ++i) first[i] += first[i - 1];
+      members.resize(first.back());
+      std::vector<std::size_t> at(first.begin(), first.end() - 1);
+      for (const auto& v : sfi.viewpoints)
+        if (v.super_viewpoint < ids) members[at[v.super_viewpoint]++] = &v;
+    }
+    // The members not looked from stand in: the one whose cluster has the most frontier, worth the
+    // frontier of them all.
+    const formats::ViewpointRecord* best = nullptr;
+    double best_area = -1, area = 0;
+    for (std::size_t m = first[s.id]; m < first[s.id + 1]; ++m) {
+      const auto& v = *members[m];
+      if (lib.originWithin(v.position, radius)) continue;
+      const std::size_t c = formats::clusterIndex(sfi.clusters, v.cluster);
+      const double a = c < sfi.clusters.size() ? double(sfi.clusters[c].area) : 0.0;
+      area += a;
+      if (a > best_area) best_area = a, best = &v;
+    }
+    if (!best) continue;
+    auto stand_in = s;
+    stand_in.position = best->position;
+    stand_in.direction = best->direction;
+    stand_in.area = float(area);
+    out.push_back(stand_in);
+  }
   return out;
 }
 

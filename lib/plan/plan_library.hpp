@@ -54,7 +54,10 @@ struct PlanReport {
 // The super viewpoints worth planning: those farther than `radius` from every polytope origin of the
 // library. A scan was made from each origin, and a scan from (nearly) the same place sees the same,
 // so a frontier still live beside an origin cannot be cleared from there: going back would only
-// repeat that scan (a robot would oscillate between such viewpoints forever).
+// repeat that scan (a robot would oscillate between such viewpoints forever). A super viewpoint whose
+// seed was looked from is planned at its member viewpoint (sfi.viewpoints) not looked from whose
+// cluster has the most frontier, worth the frontier of those members; with none, it is left out. (A
+// seed looked from had otherwise hidden every frontier its members still saw: runs stalled that way.)
 std::vector<formats::SuperViewpointRecord> worthVisiting(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi,
                                                          double radius);
 
