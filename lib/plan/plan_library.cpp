@@ -253,7 +253,7 @@ MissionFile planMission(const frontier::EnvironmentLibrary& lib, const formats::
   if (all.empty())
     throw DataError(name, sfi.super_viewpoints.empty()
                               ? "the library has no super viewpoints (run mmm-cluster and mmm-viewpoint; none left means exploration is done)"
-                              : "every super viewpoint of the library lies where a scan was made already: nothing left to look at");
+                              : "every super viewpoint of the library, and every member viewpoint of each, lies where a scan was made already: nothing left to look at");
   auto t0 = Clock::now();
   const PoseGraph graph(lib);
   std::vector<Vec3> points;
