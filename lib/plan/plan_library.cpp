@@ -194,32 +194,24 @@ MatrixProblem parseMatrixInstance(const std::string& text, const std::string& fi
 std::vector<formats::SuperViewpointRecord> worthVisiting(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi,
                                                          double radius) {
   std::vector<formats::SuperViewpointRecord> out;
-  // Member viewpoints by super viewpoint, for those whose seed was looked from (ids ascend).
+  // Member viewpoints by super viewpoint (then cluster order), sorted on the first seed looked from.
   std::vector<const formats::ViewpointRecord*> members;
-  std::vector<std::size_t> first;
   for (const auto& s : sfi.super_viewpoints) {
     if (!lib.originWithin(s.position, radius)) {
       out.push_back(s);
       continue;
     }
-    if (first.empty()) {
-      // Built once, on the first looked-from seed: counting sort of the viewpoints by super viewpoint.
-      const std::uint32_t ids = sfi.super_viewpoints.back().id + 1;
-      first.assign(std::size_t(ids) + 1, 0);
-      for (const auto& v : sfi.viewpoints)
-        if (v.super_viewpoint < ids) ++first[v.super_viewpoint + 1];
-      for (std::size_t i = 1; i < first.size(); ++i) first[i] += first[i - 1];
-      members.resize(first.back());
-      std::vector<std::size_t> at(first.begin(), first.end() - 1);
-      for (const auto& v : sfi.viewpoints)
-        if (v.super_viewpoint < ids) members[at[v.super_viewpoint]++] = &v;
+    if (members.empty() && !sfi.viewpoints.empty()) {
+      for (const auto& v : sfi.viewpoints) members.push_back(&v);
+      std::stable_sort(members.begin(), members.end(), [](const auto* a, const auto* b) { return a->super_viewpoint < b->super_viewpoint; });
     }
     // The members not looked from stand in: the one whose cluster has the most frontier, worth the
     // frontier of them all.
     const formats::ViewpointRecord* best = nullptr;
     double best_area = -1, area = 0;
-    for (std::size_t m = first[s.id]; m < first[s.id + 1]; ++m) {
-      const auto& v = *members[m];
+    const auto from = std::lower_bound(members.begin(), members.end(), s.id, [](const auto* v, std::uint32_t id) { return v->super_viewpoint < id; });
+    for (auto m = from; m != members.end() && (*m)->super_viewpoint == s.id; ++m) {
+      const auto& v = **m;
       if (lib.originWithin(v.position, radius)) continue;
       const std::size_t c = formats::clusterIndex(sfi.clusters, v.cluster);
       const double a = c < sfi.clusters.size() ? double(sfi.clusters[c].area) : 0.0;
