@@ -589,6 +589,39 @@ TEST(Baselines, BurgardRookerAndGlobalCoverSeededWorlds) {
   }
 }
 
+// A baseline robot finds the way to its target again after every scan; a new way is taken only when
+// shorter than the rest of the one held. Before that rule, from 447 s of this run on, the way from
+// each of two scans 2 m apart passed by the other's origin, and the robot drove back and forth
+// between them to the time limit. Here: in no 60 s window does the robot stay within 3 m of where
+// the window began (at 1 m/s it drives 60 m in one).
+TEST(Baselines, ARobotDoesNotTurnBackAndForthOnItsWayToATarget) {
+  if (mmm::test::testScale() < 1) GTEST_SKIP() << "a 10,000 m^2 world: the release pass runs this";
+  auto spec = mmm::world::presetSpec("large");
+  spec.seed = 4;
+  const auto w = mmm::world::generateWorld(spec);
+  mmm::sim::SimOptions o;
+  o.robots = 1;
+  o.start = w.start;
+  o.seed = 4;
+  o.method = "burgard";
+  o.time_limit = 600;
+  const json run = mmm::sim::simulate(w.grid, "large world, seed 4", o);
+  const auto& tr = run["robots"][0]["trajectory"];
+  ASSERT_GT(tr.size(), 100u);
+  std::size_t windows = 0;
+  for (std::size_t i = 0; i < tr.size(); ++i) {
+    const double t0 = tr[i][0].get<double>();
+    if (t0 + 60 > tr.back()[0].get<double>()) break;
+    const Vec3 p0(tr[i][1].get<double>(), tr[i][2].get<double>(), tr[i][3].get<double>());
+    double farthest = 0;
+    for (std::size_t j = i; j < tr.size() && tr[j][0].get<double>() <= t0 + 60; ++j)
+      farthest = std::max(farthest, (Vec3(tr[j][1].get<double>(), tr[j][2].get<double>(), tr[j][3].get<double>()) - p0).norm());
+    ASSERT_GT(farthest, 3.0) << "the robot stayed within " << farthest << " m of " << p0.transpose() << " from " << t0 << " s for 60 s";
+    ++windows;
+  }
+  EXPECT_GT(windows, 100u);
+}
+
 // The floor plan in run.json agrees with the coverage: as many known columns as the curve implies
 // at least, each marked by a robot of the run, and nothing known where nothing is reachable.
 TEST(Simulator, FloorPlanShowsWhoExploredWhat) {

@@ -282,14 +282,28 @@ class Simulation {
     sfi::updateViewpoints(r.sfi, known, sfi::ViewpointOptions{}, z_min_, z_max_, sfi::viewingElevationLimit(r.lib), &r.viewpoint_failures);
   }
 
-  // mmm-plan lonely toward the first mission held (the baselines: a new target).
-  void replan(Robot& r, double t) {
+  // The length of the rest of the robot's route, from where it stands.
+  static double restOfRoute(const Robot& r) {
+    if (!r.route || r.next >= r.route->polyline.size()) return 0;
+    const auto& pl = r.route->polyline;
+    double rest = (pl[r.next] - r.position).norm();
+    for (std::size_t k = r.next + 1; k < pl.size(); ++k) rest += (pl[k] - pl[k - 1]).norm();
+    return rest;
+  }
+
+  // mmm-plan lonely toward the first mission held (the baselines: a new target). `blocked`: the
+  // route held ran into the ground truth here.
+  void replan(Robot& r, double t, bool blocked = false) {
     if (!mmm()) {
       // A target is kept until it is reached or explored (Burgard 2005); the way there is found
       // again on the grown library.
       const auto goal = goalOf(r);
       if (goal && !r.closing_up && (r.position - *goal).norm() > 1e-6 && stillATarget(r, *goal)) {
         const auto path = r.graphs.update(r.lib).pathsFrom(r.position, {*goal});
+        // The rest of the way held is still free in the library (it only grows), so a new way is
+        // taken only when it is shorter: else a robot can turn back and forth forever between two
+        // scans, each one's way to the target passing by the other's origin.
+        if (path[0].length != plan::kUnreachable && !blocked && restOfRoute(r) <= path[0].length + 1e-9) return;
         if (path[0].length != plan::kUnreachable) {
           setRoute(r, path[0], t, r.route ? r.route->visits.front().super_viewpoint : 0, r.route ? float(r.route->value) : 0.f);
           return;
@@ -328,9 +342,9 @@ class Simulation {
     if (r.next >= r.route->polyline.size()) r.arrived = t;  // already at the rendezvous
   }
 
-  void senseAndReplan(Robot& r, double t) {
+  void senseAndReplan(Robot& r, double t, bool blocked = false) {
     sense(r, t);
-    replan(r, t);
+    replan(r, t, blocked);
   }
 
   // Moves along the route for one step, checking every segment against the ground truth; scans
@@ -356,7 +370,7 @@ class Simulation {
       if (!segmentFree(r.position, to)) {
         // The polytopes' sampling clipped a corner: stop here, look again and replan from here.
         ++blocked_;
-        senseAndReplan(r, now);
+        senseAndReplan(r, now, true);
         break;
       }
       r.position = to;
