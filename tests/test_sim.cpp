@@ -38,6 +38,8 @@ SmallWorld smallWorld(std::uint64_t seed, double size = 20, int obstacles = 8, b
 }
 
 Vec3 at(const json& p) { return Vec3(p[0].get<double>(), p[1].get<double>(), p[2].get<double>()); }
+// The place of a trajectory entry [t, x, y, z].
+Vec3 place(const json& q) { return Vec3(q[1].get<double>(), q[2].get<double>(), q[3].get<double>()); }
 
 bool segmentFree(const mmm::map::VoxelGrid& g, const Vec3& a, const Vec3& b) {
   const Vec3 d = b - a;
@@ -55,8 +57,7 @@ void checkRun(const mmm::map::VoxelGrid& truth, const json& run, double comm_ran
   for (const auto& r : run["robots"]) {
     const auto& tr = r["trajectory"];
     for (std::size_t i = 1; i < tr.size(); ++i) {
-      const Vec3 a(tr[i - 1][1].get<double>(), tr[i - 1][2].get<double>(), tr[i - 1][3].get<double>());
-      const Vec3 b(tr[i][1].get<double>(), tr[i][2].get<double>(), tr[i][3].get<double>());
+      const Vec3 a = place(tr[i - 1]), b = place(tr[i]);
       ASSERT_TRUE(segmentFree(truth, a, b)) << "robot " << r["id"] << " from " << a.transpose() << " to " << b.transpose() << " at "
                                            << tr[i][0];
       ASSERT_GE(tr[i][0].get<double>(), tr[i - 1][0].get<double>() - 1e-9);
@@ -347,7 +348,7 @@ Vec3 positionAt(const json& run, std::uint32_t robot, double t) {
   Vec3 p = Vec3::Zero();
   for (const auto& q : run["robots"][robot - 1]["trajectory"]) {
     if (q[0].get<double>() > t + 1e-9) break;
-    p = Vec3(q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+    p = place(q);
   }
   return p;
 }
@@ -612,10 +613,9 @@ TEST(Baselines, ARobotDoesNotTurnBackAndForthOnItsWayToATarget) {
   for (std::size_t i = 0; i < tr.size(); ++i) {
     const double t0 = tr[i][0].get<double>();
     if (t0 + 60 > tr.back()[0].get<double>()) break;
-    const Vec3 p0(tr[i][1].get<double>(), tr[i][2].get<double>(), tr[i][3].get<double>());
+    const Vec3 p0 = place(tr[i]);
     double farthest = 0;
-    for (std::size_t j = i; j < tr.size() && tr[j][0].get<double>() <= t0 + 60; ++j)
-      farthest = std::max(farthest, (Vec3(tr[j][1].get<double>(), tr[j][2].get<double>(), tr[j][3].get<double>()) - p0).norm());
+    for (std::size_t j = i; j < tr.size() && tr[j][0].get<double>() <= t0 + 60; ++j) farthest = std::max(farthest, (place(tr[j]) - p0).norm());
     ASSERT_GT(farthest, 3.0) << "the robot stayed within " << farthest << " m of " << p0.transpose() << " from " << t0 << " s for 60 s";
     ++windows;
   }

@@ -300,11 +300,11 @@ class Simulation {
       const auto goal = goalOf(r);
       if (goal && !r.closing_up && (r.position - *goal).norm() > 1e-6 && stillATarget(r, *goal)) {
         const auto path = r.graphs.update(r.lib).pathsFrom(r.position, {*goal});
-        // The rest of the way held is still free in the library (it only grows), so a new way is
-        // taken only when it is shorter: else a robot can turn back and forth forever between two
-        // scans, each one's way to the target passing by the other's origin.
-        if (path[0].length != plan::kUnreachable && !blocked && restOfRoute(r) <= path[0].length + 1e-9) return;
         if (path[0].length != plan::kUnreachable) {
+          // The rest of the way held is still free in the library (it only grows), so a new way is
+          // taken only when it is shorter: else a robot can turn back and forth forever between two
+          // scans, each one's way to the target passing by the other's origin.
+          if (!blocked && restOfRoute(r) <= path[0].length + 1e-9) return;
           setRoute(r, path[0], t, r.route ? r.route->visits.front().super_viewpoint : 0, r.route ? float(r.route->value) : 0.f);
           return;
         }
