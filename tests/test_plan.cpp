@@ -214,7 +214,7 @@ double bruteForceLonely(const plan::LonelyInstance& inst) {
 
 TEST(LonelyPlanner, ThousandRandomInstancesKeepTheDeadlineAndTheWarmStart) {
   std::mt19937_64 rng(11);
-  std::size_t late = 0, exact_checked = 0, warm_kept = 0, worthless_offered = 0;
+  std::size_t late = 0, exact_checked = 0, warm_kept = 0, warm_replaced = 0, worthless_offered = 0;
   for (int n = 0; n < 1000; ++n) {
     const std::size_t nodes = rng() % 26;
     const auto inst = randomLonely(rng, nodes);
@@ -259,6 +259,16 @@ TEST(LonelyPlanner, ThousandRandomInstancesKeepTheDeadlineAndTheWarmStart) {
     if (feasible) {
       ++warm_kept;
       EXPECT_GE(r.value, given.value - 1e-9);
+      // Another route replaces the warm start (less its nodes worth nothing) only when it is better.
+      plan::LonelyRoute repaired;
+      for (auto v : warm)
+        if (inst.value[v] > 0) repaired.visit.push_back(v);
+      plan::evaluate(inst, repaired);
+      if (repaired.time <= inst.budget && r.visit != repaired.visit) {
+        ++warm_replaced;
+        EXPECT_TRUE(r.value > repaired.value + 1e-9 || (r.value >= repaired.value - 1e-9 && r.time < repaired.time - 1e-9))
+            << "value " << r.value << " against " << repaired.value << ", time " << r.time << " against " << repaired.time;
+      }
     }
     if (nodes <= 7) {
       ++exact_checked;
@@ -274,6 +284,40 @@ TEST(LonelyPlanner, ThousandRandomInstancesKeepTheDeadlineAndTheWarmStart) {
   EXPECT_GT(exact_checked, 50u);
   EXPECT_GT(warm_kept, 100u);
   EXPECT_GT(worthless_offered, 50u);
+  EXPECT_GT(warm_replaced, 50u);
+}
+
+// Two trips out from the robot and back, in either order: the same time to the bit (as when legs
+// between far super viewpoints are priced by way of the robot). The warm start's order stays, by the
+// exact solver and by the search alike: a tie broken the other way at each replan turned a robot back
+// and forth between two scans (large world, 3 robots, seed 5).
+TEST(LonelyPlanner, ATiedRouteDoesNotReplaceTheWarmStart) {
+  plan::LonelyInstance inst;
+  inst.nodes = 2;  // terminals: robot 0, meeting 1, east 2, west 3
+  inst.time = {0, 30, 10, 10,
+               30, 0, 25, 25,
+               10, 25, 0, 20,
+               10, 25, 20, 0};
+  inst.value = {1, 1};
+  inst.budget = 100;
+  for (std::size_t limit : {std::size_t(12), std::size_t(0)}) {
+    plan::SolveOptions o;
+    o.exact_limit = limit;
+    for (const std::vector<std::uint32_t>& warm : {std::vector<std::uint32_t>{0, 1}, std::vector<std::uint32_t>{1, 0}}) {
+      const auto r = plan::planLonely(inst, warm, o);
+      EXPECT_EQ(r.visit, warm) << "exact limit " << limit;
+      EXPECT_DOUBLE_EQ(r.time, 55);
+    }
+  }
+  // A quicker order does replace it: the meeting lies nearer the west.
+  inst.time[3 * 4 + 1] = inst.time[1 * 4 + 3] = 15;
+  for (std::size_t limit : {std::size_t(12), std::size_t(0)}) {
+    plan::SolveOptions o;
+    o.exact_limit = limit;
+    const auto r = plan::planLonely(inst, {1, 0}, o);
+    EXPECT_EQ(r.visit, (std::vector<std::uint32_t>{0, 1})) << "exact limit " << limit;
+    EXPECT_DOUBLE_EQ(r.time, 45);
+  }
 }
 
 TEST(LonelyPlanner, NoPathToTheMeetingIsAnError) {

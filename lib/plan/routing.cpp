@@ -1054,8 +1054,17 @@ LonelyRoute planLonely(const LonelyInstance& inst, const std::vector<std::uint32
     improveLonely(inst, cand, out.visit, o, out.iterations);
   }
   evaluate(inst, out);
-  // (The exact answer is never worth less; the search never lowers the value. Kept as a guard.)
-  if (out.value < warm_route.value - 1e-9) out = warm_route;
+  // The warm start stays unless the answer is better: worth more, or worth as much and quicker.
+  // Routes that only reorder the same visits often tie exactly (legs between far super viewpoints
+  // are priced by way of the robot, so trips out and back from it sum the same in any order), and
+  // a tie broken another way at each replan turned a robot back and forth between two scans. (The
+  // exact answer and the search are never worth less; that half is a guard.)
+  const bool better = out.value > warm_route.value + 1e-9 || (out.value >= warm_route.value - 1e-9 && out.time < warm_route.time - 1e-9);
+  if (!better) {
+    warm_route.exact = out.exact;
+    warm_route.iterations = out.iterations;
+    out = warm_route;
+  }
   return out;
 }
 

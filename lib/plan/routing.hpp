@@ -93,8 +93,9 @@ struct LonelyRoute {
 void evaluate(const LonelyInstance& inst, LonelyRoute& route);
 // Best route by the deadline. `warm`: the previous route (nodes that no longer exist, are worth
 // nothing now or are unreachable are dropped; while it is too long, the node whose removal saves the
-// most time per unit of value goes). The result is never worth less than the repaired warm start,
-// never late when the direct way is on time, and never visits a node without a path or worth nothing.
+// most time per unit of value goes). The result is the repaired warm start unless better (worth
+// more, or as much and quicker: a tie keeps the robot's way), never late when the direct way is on
+// time, and never visits a node without a path or worth nothing.
 LonelyRoute planLonely(const LonelyInstance& inst, const std::vector<std::uint32_t>& warm = {}, const SolveOptions& o = {});
 
 }  // namespace mmm::plan
