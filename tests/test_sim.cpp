@@ -622,6 +622,45 @@ TEST(Baselines, ARobotDoesNotTurnBackAndForthOnItsWayToATarget) {
   EXPECT_GT(windows, 100u);
 }
 
+// An MMM robot's lonely route keeps its order on a tie (plan::planLonely). Before that rule, from
+// 728 s of this run on, robot 1's route from each of two scans 2 m apart went first to the other
+// side of the world, east from one and west from the other, at the same time to the bit, and the
+// robot drove back and forth between them to the end of the run (848.5 s). Here: no robot drives
+// more than 20 m in a 60 s window and stays within 3 m of where the window began (a robot waiting
+// at a rendezvous drives nothing, and is not turning back and forth).
+TEST(MmmSim, ARobotDoesNotTurnBackAndForthOnATiedRoute) {
+  if (mmm::test::testScale() < 1) GTEST_SKIP() << "a 10,000 m^2 world with 3 robots: the release pass runs this";
+  auto spec = mmm::world::presetSpec("large");
+  spec.seed = 5;
+  const auto w = mmm::world::generateWorld(spec);
+  mmm::sim::SimOptions o;
+  o.robots = 3;
+  o.start = w.start;
+  o.seed = 5;
+  o.time_limit = 800;
+  const json run = mmm::sim::simulate(w.grid, "large world, seed 5", o);
+  std::size_t windows = 0;
+  for (const auto& robot : run["robots"]) {
+    const auto& tr = robot["trajectory"];
+    ASSERT_GT(tr.size(), 100u);
+    std::vector<double> driven = {0};  // along the trajectory, to each entry
+    for (std::size_t i = 1; i < tr.size(); ++i) driven.push_back(driven.back() + (place(tr[i]) - place(tr[i - 1])).norm());
+    for (std::size_t i = 0; i < tr.size(); ++i) {
+      const double t0 = tr[i][0].get<double>();
+      if (t0 + 60 > tr.back()[0].get<double>()) break;
+      const Vec3 p0 = place(tr[i]);
+      double farthest = 0;
+      std::size_t j = i;
+      for (; j + 1 < tr.size() && tr[j + 1][0].get<double>() <= t0 + 60; ++j) farthest = std::max(farthest, (place(tr[j + 1]) - p0).norm());
+      ASSERT_FALSE(farthest <= 3.0 && driven[j] - driven[i] > 20)
+          << "robot " << robot["id"] << " drove " << driven[j] - driven[i] << " m within " << farthest << " m of " << p0.transpose()
+          << " from " << t0 << " s";
+      ++windows;
+    }
+  }
+  EXPECT_GT(windows, 300u);
+}
+
 // The floor plan in run.json agrees with the coverage: as many known columns as the curve implies
 // at least, each marked by a robot of the run, and nothing known where nothing is reachable.
 TEST(Simulator, FloorPlanShowsWhoExploredWhat) {
