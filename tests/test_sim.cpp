@@ -590,6 +590,21 @@ TEST(Baselines, BurgardRookerAndGlobalCoverSeededWorlds) {
   }
 }
 
+// A run in the `large` preset world of `seed` (world and run alike), as `mmm-sim --world large
+// --world-seed S --seed S` makes it, cut at `time_limit`.
+json largeRun(std::uint64_t seed, std::size_t robots, const std::string& method, double time_limit) {
+  auto spec = mmm::world::presetSpec("large");
+  spec.seed = seed;
+  const auto w = mmm::world::generateWorld(spec);
+  mmm::sim::SimOptions o;
+  o.robots = robots;
+  o.start = w.start;
+  o.seed = seed;
+  o.method = method;
+  o.time_limit = time_limit;
+  return mmm::sim::simulate(w.grid, "large world, seed " + std::to_string(seed), o);
+}
+
 // A baseline robot finds the way to its target again after every scan; a new way is taken only when
 // shorter than the rest of the one held. Before that rule, from 447 s of this run on, the way from
 // each of two scans 2 m apart passed by the other's origin, and the robot drove back and forth
@@ -597,16 +612,7 @@ TEST(Baselines, BurgardRookerAndGlobalCoverSeededWorlds) {
 // the window began (at 1 m/s it drives 60 m in one).
 TEST(Baselines, ARobotDoesNotTurnBackAndForthOnItsWayToATarget) {
   if (mmm::test::testScale() < 1) GTEST_SKIP() << "a 10,000 m^2 world: the release pass runs this";
-  auto spec = mmm::world::presetSpec("large");
-  spec.seed = 4;
-  const auto w = mmm::world::generateWorld(spec);
-  mmm::sim::SimOptions o;
-  o.robots = 1;
-  o.start = w.start;
-  o.seed = 4;
-  o.method = "burgard";
-  o.time_limit = 600;
-  const json run = mmm::sim::simulate(w.grid, "large world, seed 4", o);
+  const json run = largeRun(4, 1, "burgard", 600);
   const auto& tr = run["robots"][0]["trajectory"];
   ASSERT_GT(tr.size(), 100u);
   std::size_t windows = 0;
@@ -630,15 +636,7 @@ TEST(Baselines, ARobotDoesNotTurnBackAndForthOnItsWayToATarget) {
 // at a rendezvous drives nothing, and is not turning back and forth).
 TEST(MmmSim, ARobotDoesNotTurnBackAndForthOnATiedRoute) {
   if (mmm::test::testScale() < 1) GTEST_SKIP() << "a 10,000 m^2 world with 3 robots: the release pass runs this";
-  auto spec = mmm::world::presetSpec("large");
-  spec.seed = 5;
-  const auto w = mmm::world::generateWorld(spec);
-  mmm::sim::SimOptions o;
-  o.robots = 3;
-  o.start = w.start;
-  o.seed = 5;
-  o.time_limit = 800;
-  const json run = mmm::sim::simulate(w.grid, "large world, seed 5", o);
+  const json run = largeRun(5, 3, "mmm", 800);
   std::size_t windows = 0;
   for (const auto& robot : run["robots"]) {
     const auto& tr = robot["trajectory"];
