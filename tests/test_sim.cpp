@@ -605,6 +605,26 @@ json largeRun(std::uint64_t seed, std::size_t robots, const std::string& method,
   return mmm::sim::simulate(w.grid, "large world, seed " + std::to_string(seed), o);
 }
 
+// Every window of `span` seconds of trajectory `tr` that ends before it does: `window(i, j, farthest)`
+// with its first entry i, its last entry j and how far any entry of it lies from entry i; stops at the
+// first fatal failure. Returns how many windows there were.
+template <class Window>
+std::size_t trajectoryWindows(const json& tr, double span, Window&& window) {
+  std::size_t windows = 0;
+  for (std::size_t i = 0; i < tr.size(); ++i) {
+    const double t0 = tr[i][0].get<double>();
+    if (t0 + span > tr.back()[0].get<double>()) break;
+    const Vec3 p0 = place(tr[i]);
+    double farthest = 0;
+    std::size_t j = i;
+    for (; j + 1 < tr.size() && tr[j + 1][0].get<double>() <= t0 + span; ++j) farthest = std::max(farthest, (place(tr[j + 1]) - p0).norm());
+    window(i, j, farthest);
+    ++windows;
+    if (::testing::Test::HasFatalFailure()) break;  // the first window that fails is the report
+  }
+  return windows;
+}
+
 // A baseline robot finds the way to its target again after every scan; a new way is taken only when
 // shorter than the rest of the one held. Before that rule, from 447 s of this run on, the way from
 // each of two scans 2 m apart passed by the other's origin, and the robot drove back and forth
@@ -615,16 +635,10 @@ TEST(Baselines, ARobotDoesNotTurnBackAndForthOnItsWayToATarget) {
   const json run = largeRun(4, 1, "burgard", 600);
   const auto& tr = run["robots"][0]["trajectory"];
   ASSERT_GT(tr.size(), 100u);
-  std::size_t windows = 0;
-  for (std::size_t i = 0; i < tr.size(); ++i) {
-    const double t0 = tr[i][0].get<double>();
-    if (t0 + 60 > tr.back()[0].get<double>()) break;
-    const Vec3 p0 = place(tr[i]);
-    double farthest = 0;
-    for (std::size_t j = i; j < tr.size() && tr[j][0].get<double>() <= t0 + 60; ++j) farthest = std::max(farthest, (place(tr[j]) - p0).norm());
-    ASSERT_GT(farthest, 3.0) << "the robot stayed within " << farthest << " m of " << p0.transpose() << " from " << t0 << " s for 60 s";
-    ++windows;
-  }
+  const std::size_t windows = trajectoryWindows(tr, 60, [&](std::size_t i, std::size_t, double farthest) {
+    ASSERT_GT(farthest, 3.0) << "the robot stayed within " << farthest << " m of " << place(tr[i]).transpose() << " from " << tr[i][0]
+                             << " s for 60 s";
+  });
   EXPECT_GT(windows, 100u);
 }
 
@@ -643,18 +657,10 @@ TEST(MmmSim, ARobotDoesNotTurnBackAndForthOnATiedRoute) {
     ASSERT_GT(tr.size(), 100u);
     std::vector<double> driven = {0};  // along the trajectory, to each entry
     for (std::size_t i = 1; i < tr.size(); ++i) driven.push_back(driven.back() + (place(tr[i]) - place(tr[i - 1])).norm());
-    for (std::size_t i = 0; i < tr.size(); ++i) {
-      const double t0 = tr[i][0].get<double>();
-      if (t0 + 60 > tr.back()[0].get<double>()) break;
-      const Vec3 p0 = place(tr[i]);
-      double farthest = 0;
-      std::size_t j = i;
-      for (; j + 1 < tr.size() && tr[j + 1][0].get<double>() <= t0 + 60; ++j) farthest = std::max(farthest, (place(tr[j + 1]) - p0).norm());
-      ASSERT_FALSE(farthest <= 3.0 && driven[j] - driven[i] > 20)
-          << "robot " << robot["id"] << " drove " << driven[j] - driven[i] << " m within " << farthest << " m of " << p0.transpose()
-          << " from " << t0 << " s";
-      ++windows;
-    }
+    windows += trajectoryWindows(tr, 60, [&](std::size_t i, std::size_t j, double farthest) {
+      ASSERT_FALSE(farthest <= 3.0 && driven[j] - driven[i] > 20) << "robot " << robot["id"] << " drove " << driven[j] - driven[i] << " m within "
+                                                                  << farthest << " m of " << place(tr[i]).transpose() << " from " << tr[i][0] << " s";
+    });
   }
   EXPECT_GT(windows, 300u);
 }
