@@ -73,7 +73,7 @@ int run(int argc, char** argv) {
     const auto [bad, d] = test::sampleSafety(grid, poly.sampleInside(srng, std::size_t(samples)));
     const bool over = double(bad) > 1e-3 * samples;
     if (over || d > 0)
-      std::printf("pose %zu (%.3f, %.3f, %.3f): %zu not free, %zu deeper than a voxel, of %d\n", kept, p.x(), p.y(), p.z(), bad, d,
+      std::printf("pose %zu (%.17g, %.17g, %.17g): %zu not free, %zu deeper than a voxel, of %d\n", kept, p.x(), p.y(), p.z(), bad, d,
                   samples);
     not_free += bad, deep_samples += d;
     short_polytopes += over;

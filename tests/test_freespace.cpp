@@ -91,6 +91,27 @@ TEST(StarPolytope, SafeAtManyMoreRandomPosesOfEveryScene) {
   std::cout << "safety at " << polytopes << " random poses\n";
 }
 
+// Where the probes of 2026-12-23's rule missed an obstacle (bench/star_safety, seed 7, on
+// `mmm-world --preset medium --seed 5`: poses 133 and 165 of its 200, sampled as it samples them).
+// A pillar stood between three rays free to their full 10 m, 0.73 m apart, and poked 0.5 m into
+// the polytope between the probes: 4 and 7 samples deeper than a voxel. Facets over rays that ran
+// free are now also looked at one voxel inside, every two voxels.
+TEST(StarPolytope, APillarBetweenRaysThatRanFreeIsFound) {
+  world::WorldSpec w = world::presetSpec("medium");
+  w.seed = 5;
+  const auto grid = world::generateWorld(w).grid;
+  const std::pair<int, Vec3> poses[] = {{133, {28.64133352669198, 27.681667973254171, 1.4819883871545463}},
+                                        {165, {29.928354964744848, 14.149630790690438, 1.1162922484569271}}};
+  for (const auto& [index, p] : poses) {
+    const auto rec = freespace::castPolytope(grid, "medium-5", p, 0, freespace::StarOptions{}, {0, std::uint32_t(index), 0});
+    const auto poly = freespace::buildPolytope(rec);
+    std::mt19937_64 rng(99 + index);
+    const auto [bad, deep] = test::sampleSafety(grid, poly.sampleInside(rng, 100000));
+    EXPECT_EQ(deep, 0u) << "pose " << index << ": " << bad << " not free";
+    EXPECT_LE(bad, 100u) << "pose " << index;
+  }
+}
+
 TEST(StarPolytope, StarConvexSegmentsToTheOriginStayInside) {
   std::mt19937_64 rng(5);
   for (const auto& [sc, b] : polytopes()) {

@@ -423,17 +423,43 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     // hold a pocket of unknown space between them (pillar.pcd: 92 samples deeper than a voxel in
     // one polytope of 200, unknown from 9.82 m under a facet at 10 m). Those are looked at more
     // cheaply (facetProbe).
+    // Whether the map is free at a point given relative to the robot: VoxelGrid::state with a product
+    // for its division, for looks (not walks), many a facet.
+    auto freeAt = [&, from_origin = Vec3(position - grid.origin()), inv = 1.0 / res, dims = grid.dims(),
+                   cells = grid.cells().data()](const Vec3& p) {
+      const Vec3 u = (from_origin + p) * inv;
+      if (!(u.x() >= 0 && u.y() >= 0 && u.z() >= 0)) return false;  // NaN too
+      const int x = int(u.x()), y = int(u.y()), z = int(u.z());
+      if (x >= dims.x() || y >= dims.y() || z >= dims.z()) return false;
+      return map::Occupancy(cells[std::size_t(x) + std::size_t(dims.x()) * (std::size_t(y) + std::size_t(dims.y()) * std::size_t(z))]) ==
+             map::Occupancy::free;
+    };
     // The probes of a facet: directions through it, the distance to the facet along each, and where
-    // each walk starts (probeStart); none where a walk need not run. A facet is probed at its
-    // centre. A wide one (corners' rays more than 30 degrees apart: the lid over the unsampled cone
-    // above the steepest rays or below the lowest, or a facet over a gap in the rays) spans
-    // directions no ray looked along, where a few probes miss what the map holds nearer its corners
-    // and edges (pillar.pcd: a 60-degree facet over a column of unknown space, free at its centre
-    // and at its corner sub-triangles' centres): it is cut into n x n sub-triangles, n its widest
-    // angle over 10 degrees (2 to 8), and probed at each one's centre (n = 2: the centre and the
-    // three corner sub-triangles'). Appends to the three lists; returns how many.
+    // each walk starts (probeStart); none where a walk need not run. Appends to the three lists;
+    // returns how many.
+    // - A narrow facet is walked at its centre.
+    // - A wide one (corners' rays more than 30 degrees apart: the lid over the unsampled cone above
+    //   the steepest rays or below the lowest, or a facet over a gap in the rays) spans directions no
+    //   ray looked along, where one probe misses what the map holds nearer its corners and edges
+    //   (pillar.pcd: a 60-degree facet over a column of unknown space, free at its centre). It is
+    //   walked at points laid in rows along its longest edge, neighbours at most 6 degrees apart (at
+    //   most 16 rows of 16: 6 degrees up to 96 across). Most wide facets are needles of the lids'
+    //   fans, which one row covers; cut into n x n sub-triangles (n the widest angle over 10 degrees,
+    //   2 to 8: the rule before 2026-12-24) they took 64 probes where 8 to 16 do.
+    // - A facet whose three rays ran free is also looked at one voxel inside, at points at most two
+    //   voxels apart (at most 16 rows of 16), and walked where the map is not free there: a pillar
+    //   stood between three rays free to their full 10 m, 0.73 m apart, and poked 0.5 m into the
+    //   polytope between its probes (`mmm-world --preset medium --seed 5`: 11 samples deeper than a
+    //   voxel in 2 of 400 random poses).
+    // Each row covers the band of the facet from it to the next row toward the corner across (its
+    // points' shadows fall on the row, the longest edge's two angles being acute), so rows start a
+    // quarter of a band from the longest edge: a row through the middle of a needle missed the
+    // needle's ends (pillar.pcd: an obstacle 0.16 m inside a 63-degree needle, 7.6 degrees from the
+    // nearest probe).
     const double cos_wide = std::cos(30.0 * kPi / 180.0);
-    constexpr double kWideStep = 10.0 * kPi / 180.0;
+    constexpr double kWideStep = 6.0 * kPi / 180.0;
+    constexpr int kMaxRows = 16;
+    const double look_step = 2 * res;
     auto facetProbe = [&](const std::array<std::uint32_t, 3>& f, std::vector<map::RayQuery>& out_query,
                           std::vector<double>& out_start, std::vector<double>& out_surface) {
       const Vec3 pa = dirs[f[0]] * dist[f[0]], pb = dirs[f[1]] * dist[f[1]], pc = dirs[f[2]] * dist[f[2]];
@@ -441,19 +467,20 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       const double near = 3 * res * res;
       if ((pa - pb).squaredNorm() <= near && (pb - pc).squaredNorm() <= near && (pc - pa).squaredNorm() <= near) return 0;
       const Vec3 n = (pb - pa).cross(pc - pa);
-      const double cos_min = std::min({dirs[f[0]].dot(dirs[f[1]]), dirs[f[1]].dot(dirs[f[2]]), dirs[f[2]].dot(dirs[f[0]])});
-      const int pieces = cos_min >= cos_wide ? 1 : std::clamp(int(std::ceil(std::acos(std::max(-1.0, cos_min)) / kWideStep)), 2, 8);
-      int count = 0;
+      const double cab = dirs[f[0]].dot(dirs[f[1]]), cbc = dirs[f[1]].dot(dirs[f[2]]), cca = dirs[f[2]].dot(dirs[f[0]]);
+      const bool wide = std::min({cab, cbc, cca}) < cos_wide;
       // A facet whose three rays the map did not stop (each free to its full length) is walked only
       // where the map is not free one voxel inside it. Such facets make up most of an open scene;
       // a pocket of unknown space between their rays lies at the rim of what was seen, against the
       // facet; and walking them all cost 16% on the open world, against 3% for this look.
       const bool all_free = !stopped[f[0]] && !stopped[f[1]] && !stopped[f[2]];
-      auto probe = [&](double u, double v) {  // at barycentric (u, v, pieces - u - v) / pieces
-        const Vec3 d = (u * pa + v * pb + (pieces - u - v) * pc).normalized();
+      const Vec3 inward = n * (-res / n.norm());  // one voxel, along the facet's normal
+      int count = 0;
+      auto probe = [&](const Vec3& point, bool look_first) {
+        if (look_first && freeAt(point + inward)) return;
+        const Vec3 d = point.normalized();
         const double surface = alongToPlane(pa, n, d);
         if (!(surface > tol)) return;
-        if (all_free && grid.state(position + d * std::max(0.0, surface - res)) == map::Occupancy::free) return;
         const double start = probeStart(d, {f[0], f[1], f[2]});
         if (start >= surface - tol) return;
         out_query.push_back({position + d * start, d, surface - start});
@@ -461,11 +488,38 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         out_surface.push_back(surface);
         ++count;
       };
-      for (int i = 0; i < pieces; ++i)
-        for (int j = 0; i + j < pieces; ++j) {
-          probe(i + 1.0 / 3, j + 1.0 / 3);                          // the sub-triangle pointing as the facet does
-          if (i + j + 2 <= pieces) probe(i + 2.0 / 3, j + 2.0 / 3);  // and the one upside down beside it
-        }
+      if (!wide) probe((pa + pb + pc) / 3, all_free);
+      if (!wide && !all_free) return count;
+      // A-B the longest edge (by angle), C the corner across it; row r at t_r = (r + 1/4) / rows of
+      // the way from A-B to C, its points evenly along it.
+      const double ab = std::acos(std::clamp(cab, -1.0, 1.0)), bc = std::acos(std::clamp(cbc, -1.0, 1.0)),
+                   ca = std::acos(std::clamp(cca, -1.0, 1.0));
+      const int longest = ab >= bc && ab >= ca ? 0 : bc >= ca ? 1 : 2;
+      const Vec3& A = longest == 0 ? pa : longest == 1 ? pb : pc;
+      const Vec3& B = longest == 0 ? pb : longest == 1 ? pc : pa;
+      const Vec3& C = longest == 0 ? pc : longest == 1 ? pa : pb;
+      const Vec3 e = B - A;
+      const Vec3 foot = A + e * std::clamp((C - A).dot(e) / e.squaredNorm(), 0.0, 1.0);
+      int along = 1, rows = 1;
+      if (wide) {
+        along = int(std::ceil(std::max({ab, bc, ca}) / kWideStep));
+        rows = int(std::ceil(std::acos(std::clamp(C.normalized().dot(foot.normalized()), -1.0, 1.0)) / kWideStep));
+      }
+      if (all_free) {
+        along = std::max(along, int(std::ceil(e.norm() / look_step)));
+        rows = std::max(rows, int(std::ceil((C - foot).norm() / look_step)));
+      }
+      along = std::clamp(along, 1, kMaxRows);
+      rows = std::clamp(rows, 1, kMaxRows);
+      if (!wide && along == 1 && rows == 1) return count;  // the centre was enough
+      for (int r = 0; r < rows; ++r) {
+        const double t = (r + 0.25) / rows;
+        const Vec3 a0 = A + t * (C - A), b0 = B + t * (C - B);
+        const int m = std::max(1, int(std::ceil((1 - t) * along)));
+        // A wide facet is walked at every point (looked at first when its rays ran free); a narrow
+        // one's points besides its centre are looked at.
+        for (int k = 0; k < m; ++k) probe(a0 + ((k + 0.5) / m) * (b0 - a0), !wide || all_free);
+      }
       return count;
     };
     // The probes are cast together with the ranges as the round found them; a facet whose ranges
@@ -473,7 +527,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     // would. (A facet none of whose rays was pulled has the probes, key and answers of the first pass.)
     queries.clear();
     std::vector<std::uint32_t> first_query(poly.facets.size(), ~0u);  // per facet: its probes' first query
-    std::vector<std::uint8_t> probes(poly.facets.size(), 0);          // and how many
+    std::vector<std::uint16_t> probes(poly.facets.size(), 0);         // and how many
     std::vector<double> probe_start, probe_surface;                    // per query
     std::vector<map::RayQuery> again_query;                            // a facet probed again, alone
     std::vector<double> again_start, again_surface;
@@ -483,7 +537,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       const std::uint32_t first = std::uint32_t(queries.size());
       if (const int count = facetProbe(f, queries, probe_start, probe_surface); count > 0) {
         first_query[i] = first;
-        probes[i] = std::uint8_t(count);  // at most 8 x 8
+        probes[i] = std::uint16_t(count);  // at most 1 + 16 x 16
       }
     }
     map::castRays(grid, queries, hits);
