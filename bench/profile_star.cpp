@@ -1,5 +1,6 @@
 // Where mmm-star's time goes: one pose of fr_078_tidyup.bt at the default 2,016 base rays, with
-// refinement and safety rounds switched on one by one (10 runs each, mean).
+// refinement and safety rounds switched on one by one (10 runs each after one to warm, mean; 20 rounds is
+// the default).
 // Run: build/release/bench/profile_star [MAP x y z]
 #include <chrono>
 #include <cstdlib>
@@ -19,12 +20,13 @@ int main(int argc, char** argv) {
   const Vec3 pose = argc > 4 ? Vec3(std::atof(argv[2]), std::atof(argv[3]), std::atof(argv[4])) : Vec3(-3, 0, 0.5);
   const auto grid = map::loadMap(map);
   freespace::StarOptions o;
-  for (int rounds : {0, 1, 2, 3})
+  for (int rounds : {0, 1, 2, 3, 20})
     for (int depth : {0, 5}) {
       o.safety_rounds = rounds;
       o.refine_depth = depth;
       freespace::CastStats st;
       freespace::StarConvexPolytope P;
+      freespace::castPolytope(grid, map, pose, 0, o, {}, &st, &P);  // warm: caches, the probe sets' memory
       auto t0 = std::chrono::steady_clock::now();
       for (int k = 0; k < 10; ++k) freespace::castPolytope(grid, map, pose, 0, o, {}, &st, &P);
       const double total = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 10;
@@ -33,6 +35,7 @@ int main(int argc, char** argv) {
       const double hull = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 10;
       std::cout << "safety rounds " << rounds << ", refine depth " << depth << ": " << total << " ms, one hull " << hull
                 << " ms, rays " << P.record.rayCount() << ", voxel steps " << st.voxel_steps << ", facets " << P.facets.size()
-                << ", hull builds " << st.hull_builds << ", growths " << st.hull_growths << "\n";
+                << ", hull builds " << st.hull_builds << ", growths " << st.hull_growths
+                << ", facet probes " << st.facet_probes << ", looks " << st.facet_looks << "\n";
     }
 }

@@ -329,7 +329,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   double radius = 0;
   std::optional<GrowingHull> hull;
   auto hullId = [&](std::size_t ray) { return std::uint32_t(ray < hull_rays ? ray : ray + 1); };
-  std::size_t builds = 0, growths = 0;
+  std::size_t builds = 0, growths = 0, facet_walks = 0, looks = 0;
   // The rounds need only the hull's facets, in the polytope's canonical order, and which vertex is
   // the origin; the polytope itself (vertices, the record's copy, the volume check) is built once,
   // after the last round.
@@ -477,7 +477,10 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       const Vec3 inward = n * (-res / n.norm());  // one voxel, along the facet's normal
       int count = 0;
       auto probe = [&](const Vec3& point, bool look_first) {
-        if (look_first && freeAt(point + inward)) return;
+        if (look_first) {
+          ++looks;
+          if (freeAt(point + inward)) return;
+        }
         const Vec3 d = point.normalized();
         const double surface = alongToPlane(pa, n, d);
         if (!(surface > tol)) return;
@@ -487,6 +490,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         out_start.push_back(start);
         out_surface.push_back(surface);
         ++count;
+        ++facet_walks;
       };
       if (!wide) probe((pa + pb + pc) / 3, all_free);
       if (!wide && !all_free) return count;
@@ -626,6 +630,8 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     stats->voxel_steps = steps;
     stats->hull_builds = builds;
     stats->hull_growths = growths;
+    stats->facet_probes = facet_walks;
+    stats->facet_looks = looks;
   }
   return rec;
 }

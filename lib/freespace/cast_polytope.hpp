@@ -23,6 +23,8 @@ struct CastStats {
   std::size_t base_rays = 0, refinement_rays = 0, voxel_steps = 0;
   // Safety rounds: hulls built from scratch (the first one included) and hulls grown instead.
   std::size_t hull_builds = 0, hull_growths = 0;
+  // Safety rounds: facet probes walked, and looks at the map one voxel inside a facet.
+  std::size_t facet_probes = 0, facet_looks = 0;
 };
 
 // Inputs: the map (named `map_name` in errors), the robot position and yaw (radians), options.
