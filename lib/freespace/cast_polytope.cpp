@@ -428,9 +428,9 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     auto freeAt = [&, from_origin = Vec3(position - grid.origin()), inv = 1.0 / res, dims = grid.dims(),
                    cells = grid.cells().data()](const Vec3& p) {
       const Vec3 u = (from_origin + p) * inv;
-      if (!(u.x() >= 0 && u.y() >= 0 && u.z() >= 0)) return false;  // NaN too
+      // Outside the grid (or NaN) before the conversion, which a huge value would overflow.
+      if (!(u.x() >= 0 && u.y() >= 0 && u.z() >= 0 && u.x() < dims.x() && u.y() < dims.y() && u.z() < dims.z())) return false;
       const int x = int(u.x()), y = int(u.y()), z = int(u.z());
-      if (x >= dims.x() || y >= dims.y() || z >= dims.z()) return false;
       return map::Occupancy(cells[std::size_t(x) + std::size_t(dims.x()) * (std::size_t(y) + std::size_t(dims.y()) * std::size_t(z))]) ==
              map::Occupancy::free;
     };
@@ -503,7 +503,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       const Vec3& B = longest == 0 ? pb : longest == 1 ? pc : pa;
       const Vec3& C = longest == 0 ? pc : longest == 1 ? pa : pb;
       const Vec3 e = B - A;
-      const Vec3 foot = A + e * std::clamp((C - A).dot(e) / e.squaredNorm(), 0.0, 1.0);
+      const Vec3 foot = e.squaredNorm() > 0 ? Vec3(A + e * std::clamp((C - A).dot(e) / e.squaredNorm(), 0.0, 1.0)) : A;
       int along = 1, rows = 1;
       if (wide) {
         along = int(std::ceil(std::max({ab, bc, ca}) / kWideStep));
