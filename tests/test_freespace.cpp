@@ -91,7 +91,7 @@ TEST(StarPolytope, SafeAtManyMoreRandomPosesOfEveryScene) {
   std::cout << "safety at " << polytopes << " random poses\n";
 }
 
-// Where the probes of 2026-12-23's rule missed an obstacle (bench/star_safety, seed 7, on
+// Where the probes before fc07f51 missed an obstacle (bench/star_safety, seed 7, on
 // `mmm-world --preset medium --seed 5`: poses 133 and 165 of its 200, sampled as it samples them).
 // A pillar stood between three rays free to their full 10 m, 0.73 m apart, and poked 0.5 m into
 // the polytope between the probes: 4 and 7 samples deeper than a voxel. Facets over rays that ran
