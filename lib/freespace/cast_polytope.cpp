@@ -425,14 +425,11 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     // cheaply (facetProbe).
     // Whether the map is free at a point given relative to the robot: VoxelGrid::state with a product
     // for its division, for looks (not walks), many a facet.
-    auto freeAt = [&, from_origin = Vec3(position - grid.origin()), inv = 1.0 / res, dims = grid.dims(),
-                   cells = grid.cells().data()](const Vec3& p) {
+    auto freeAt = [&, from_origin = Vec3(position - grid.origin()), inv = 1.0 / res, dims = grid.dims()](const Vec3& p) {
       const Vec3 u = (from_origin + p) * inv;
       // Outside the grid (or NaN) before the conversion, which a huge value would overflow.
       if (!(u.x() >= 0 && u.y() >= 0 && u.z() >= 0 && u.x() < dims.x() && u.y() < dims.y() && u.z() < dims.z())) return false;
-      const int x = int(u.x()), y = int(u.y()), z = int(u.z());
-      return map::Occupancy(cells[std::size_t(x) + std::size_t(dims.x()) * (std::size_t(y) + std::size_t(dims.y()) * std::size_t(z))]) ==
-             map::Occupancy::free;
+      return map::Occupancy(grid.cells()[grid.linear(map::Index3(int(u.x()), int(u.y()), int(u.z())))]) == map::Occupancy::free;
     };
     // The probes of a facet: directions through it, the distance to the facet along each, and where
     // each walk starts (probeStart); none where a walk need not run. Appends to the three lists;
@@ -474,10 +471,11 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       // a pocket of unknown space between their rays lies at the rim of what was seen, against the
       // facet; and walking them all cost 16% on the open world, against 3% for this look.
       const bool all_free = !stopped[f[0]] && !stopped[f[1]] && !stopped[f[2]];
-      const Vec3 inward = n * (-res / n.norm());  // one voxel, along the facet's normal
+      // One voxel along the facet's normal, inward: where a facet over free rays is looked at.
+      const Vec3 inward = all_free ? Vec3(n * (-res / n.norm())) : Vec3::Zero();
       int count = 0;
-      auto probe = [&](const Vec3& point, bool look_first) {
-        if (look_first) {
+      auto probe = [&](const Vec3& point) {
+        if (all_free) {
           ++looks;
           if (freeAt(point + inward)) return;
         }
@@ -492,7 +490,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         ++count;
         ++facet_walks;
       };
-      if (!wide) probe((pa + pb + pc) / 3, all_free);
+      if (!wide) probe((pa + pb + pc) / 3);
       if (!wide && !all_free) return count;
       // A-B the longest edge (by angle), C the corner across it; row r at t_r = (r + 1/4) / rows of
       // the way from A-B to C, its points evenly along it.
@@ -520,9 +518,9 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         const double t = (r + 0.25) / rows;
         const Vec3 a0 = A + t * (C - A), b0 = B + t * (C - B);
         const int m = std::max(1, int(std::ceil((1 - t) * along)));
-        // A wide facet is walked at every point (looked at first when its rays ran free); a narrow
-        // one's points besides its centre are looked at.
-        for (int k = 0; k < m; ++k) probe(a0 + ((k + 0.5) / m) * (b0 - a0), !wide || all_free);
+        // Looked at first when the facet's rays ran free (a narrow facet has rows only then), else
+        // walked at every point.
+        for (int k = 0; k < m; ++k) probe(a0 + ((k + 0.5) / m) * (b0 - a0));
       }
       return count;
     };
