@@ -590,10 +590,10 @@ TEST(Baselines, BurgardRookerAndGlobalCoverSeededWorlds) {
   }
 }
 
-// A run in the `large` preset world of `seed` (world and run alike), as `mmm-sim --world large
+// A run in the `preset` world of `seed` (world and run alike), as `mmm-sim --world PRESET
 // --world-seed S --seed S` makes it, cut at `time_limit`.
-json largeRun(std::uint64_t seed, std::size_t robots, const std::string& method, double time_limit) {
-  auto spec = mmm::world::presetSpec("large");
+json presetRun(const std::string& preset, std::uint64_t seed, std::size_t robots, const std::string& method, double time_limit) {
+  auto spec = mmm::world::presetSpec(preset);
   spec.seed = seed;
   const auto w = mmm::world::generateWorld(spec);
   mmm::sim::SimOptions o;
@@ -602,7 +602,40 @@ json largeRun(std::uint64_t seed, std::size_t robots, const std::string& method,
   o.seed = seed;
   o.method = method;
   o.time_limit = time_limit;
-  return mmm::sim::simulate(w.grid, "large world, seed " + std::to_string(seed), o);
+  return mmm::sim::simulate(w.grid, preset + " world, seed " + std::to_string(seed), o);
+}
+
+json largeRun(std::uint64_t seed, std::size_t robots, const std::string& method, double time_limit) {
+  return presetRun("large", seed, robots, method, time_limit);
+}
+
+// Rooker's team in convoy turns corners. Before, the followers kept 0.2 m behind the one they
+// followed; where a leader's step turned a corner, the step's end lay out of a follower's sight,
+// so the leader waited for the follower and the follower for the leader: from 344 s of this run
+// on no robot moved again (14 of the grid's 75 Rooker runs of two to four robots stuck so, one as
+// early as this). Here: in every 60 s window some robot moves more than a metre, and the team
+// stays connected at every step.
+TEST(Baselines, RookersConvoyTurnsCornersAndKeepsMoving) {
+  if (mmm::test::testScale() < 1) GTEST_SKIP() << "a 5,500 m^2 world, 4 robots: the release pass runs this";
+  constexpr double kEnd = 420;
+  const json run = presetRun("medium", 3, 4, "rooker", kEnd);
+  ASSERT_EQ(run["robots"].size(), 4u);
+  for (double t0 = 0; t0 + 60 <= kEnd; t0 += 10) {
+    double farthest = 0;
+    for (std::uint32_t k = 1; k <= 4; ++k)
+      for (double t = t0; t <= t0 + 60; t += 2) farthest = std::max(farthest, (positionAt(run, k, t) - positionAt(run, k, t0)).norm());
+    ASSERT_GT(farthest, 1.0) << "no robot moved a metre from " << t0 << " s to " << t0 + 60 << " s";
+  }
+  const auto w = mmm::world::generateWorld([] {
+    auto spec = mmm::world::presetSpec("medium");
+    spec.seed = 3;
+    return spec;
+  }());
+  std::size_t step = 0;
+  for (const auto& p : positionsByStep(run, mmm::sim::SimOptions{}.dt)) {
+    ASSERT_TRUE(connected(w.grid, p, mmm::sim::SimOptions{}.comm_range)) << "the team split at step " << step;
+    ++step;
+  }
 }
 
 // Every window of `span` seconds of trajectory `tr` that ends before it does: `window(i, j, farthest)`

@@ -349,9 +349,11 @@ class Simulation {
 
   // Moves along the route for one step, checking every segment against the ground truth; scans
   // every `sense_every` metres and at each visited super viewpoint.
-  void move(Robot& r, double t) {
+  // `max_step` (metres) shortens the step: Rooker's robot takes a part of it that keeps the team.
+  void move(Robot& r, double t, double max_step = std::numeric_limits<double>::infinity()) {
     r.alive_time += o_.dt;
-    double left = o_.speed * o_.dt;
+    const double budget = std::min(o_.speed * o_.dt, max_step);
+    double left = budget;
     // Rooker checks the step's end before it is taken (stepAhead): the step ends at the first scan.
     const bool one_leg = o_.method == "rooker";
     const std::size_t scans_before = r.scans;
@@ -360,7 +362,7 @@ class Simulation {
       const Vec3 target = pl[r.next];
       const Vec3 d = target - r.position;
       const double len = d.norm();
-      const double now = t + (o_.speed * o_.dt - left) / o_.speed;
+      const double now = t + (budget - left) / o_.speed;
       if (len < 1e-9) {
         arriveAt(r, now);
         continue;
@@ -377,7 +379,7 @@ class Simulation {
       left -= step;
       r.since_sense += step;
       r.distance += step;
-      const double at = t + (o_.speed * o_.dt - left) / o_.speed;
+      const double at = t + (budget - left) / o_.speed;
       if (step >= len) {
         r.trajectory.push_back({at, r.position});
         arriveAt(r, at);
@@ -386,7 +388,7 @@ class Simulation {
         senseAndReplan(r, at);
       }
     }
-    if (r.trajectory.back().second != r.position) r.trajectory.push_back({t + (o_.speed * o_.dt - left) / o_.speed, r.position});
+    if (r.trajectory.back().second != r.position) r.trajectory.push_back({t + (budget - left) / o_.speed, r.position});
   }
 
   // Reached polyline vertex r.next at time `at`.
@@ -1020,20 +1022,23 @@ class Simulation {
     return true;
   }
 
-  // Where one step along its route would take the robot (no side effects).
-  Vec3 stepAhead(const Robot& r) const {
+  // Where one step along its route would take the robot (no side effects); `blocked`, when given,
+  // tells whether the ground truth stops the step on one of its legs (move() would not take it).
+  Vec3 stepAhead(const Robot& r, bool* blocked = nullptr, double max_step = std::numeric_limits<double>::infinity()) const {
     Vec3 p = r.position;
+    if (blocked) *blocked = false;
     if (!r.route) return p;
-    double left = std::min(o_.speed * o_.dt, std::max(o_.sense_every - r.since_sense, 1e-6));
+    double left = std::min({o_.speed * o_.dt, max_step, std::max(o_.sense_every - r.since_sense, 1e-6)});
     for (std::size_t k = r.next; k < r.route->polyline.size() && left > 1e-12; ++k) {
       const Vec3 d = r.route->polyline[k] - p;
       const double len = d.norm();
-      if (len <= left) {
-        p = r.route->polyline[k], left -= len;
-        continue;
+      const Vec3 to = len <= left ? r.route->polyline[k] : Vec3(p + d / len * left);
+      if (blocked && len > 1e-9 && !segmentFree(p, to)) {
+        *blocked = true;
+        return p;
       }
-      p += d / len * left;
-      left = 0;
+      left = len <= left ? left - len : 0;
+      p = to;
     }
     return p;
   }
@@ -1068,7 +1073,29 @@ class Simulation {
       contractStep(r, t);
       return;
     }
-    if (r.route && r.next < r.route->polyline.size() && !teamConnected(r, stepAhead(r))) {
+    // A step the ground truth blocks is not taken, so it cannot split the team: move() stops, looks
+    // again and replans, as for every method (a wait for the team would never end).
+    bool blocked = false;
+    const Vec3 ahead = stepAhead(r, &blocked);
+    double part = std::numeric_limits<double>::infinity();
+    bool keeps = blocked || !r.route || r.next >= r.route->polyline.size() || teamConnected(r, ahead);
+    // Where the whole step would split the team, a part of it may not (Rooker's robots choose among
+    // the moves that keep the team connected, shorter ones among them): first as far as the route's
+    // next corner, where the followers see it along the leg, then a half, a quarter, an eighth and
+    // a sixteenth of the step.
+    if (!keeps) {
+      const double full = o_.speed * o_.dt;
+      for (const double c : {(r.route->polyline[r.next] - r.position).norm(), full / 2, full / 4, full / 8, full / 16}) {
+        if (c < 1e-9 || c >= full) continue;
+        bool b = false;
+        const Vec3 shorter = stepAhead(r, &b, c);
+        if (!b && teamConnected(r, shorter)) {
+          part = c, keeps = true;
+          break;
+        }
+      }
+    }
+    if (!keeps) {
       r.alive_time += o_.dt;
       r.waited += o_.dt;
       if (r.waited >= kPatience - 1e-9) {
@@ -1095,7 +1122,7 @@ class Simulation {
       return;
     }
     r.waited = 0;
-    move(r, t);
+    move(r, t, part);
   }
 
   // Rooker: when the team has gained nothing for kStall seconds (its members keep stopping each
@@ -1134,14 +1161,19 @@ class Simulation {
     r.alive_time += o_.dt;
     const Robot* p = r.id == anchor() ? nullptr : parentOf(r);
     const double d = p ? (p->position - r.position).norm() : 0;
-    if (convoy_ && p && d <= 0.2 + 1e-9) return;  // in convoy: it stays behind the one it follows
-    if (!p || d <= 0.2 + 1e-9) {
+    // In convoy it comes right up to the one it follows. It stayed 0.2 m behind before, and a
+    // leader whose step turned a corner lost sight of it: the leader waited for the follower and the
+    // follower for the leader, to the time limit (14 of the grid's 47 Rooker runs of two to four
+    // robots). From where the leader stood, its step is in sight along the leg it takes.
+    const double hold = convoy_ ? 0.0 : 0.2;
+    if (convoy_ && p && d <= 1e-9) return;
+    if (!p || (!convoy_ && d <= 0.2 + 1e-9)) {
       r.contracting = r.closing_up = false;
       chooseTargets({r.id}, t);
       return;
     }
-    const double step = std::min({o_.speed * o_.dt, d - 0.2, std::max(o_.sense_every - r.since_sense, 1e-6)});
-    const Vec3 to = r.position + (p->position - r.position) / d * step;
+    const double step = std::min({o_.speed * o_.dt, d - hold, std::max(o_.sense_every - r.since_sense, 1e-6)});
+    const Vec3 to = step >= d ? p->position : Vec3(r.position + (p->position - r.position) / d * step);
     if (!segmentFree(r.position, to) || !teamConnected(r, to)) return;  // (a sibling's link it carried: wait)
     r.position = to;
     r.distance += step;
