@@ -582,17 +582,26 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     pulled_before = std::move(pulled);
     if (add.empty() && moved.empty()) break;
     const std::size_t old_rays = rec.range.size();
+    // The probe walked the new ray's own direction from its start and stopped at a voxel before its
+    // shorter length; the new ray is walked from the origin (it may stop sooner, before the probe's
+    // start), all of this round's together. When the probe started at the origin, that walk is the
+    // probe's, steps and all (counted once).
+    const std::size_t room = rec.range.size() < formats::kMaxRays ? formats::kMaxRays - rec.range.size() : 0;
+    if (add.size() > room) add.resize(room);
+    queries.clear();
+    std::vector<double> full_length;
     for (std::size_t i : add) {
-      if (rec.range.size() >= formats::kMaxRays) break;
-      // The probe walked the new ray's own direction from its start and stopped at a voxel before
-      // its shorter length; the new ray is walked from the origin (it may stop sooner, before the
-      // probe's start). When the probe started at the origin, that walk is the probe's, steps and
-      // all (counted once).
-      const double full = formats::maxRayLength(rec, edge_dir[i]);
+      full_length.push_back(formats::maxRayLength(rec, edge_dir[i]));
+      if (edge_start[i] > 0) queries.push_back({position, edge_dir[i], full_length.back()});
+    }
+    map::castRays(grid, queries, hits);
+    for (std::size_t k = 0, walk = 0; k < add.size(); ++k) {
+      const std::size_t i = add[k];
+      const double full = full_length[k];
       map::RayHit walked = edge_hits[i];
       walked.steps = 0;
       if (edge_start[i] > 0) {
-        walked = grid.castRay(position, edge_dir[i], full);
+        walked = hits[walk++];
         steps += walked.steps;
       }
       addMidRay(edges[i].first, edges[i].second, edge_dir[i], full, walked);
