@@ -532,6 +532,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     std::vector<std::uint16_t> probes(poly.facets.size(), 0);         // and how many
     std::vector<double> probe_start, probe_surface;                    // per query
     std::vector<map::RayQuery> again_query;                            // a facet probed again, alone
+    std::vector<map::RayHit> again_hits;                               // (its probes together, in lanes)
     std::vector<double> again_start, again_surface;
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
@@ -551,13 +552,14 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       if (poly.touchesOrigin(f) || !probed_facets.insert(facetKey(f))) continue;
       again_query.clear(), again_start.clear(), again_surface.clear();
       const int count = pulled_since ? facetProbe(f, again_query, again_start, again_surface) : probes[i];
+      if (pulled_since) map::castRays(grid, again_query, again_hits);
       // The facet passes where every probe reaches it; else all three corners are pulled in by the
       // smallest ratio of the map's distance to the facet's (which scales the facet's plane so).
       double scale = 1;
       bool short_of_it = false;
       for (int k = 0; k < count; ++k) {
         const std::size_t at = first_query[i] + std::size_t(k);
-        const map::RayHit h = pulled_since ? grid.castRay(again_query[k].from, again_query[k].dir, again_query[k].max_length) : hits[at];
+        const map::RayHit& h = pulled_since ? again_hits[std::size_t(k)] : hits[at];
         steps += h.steps;
         const double start = pulled_since ? again_start[k] : probe_start[at], surface = pulled_since ? again_surface[k] : probe_surface[at];
         const double stop = start + h.distance;
