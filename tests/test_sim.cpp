@@ -658,6 +658,21 @@ std::size_t trajectoryWindows(const json& tr, double span, Window&& window) {
   return windows;
 }
 
+// A baseline robot whose step the ground truth blocks twice where it stands gives its target up: the
+// way found again from there is the same (its library cannot show what stops it). Before that rule,
+// in this run (with the convoy above), robot 1 was blocked at the same point every step from 921.5 s
+// on, scanning each time, to the time limit.
+TEST(Baselines, ARobotBlockedTwiceWhereItStandsGivesItsTargetUp) {
+  if (mmm::test::testScale() < 1) GTEST_SKIP() << "a 5,500 m^2 world, 3 robots: the release pass runs this";
+  const json run = presetRun("medium", 2, 3, "rooker", 1000);
+  EXPECT_LE(run["blocked_moves"].get<std::uint64_t>(), 10u);
+  // And the team explores on past that point.
+  double at_900 = -1;
+  for (const auto& c : run["coverage_over_time"])
+    if (c[0].get<double>() <= 900) at_900 = c[1].get<double>();
+  EXPECT_GT(run["coverage"].get<double>(), at_900 + 0.01) << "at 900 s " << at_900;
+}
+
 // A baseline robot finds the way to its target again after every scan; a new way is taken only when
 // shorter than the rest of the one held. Before that rule, from 447 s of this run on, the way from
 // each of two scans 2 m apart passed by the other's origin, and the robot drove back and forth

@@ -90,6 +90,10 @@ struct Robot {
   bool closing_up = false;
   double close_to = 0;     // how near it closes up, metres
   bool contracting = false;  // closing up straight along its radio link (when the path there is blocked)
+  // Where its last step was blocked, and the targets it gave up: blocked twice at one place, the way
+  // found again is the same (its library cannot show what stops it), so the target is dropped.
+  std::optional<Vec3> blocked_at;
+  std::vector<Vec3> given_up;
   // Polytopes from peers since its SFI was last brought up to date: the frontiers then (the SFI is
   // updated when it is next needed, not on every packet).
   std::optional<std::vector<frontier::FrontierFacet>> stale_since;
@@ -293,12 +297,14 @@ class Simulation {
 
   // mmm-plan lonely toward the first mission held (the baselines: a new target). `blocked`: the
   // route held ran into the ground truth here.
-  void replan(Robot& r, double t, bool blocked = false) {
+  void replan(Robot& r, double t, bool blocked = false, bool blocked_again = false) {
     if (!mmm()) {
       // A target is kept until it is reached or explored (Burgard 2005); the way there is found
-      // again on the grown library.
+      // again on the grown library. A baseline robot blocked twice where it stands gives it up (else
+      // it scanned and was blocked again every step, to the time limit: one Rooker run of the grid).
       const auto goal = goalOf(r);
-      if (goal && !r.closing_up && (r.position - *goal).norm() > 1e-6 && stillATarget(r, *goal)) {
+      if (goal && blocked_again) r.given_up.push_back(*goal);
+      if (goal && !blocked_again && !r.closing_up && (r.position - *goal).norm() > 1e-6 && stillATarget(r, *goal)) {
         const auto path = r.graphs.update(r.lib).pathsFrom(r.position, {*goal});
         if (path[0].length != plan::kUnreachable) {
           // The rest of the way held is still free in the library (it only grows), so a new way is
@@ -342,9 +348,10 @@ class Simulation {
     if (r.next >= r.route->polyline.size()) r.arrived = t;  // already at the rendezvous
   }
 
-  void senseAndReplan(Robot& r, double t, bool blocked = false) {
-    sense(r, t);
-    replan(r, t, blocked);
+  // Blocked again where it stands, a scan shows nothing new: none is made.
+  void senseAndReplan(Robot& r, double t, bool blocked = false, bool blocked_again = false) {
+    if (!blocked_again) sense(r, t);
+    replan(r, t, blocked, blocked_again);
   }
 
   // Moves along the route for one step, checking every segment against the ground truth; scans
@@ -372,7 +379,9 @@ class Simulation {
       if (!segmentFree(r.position, to)) {
         // The polytopes' sampling clipped a corner: stop here, look again and replan from here.
         ++blocked_;
-        senseAndReplan(r, now, true);
+        const bool again = r.blocked_at && (*r.blocked_at - r.position).norm() < 1e-6;
+        r.blocked_at = r.position;
+        senseAndReplan(r, now, true, again && !mmm());
         break;
       }
       r.position = to;
@@ -963,6 +972,10 @@ class Simulation {
       paths.push_back(graph.pathsFrom(robot(id).position, p.targets));
       std::vector<double> c;
       for (const auto& q : paths.back()) c.push_back(q.length);
+      // Not the targets it gave up (blocked on the way to them twice at one place).
+      for (const Vec3& g : robot(id).given_up)
+        for (std::size_t k = 0; k < c.size(); ++k)
+          if ((p.targets[k] - g).norm() < 1.0) c[k] = plan::kUnreachable;
       p.cost.push_back(std::move(c));
     }
     // The planners' minimum-area rule (plan::largeEnough), among the targets some robot can reach.
