@@ -73,7 +73,7 @@ class Quickhull {
   }
 
   // The live faces, as point indices. (Their flags apart from the faces: the growing hull's
-  // faces_ are mostly dead, and a scan of whole faces was 4% of castPolytope.)
+  // faces_ are mostly dead, and a scan of whole faces was 4% of the star stage.)
   std::vector<std::array<std::uint32_t, 3>> facets() const {
     std::vector<std::array<std::uint32_t, 3>> out;
     out.reserve(std::size_t(std::count(alive_.begin(), alive_.end(), std::uint8_t(1))));
