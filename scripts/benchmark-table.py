@@ -35,6 +35,7 @@ def load(folder):
         except (OSError, ValueError) as e:
             print(f"benchmark-table: {path}: {e}", file=sys.stderr)
             continue
+        run["_seed"] = seed  # (from the file name: the ratios pair runs of one seed)
         cells.setdefault((world, robots), {}).setdefault(method, []).append(run)
     return cells
 
@@ -92,27 +93,34 @@ def ratios(cells):
             continue
         c = cells[key]
 
-        def mean99(m, bound=False):
-            """Mean time to 99%; with `bound`, a run cut before 99% counts its time limit (its time is
-            at least that), so that the mean is a lower bound. None when a run is missing its time."""
-            runs = c.get(m, [])
+        def mean99(m, seeds, bound=False):
+            """Mean time to 99% over the runs of `seeds`; with `bound`, a run cut before 99% counts its
+            time limit (its time is at least that), so that the mean is a lower bound. None when a run
+            is missing its time."""
+            runs = [r for r in c.get(m, []) if r["_seed"] in seeds]
             v = [t99(r) if t99(r) is not None else (r["options"]["time_limit"] if bound else None) for r in runs]
             return statistics.mean(v) if v and None not in v else None
-        ours = mean99("mmm")
+
+        def seeds(*methods):
+            """The seeds every one of `methods` ran in this cell."""
+            return set.intersection(*({r["_seed"] for r in c.get(m, [])} for m in methods))
         row, verdict = [world, str(robots)], []
         paper = PAPER.get(key)
         for k, m in ((1, "burgard"), (2, "rooker")):
-            theirs, bounded = mean99(m), False
-            if ours and theirs is None and mean99(m, bound=True):
+            common = seeds("mmm", m)
+            ours = mean99("mmm", common)
+            theirs, bounded = mean99(m, common), False
+            if ours and theirs is None and mean99(m, common, bound=True):
                 # Some runs did not finish: their time limits make the mean a lower bound, the ratio an upper one.
-                theirs, bounded = mean99(m, bound=True), True
+                theirs, bounded = mean99(m, common, bound=True), True
             r = ours / theirs if ours and theirs else None
             row.append(("< " if bounded else "") + f"{r:.2f}" if r else "- (unfinished runs)")
             p = paper[0] / paper[k] if paper else None
             row.append(f"{p:.2f}" if p else "-")
             if r and p:
                 verdict.append(f"{m} " + ("yes" if r <= p else ("not shown (bound above the paper's)" if bounded else "no")))
-        g = mean99("global")
+        common = seeds("mmm", "global")
+        ours, g = mean99("mmm", common), mean99("global", common)
         row.append(f"{ours / g:.2f}" if ours and g else "-")
         row.append(", ".join(verdict) if verdict else "(no paper figure)")
         out.append("| " + " | ".join(row) + " |")
@@ -185,6 +193,8 @@ def main():
     print(table(cells))
     print("\n## MMM's exploration time (99%) against each baseline's, and the paper's ratio\n")
     print(ratios(cells))
+    print("\nEach ratio pairs the runs of the seeds both methods ran in that cell (the grid runs five; more")
+    print("seeds of some methods in some cells leave the others' out of that ratio).")
     print("\n## Fairness row: one robot, where communication does not matter\n")
     print(fairness(cells))
     if a.plot:
