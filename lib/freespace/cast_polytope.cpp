@@ -532,7 +532,6 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     std::vector<std::uint16_t> probes(poly.facets.size(), 0);         // and how many
     std::vector<double> probe_start, probe_surface;                    // per query
     std::vector<map::RayQuery> again_query;                            // a facet probed again, alone
-    std::vector<map::RayHit> again_hits;                               // (its probes together, in lanes)
     std::vector<double> again_start, again_surface;
     for (std::size_t i = 0; i < poly.facets.size(); ++i) {
       const auto& f = poly.facets[i];
@@ -552,14 +551,13 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       if (poly.touchesOrigin(f) || !probed_facets.insert(facetKey(f))) continue;
       again_query.clear(), again_start.clear(), again_surface.clear();
       const int count = pulled_since ? facetProbe(f, again_query, again_start, again_surface) : probes[i];
-      if (pulled_since) map::castRays(grid, again_query, again_hits);
       // The facet passes where every probe reaches it; else all three corners are pulled in by the
       // smallest ratio of the map's distance to the facet's (which scales the facet's plane so).
       double scale = 1;
       bool short_of_it = false;
       for (int k = 0; k < count; ++k) {
         const std::size_t at = first_query[i] + std::size_t(k);
-        const map::RayHit& h = pulled_since ? again_hits[std::size_t(k)] : hits[at];
+        const map::RayHit h = pulled_since ? grid.castRay(again_query[k].from, again_query[k].dir, again_query[k].max_length) : hits[at];
         steps += h.steps;
         const double start = pulled_since ? again_start[k] : probe_start[at], surface = pulled_since ? again_surface[k] : probe_surface[at];
         const double stop = start + h.distance;
@@ -584,26 +582,17 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     pulled_before = std::move(pulled);
     if (add.empty() && moved.empty()) break;
     const std::size_t old_rays = rec.range.size();
-    // The probe walked the new ray's own direction from its start and stopped at a voxel before its
-    // shorter length; the new ray is walked from the origin (it may stop sooner, before the probe's
-    // start), all of this round's together. When the probe started at the origin, that walk is the
-    // probe's, steps and all (counted once).
-    const std::size_t room = rec.range.size() < formats::kMaxRays ? formats::kMaxRays - rec.range.size() : 0;
-    if (add.size() > room) add.resize(room);
-    queries.clear();
-    std::vector<double> full_length;
     for (std::size_t i : add) {
-      full_length.push_back(formats::maxRayLength(rec, edge_dir[i]));
-      if (edge_start[i] > 0) queries.push_back({position, edge_dir[i], full_length.back()});
-    }
-    map::castRays(grid, queries, hits);
-    for (std::size_t k = 0, walk = 0; k < add.size(); ++k) {
-      const std::size_t i = add[k];
-      const double full = full_length[k];
+      if (rec.range.size() >= formats::kMaxRays) break;
+      // The probe walked the new ray's own direction from its start and stopped at a voxel before
+      // its shorter length; the new ray is walked from the origin (it may stop sooner, before the
+      // probe's start). When the probe started at the origin, that walk is the probe's, steps and
+      // all (counted once).
+      const double full = formats::maxRayLength(rec, edge_dir[i]);
       map::RayHit walked = edge_hits[i];
       walked.steps = 0;
       if (edge_start[i] > 0) {
-        walked = hits[walk++];
+        walked = grid.castRay(position, edge_dir[i], full);
         steps += walked.steps;
       }
       addMidRay(edges[i].first, edges[i].second, edge_dir[i], full, walked);

@@ -34,6 +34,7 @@ struct Face {
   double far_distance = 0;
   Vec3 normal;     // (b - a) x (c - a), not normalised
   Vec3 permanent;  // its terms' absolute values, summed per component: the error bound's scale
+  bool alive = true;
 };
 
 class Quickhull {
@@ -45,7 +46,6 @@ class Quickhull {
     start_at_.assign(points.size(), kNone);
     face_of_.assign(points.size(), kNone);
     faces_.reserve(8 * points.size() + 8);
-    alive_.reserve(8 * points.size() + 8);
   }
 
   // Quickhull over every point; false when they span no volume.
@@ -65,20 +65,18 @@ class Quickhull {
     while (!pending_.empty()) {
       const std::uint32_t f = pending_.back();
       pending_.pop_back();
-      if (!alive_[f] || faces_[f].outside == kNone) continue;
+      if (!faces_[f].alive || faces_[f].outside == kNone) continue;
       addPoint(f);
     }
     coplanar_ = false;  // quickhull adds extreme points first: a flat horizon on the way is harmless
     return true;
   }
 
-  // The live faces, as point indices. (Their flags apart from the faces: the growing hull's
-  // faces_ are mostly dead, and a scan of whole faces was 4% of the star stage.)
+  // The live faces, as point indices.
   std::vector<std::array<std::uint32_t, 3>> facets() const {
     std::vector<std::array<std::uint32_t, 3>> out;
-    out.reserve(std::size_t(std::count(alive_.begin(), alive_.end(), std::uint8_t(1))));
-    for (std::uint32_t f = 0; f < faces_.size(); ++f)
-      if (alive_[f]) out.push_back({faces_[f].v[0], faces_[f].v[1], faces_[f].v[2]});
+    for (const auto& f : faces_)
+      if (f.alive) out.push_back({f.v[0], f.v[1], f.v[2]});
     return out;
   }
 
@@ -97,7 +95,7 @@ class Quickhull {
     next_.push_back(kNone);
     start_at_.push_back(kNone);
     face_of_.push_back(kNone);
-    if (near < face_of_.size() && face_of_[near] != kNone && alive_[face_of_[near]]) at_ = face_of_[near];
+    if (near < face_of_.size() && face_of_[near] != kNone && faces_[face_of_[near]].alive) at_ = face_of_[near];
     const std::uint32_t f = locate(i, at_);
     if (!outside(faces_[f], i)) {
       at_ = f;  // inside the hull (or on it): not a vertex, now or later
@@ -118,8 +116,8 @@ class Quickhull {
     const std::uint32_t from = checked_;
     checked_ = std::uint32_t(faces_.size());
     for (std::uint32_t f = from; f < faces_.size(); ++f) {
-      if (!alive_[f]) continue;
       const Face& F = faces_[f];
+      if (!F.alive) continue;
       for (int i = 0; i < 3; ++i) {
         const std::uint32_t g = F.nb[i];
         if (g >= from && g < f) continue;  // a new pair, looked at from g
@@ -148,7 +146,7 @@ class Quickhull {
       const std::uint32_t tri[4][3] = {{s[0], s[1], s[2]}, {s[0], s[3], s[1]}, {s[1], s[3], s[2]}, {s[0], s[2], s[3]}};
       for (const auto& t : tri)
         if (CGAL::orientation(p_[t[0]], p_[t[1]], p_[t[2]], centre_p_) != CGAL::NEGATIVE) return false;
-      for (at_ = 0; !alive_[at_]; ++at_) {
+      for (at_ = 0; !faces_[at_].alive; ++at_) {
       }
       growth_ = Growth::on;
     }
@@ -194,7 +192,7 @@ class Quickhull {
       f = F.nb[cross];
     }
     for (std::uint32_t g = 0; g < faces_.size(); ++g)
-      if (alive_[g] && inCone(g, q)) return g;
+      if (faces_[g].alive && inCone(g, q)) return g;
     throw std::logic_error("convex hull: no face holds a point's direction");
   }
 
@@ -259,7 +257,6 @@ class Quickhull {
     f.permanent = Vec3(std::abs(u.y() * v.z()) + std::abs(u.z() * v.y()), std::abs(u.z() * v.x()) + std::abs(u.x() * v.z()),
                        std::abs(u.x() * v.y()) + std::abs(u.y() * v.x()));
     faces_.push_back(f);
-    alive_.push_back(1);
     const std::uint32_t id = std::uint32_t(faces_.size() - 1);
     face_of_[a] = face_of_[b] = face_of_[c] = id;
     return id;
@@ -355,7 +352,7 @@ class Quickhull {
       faces_[after].nb[2] = nf;
     }
     for (std::uint32_t nf = first; nf < last; ++nf) start_at_[faces_[nf].v[0]] = kNone;
-    for (std::uint32_t f : visible_) alive_[f] = 0;
+    for (std::uint32_t f : visible_) faces_[f].alive = false;
     return {first, last};
   }
 
@@ -363,7 +360,6 @@ class Quickhull {
   std::vector<K::Point_3> p_;
   std::vector<std::uint32_t> next_;
   std::vector<Face> faces_;
-  std::vector<std::uint8_t> alive_;  // per face: still on the hull
   std::vector<std::uint32_t> pending_, visible_, stack_, orphans_, visit_, start_at_;
   std::vector<std::uint32_t> face_of_;  // per point: the latest face made with it
   std::vector<std::array<std::uint32_t, 3>> horizon_;  // visible face, its edge, the unseen face
