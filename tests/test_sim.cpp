@@ -612,7 +612,7 @@ json largeRun(std::uint64_t seed, std::size_t robots, const std::string& method,
 // Rooker's team in convoy turns corners. Before, the followers kept 0.2 m behind the one they
 // followed; where a leader's step turned a corner, the step's end lay out of a follower's sight,
 // so the leader waited for the follower and the follower for the leader: from 344 s of this run
-// on no robot moved again (14 of the grid's 75 Rooker runs of two to four robots stuck so, one as
+// on no robot moved again (14 of the grid's 47 Rooker runs of two to four robots stuck so, one as
 // early as this). Here: in every 60 s window some robot moves more than a metre, and the team
 // stays connected at every step.
 TEST(Baselines, RookersConvoyTurnsCornersAndKeepsMoving) {

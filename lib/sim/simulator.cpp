@@ -301,7 +301,7 @@ class Simulation {
     if (!mmm()) {
       // A target is kept until it is reached or explored (Burgard 2005); the way there is found
       // again on the grown library. A baseline robot blocked twice where it stands gives it up (else
-      // it scanned and was blocked again every step, to the time limit: one Rooker run of the grid).
+      // it scans and is blocked again every step, to the time limit, as a Rooker run was).
       const auto goal = goalOf(r);
       if (goal && blocked_again) r.given_up.push_back(*goal);
       if (goal && !blocked_again && !r.closing_up && (r.position - *goal).norm() > 1e-6 && stillATarget(r, *goal)) {
