@@ -658,6 +658,18 @@ std::size_t trajectoryWindows(const json& tr, double span, Window&& window) {
   return windows;
 }
 
+// Rooker's team of two keeps together, so it can always do what one robot alone does, with a second
+// sensor along: it is no slower (10% allowed). Before, the anchor discounted its targets by those its
+// follower held, which lie within reach of the anchor's own last target: it was driven away from
+// where it was going, and back, and drove twice one robot's way (811 s against 394 s here).
+TEST(Baselines, RookersTeamOfTwoIsNoSlowerThanOneRobot) {
+  if (mmm::test::testScale() < 1) GTEST_SKIP() << "two whole explorations: the release pass runs this";
+  const json one = presetRun("small", 1, 1, "rooker", 2500), two = presetRun("small", 1, 2, "rooker", 2500);
+  ASSERT_TRUE(one["finished"].get<bool>() && two["finished"].get<bool>());
+  const double t1 = one["exploration_time"]["99"].get<double>(), t2 = two["exploration_time"]["99"].get<double>();
+  EXPECT_LE(t2, 1.1 * t1) << "two robots " << t2 << " s, one " << t1 << " s";
+}
+
 // A baseline robot whose step the ground truth blocks twice where it stands gives its target up: the
 // way found again from there is the same (its library cannot show what stops it). Before that rule,
 // in this run (with the convoy above), robot 1 was blocked at the same point every step from 921.5 s

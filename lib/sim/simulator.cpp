@@ -964,8 +964,12 @@ class Simulation {
     svps = std::move(kept);
     for (const auto& v : svps) p.targets.push_back(v.position);
     p.range = o_.star.range;
+    // (Rooker: not when the anchor chooses. The others' targets lie within reach of its own last
+    // one, so their discount drove it away from where it was going, and back.)
+    const bool anchor_chooses = o_.method == "rooker" && std::count(choosing.begin(), choosing.end(), anchor());
     for (auto id : base.group)
-      if (!std::count(choosing.begin(), choosing.end(), id) && robot(id).alive && goalOf(robot(id))) p.held.push_back(*goalOf(robot(id)));
+      if (!anchor_chooses && !std::count(choosing.begin(), choosing.end(), id) && robot(id).alive && goalOf(robot(id)))
+        p.held.push_back(*goalOf(robot(id)));
     const plan::PoseGraph& graph = base.graphs.update(base.lib);
     std::vector<std::vector<plan::PosePath>> paths;
     for (auto id : choosing) {
