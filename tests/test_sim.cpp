@@ -609,12 +609,13 @@ json largeRun(std::uint64_t seed, std::size_t robots, const std::string& method,
   return presetRun("large", seed, robots, method, time_limit);
 }
 
-// Rooker's team in convoy turns corners. Before, the followers kept 0.2 m behind the one they
-// followed; where a leader's step turned a corner, the step's end lay out of a follower's sight,
-// so the leader waited for the follower and the follower for the leader: from 344 s of this run
-// on no robot moved again (14 of the grid's 47 Rooker runs of two to four robots stuck so, one as
-// early as this). Here: in every 60 s window some robot moves more than a metre, and the team
-// stays connected at every step.
+// Rooker's team keeps moving and stays connected. Before 0f3b987 the followers in convoy kept 0.2 m
+// behind the one they followed; where a leader's step turned a corner, the step's end lay out of a
+// follower's sight, so the leader waited for the follower and the follower for the leader: from 344 s
+// of this run on no robot moved again (14 of the grid's 47 Rooker runs of two to four robots stuck
+// so). The test failed on that code. Since the anchor lost its team mates' discount (3f959a5) the
+// team no longer comes to that corner here, so the test guards the property (in every 60 s window
+// some robot moves more than a metre; the team connected at every step), not that one regression.
 TEST(Baselines, RookersConvoyTurnsCornersAndKeepsMoving) {
   if (mmm::test::testScale() < 1) GTEST_SKIP() << "a 5,500 m^2 world, 4 robots: the release pass runs this";
   constexpr double kEnd = 420;
@@ -671,18 +672,32 @@ TEST(Baselines, RookersTeamOfTwoIsNoSlowerThanOneRobot) {
 }
 
 // A baseline robot whose step the ground truth blocks twice where it stands gives its target up: the
-// way found again from there is the same (its library cannot show what stops it). Before that rule,
-// in this run (with the convoy above), robot 1 was blocked at the same point every step from 921.5 s
-// on, scanning each time, to the time limit.
+// way found again from there is the same (its library cannot show what stops it). The default
+// polytopes clip a corner too rarely to show it (no grid run of any method is blocked twice), so
+// here they are coarse (16 x 3 rays a ring, no refinement) and cast without their margin and safety
+// rounds, and clip corners often. Without the rule Burgard's robots were blocked 170, 893 and 1,570
+// times in these runs and none finished in 600 s; with it, 22-38 times, and all finish.
 TEST(Baselines, ARobotBlockedTwiceWhereItStandsGivesItsTargetUp) {
-  if (mmm::test::testScale() < 1) GTEST_SKIP() << "a 5,500 m^2 world, 3 robots: the release pass runs this";
-  const json run = presetRun("medium", 2, 3, "rooker", 1000);
-  EXPECT_LE(run["blocked_moves"].get<std::uint64_t>(), 10u);
-  // And the team explores on past that point.
-  double at_900 = -1;
-  for (const auto& c : run["coverage_over_time"])
-    if (c[0].get<double>() <= 900) at_900 = c[1].get<double>();
-  EXPECT_GT(run["coverage"].get<double>(), at_900 + 0.01) << "at 900 s " << at_900;
+  for (std::uint64_t seed : {1, 2, 3}) {
+    SCOPED_TRACE(seed);
+    auto spec = mmm::world::presetSpec("small");
+    spec.seed = seed;
+    const auto w = mmm::world::generateWorld(spec);
+    mmm::sim::SimOptions o;
+    o.start = w.start;
+    o.seed = seed;
+    o.method = "burgard";
+    o.time_limit = 600;
+    o.star.margin = 0;
+    o.star.safety_rounds = 0;
+    o.star.rays_h = 16;
+    o.star.rays_v = 3;
+    o.star.refine_depth = 0;
+    const json run = mmm::sim::simulate(w.grid, "small world", o);
+    EXPECT_TRUE(run["finished"].get<bool>()) << run["end"] << " at coverage " << run["coverage"];
+    EXPECT_GT(run["blocked_moves"].get<std::uint64_t>(), 0u);  // (the runs do show what the rule is for)
+    EXPECT_LT(run["blocked_moves"].get<std::uint64_t>(), 100u);
+  }
 }
 
 // A baseline robot finds the way to its target again after every scan; a new way is taken only when
