@@ -3,6 +3,7 @@
 // range and sight, on time, with the same library everywhere; determinism; lost robots and packets.
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <map>
 #include <random>
 #include <set>
@@ -590,19 +591,29 @@ TEST(Baselines, BurgardRookerAndGlobalCoverSeededWorlds) {
   }
 }
 
-// A run in the `preset` world of `seed` (world and run alike), as `mmm-sim --world PRESET
-// --world-seed S --seed S` makes it, cut at `time_limit`.
-json presetRun(const std::string& preset, std::uint64_t seed, std::size_t robots, const std::string& method, double time_limit) {
+// The `preset` world of `seed`, as `mmm-sim --world PRESET --world-seed S` makes it.
+mmm::world::World presetWorld(const std::string& preset, std::uint64_t seed) {
   auto spec = mmm::world::presetSpec(preset);
   spec.seed = seed;
-  const auto w = mmm::world::generateWorld(spec);
+  return mmm::world::generateWorld(spec);
+}
+
+// A run in the `preset` world of `seed` (world and run alike), as `mmm-sim --world PRESET
+// --world-seed S --seed S` makes it, cut at `time_limit`; `tweak` changes its options (the default:
+// none), and the world is kept in `world` when given.
+json presetRun(const std::string& preset, std::uint64_t seed, std::size_t robots, const std::string& method, double time_limit,
+               const std::function<void(mmm::sim::SimOptions&)>& tweak = {}, mmm::world::World* world = nullptr) {
+  const auto w = presetWorld(preset, seed);
   mmm::sim::SimOptions o;
   o.robots = robots;
   o.start = w.start;
   o.seed = seed;
   o.method = method;
   o.time_limit = time_limit;
-  return mmm::sim::simulate(w.grid, preset + " world, seed " + std::to_string(seed), o);
+  if (tweak) tweak(o);
+  json run = mmm::sim::simulate(w.grid, preset + " world, seed " + std::to_string(seed), o);
+  if (world) *world = w;
+  return run;
 }
 
 json largeRun(std::uint64_t seed, std::size_t robots, const std::string& method, double time_limit) {
@@ -619,7 +630,8 @@ json largeRun(std::uint64_t seed, std::size_t robots, const std::string& method,
 TEST(Baselines, RookersConvoyTurnsCornersAndKeepsMoving) {
   if (mmm::test::testScale() < 1) GTEST_SKIP() << "a 5,500 m^2 world, 4 robots: the release pass runs this";
   constexpr double kEnd = 420;
-  const json run = presetRun("medium", 3, 4, "rooker", kEnd);
+  mmm::world::World w;
+  const json run = presetRun("medium", 3, 4, "rooker", kEnd, {}, &w);
   ASSERT_EQ(run["robots"].size(), 4u);
   for (double t0 = 0; t0 + 60 <= kEnd; t0 += 10) {
     double farthest = 0;
@@ -627,11 +639,6 @@ TEST(Baselines, RookersConvoyTurnsCornersAndKeepsMoving) {
       for (double t = t0; t <= t0 + 60; t += 2) farthest = std::max(farthest, (positionAt(run, k, t) - positionAt(run, k, t0)).norm());
     ASSERT_GT(farthest, 1.0) << "no robot moved a metre from " << t0 << " s to " << t0 + 60 << " s";
   }
-  const auto w = mmm::world::generateWorld([] {
-    auto spec = mmm::world::presetSpec("medium");
-    spec.seed = 3;
-    return spec;
-  }());
   std::size_t step = 0;
   for (const auto& p : positionsByStep(run, mmm::sim::SimOptions{}.dt)) {
     ASSERT_TRUE(connected(w.grid, p, mmm::sim::SimOptions{}.comm_range)) << "the team split at step " << step;
@@ -680,20 +687,13 @@ TEST(Baselines, RookersTeamOfTwoIsNoSlowerThanOneRobot) {
 TEST(Baselines, ARobotBlockedTwiceWhereItStandsGivesItsTargetUp) {
   for (std::uint64_t seed : {1, 2, 3}) {
     SCOPED_TRACE(seed);
-    auto spec = mmm::world::presetSpec("small");
-    spec.seed = seed;
-    const auto w = mmm::world::generateWorld(spec);
-    mmm::sim::SimOptions o;
-    o.start = w.start;
-    o.seed = seed;
-    o.method = "burgard";
-    o.time_limit = 600;
-    o.star.margin = 0;
-    o.star.safety_rounds = 0;
-    o.star.rays_h = 16;
-    o.star.rays_v = 3;
-    o.star.refine_depth = 0;
-    const json run = mmm::sim::simulate(w.grid, "small world", o);
+    const json run = presetRun("small", seed, 2, "burgard", 600, [](mmm::sim::SimOptions& o) {
+      o.star.margin = 0;
+      o.star.safety_rounds = 0;
+      o.star.rays_h = 16;
+      o.star.rays_v = 3;
+      o.star.refine_depth = 0;
+    });
     EXPECT_TRUE(run["finished"].get<bool>()) << run["end"] << " at coverage " << run["coverage"];
     EXPECT_GT(run["blocked_moves"].get<std::uint64_t>(), 0u);  // (the runs do show what the rule is for)
     EXPECT_LT(run["blocked_moves"].get<std::uint64_t>(), 100u);
