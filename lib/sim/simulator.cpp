@@ -1183,7 +1183,7 @@ class Simulation {
     // follower for the leader, to the time limit (14 of the grid's 47 Rooker runs of two to four
     // robots). From where the leader stood, its step is in sight along the leg it takes.
     const double hold = convoy_ ? 0.0 : 0.2;
-    if (convoy_ && p && d <= 1e-9) return;
+    if (convoy_ && p && d <= hold + 1e-9) return;
     if (!p || (!convoy_ && d <= 0.2 + 1e-9)) {
       r.contracting = r.closing_up = false;
       chooseTargets({r.id}, t);
