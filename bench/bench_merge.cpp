@@ -21,12 +21,28 @@ using namespace mmm;
 
 constexpr std::size_t kMaxPolytopes = 100;
 
+const formats::LibraryFile& library(std::uint32_t robot, std::size_t n);
+
+const world::World& benchWorld() {
+  static const world::World w = world::generateWorld(world::WorldSpec{});
+  return w;
+}
+
 const std::vector<freespace::StarConvexPolytope>& explorer(std::uint32_t robot) {
   static const auto all = [] {
-    const world::World w = world::generateWorld(world::WorldSpec{});
+    const world::World& w = benchWorld();
     return std::array{bench::greedyExploration(w, 0, kMaxPolytopes, 1), bench::greedyExploration(w, 1, kMaxPolytopes, 2, 20)};
   }();
   return all[robot];
+}
+
+// Robot 0's packet of its first n polytopes for a peer that holds nothing: ZPLY, or with `voxels`
+// the world's voxel grid (ZPVX, as mmm-merge --packet --map and the simulator write it).
+formats::PacketFile packetOf(std::size_t n, bool voxels) {
+  auto p = merge::makePacket(library(0, n), {});
+  const auto& g = benchWorld().grid;
+  if (voxels) p.voxels = formats::VoxelFaces{g.origin(), g.resolution(), 2 * g.resolution()};
+  return p;
 }
 
 // Robot `robot`'s library of its first n polytopes, with its SFI.
@@ -55,21 +71,22 @@ BENCHMARK(MergeTwoLibraries)->Arg(20)->Arg(50)->Arg(100)->Unit(benchmark::kMilli
 
 void PackPacket(benchmark::State& state) {
   const std::size_t n = std::size_t(state.range(0));
-  const auto p = merge::makePacket(library(0, n), {});
+  const auto p = packetOf(n, state.range(1) != 0);
   std::size_t bytes = 0;
   for (auto _ : state) bytes = formats::writePacketFile(p).size();
   state.counters["bytes_per_polytope"] = double(bytes) / double(n);
   state.counters["us_per_polytope"] = benchmark::Counter(double(n), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(PackPacket)->Arg(20)->Arg(100)->Unit(benchmark::kMillisecond);
+// Second argument: 1 for the world's voxel grid (ZPVX), 0 without (ZPLY).
+BENCHMARK(PackPacket)->ArgsProduct({{20, 100}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 void UnpackPacket(benchmark::State& state) {
   const std::size_t n = std::size_t(state.range(0));
-  const Bytes wire = formats::writePacketFile(merge::makePacket(library(0, n), {}));
+  const Bytes wire = formats::writePacketFile(packetOf(n, state.range(1) != 0));
   for (auto _ : state) benchmark::DoNotOptimize(formats::readPacketFile(formats::parseContainer(wire, "p"), "p"));
   state.counters["us_per_polytope"] = benchmark::Counter(double(n), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(UnpackPacket)->Arg(20)->Arg(100)->Unit(benchmark::kMillisecond);
+BENCHMARK(UnpackPacket)->ArgsProduct({{20, 100}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 // Applying robot 0's packet of 20 new polytopes to robot 1's library of 100 (plus robot 0's first 80).
 void ApplyPacket(benchmark::State& state) {

@@ -10,7 +10,9 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 
 #include "core/error.hpp"
@@ -170,10 +172,13 @@ TEST(Merge, PacketsBringThePeerToTheFullMerge) {
     SCOPED_TRACE(sc.name);
     const Team t = makeTeam(sc, seed++);
     const std::vector<const LibraryFile*> libs = {&t.a, &t.b, &t.c};
+    int pairs = 0;
     for (const auto* from : libs)
       for (const auto* to : libs) {
         if (from == to) continue;
-        const PacketFile made = merge::makePacket(*from, to->versions, to->header.owner);
+        PacketFile made = merge::makePacket(*from, to->versions, to->header.owner);
+        // Every other packet with the scene's voxel grid (ZPVX), the rest without (ZPLY).
+        if (++pairs % 2) made.voxels = formats::VoxelFaces{sc.grid.origin(), sc.grid.resolution(), 2 * sc.grid.resolution()};
         // Through bytes, as on the wire.
         const Bytes wire = formats::writePacketFile(made);
         const PacketFile p = formats::readPacketFile(formats::parseContainer(wire, "p.mmm"), "p.mmm");
@@ -358,6 +363,82 @@ TEST(Packet, PackedPolytopesDecodeToTheSameRecords) {
   ASSERT_EQ(back.size(), recs.size());
   for (std::size_t i = 0; i < recs.size(); ++i) ASSERT_EQ(formats::encodePolytope(back[i]), formats::encodePolytope(recs[i])) << i;
   EXPECT_EQ(formats::unpackPolytopes(formats::packPolytopes({}), "empty", 0).size(), 0u);
+  // With voxel grids (ZPVX) that have nothing to do with these ranges: the same records.
+  for (const formats::VoxelFaces& g : {formats::VoxelFaces{Vec3(0, 0, 0), 0.1, 0.2}, formats::VoxelFaces{Vec3(-3.7, 2.01, -1), 0.013, 0},
+                                      formats::VoxelFaces{Vec3(1e8, -1e8, 5), 99.5, 10}}) {
+    std::optional<formats::VoxelFaces> read;
+    const auto faced = formats::unpackPolytopes(formats::packPolytopes(recs, g), "faced", 0, formats::kPackedVoxelPolytopesChunk, &read);
+    ASSERT_EQ(faced.size(), recs.size());
+    for (std::size_t i = 0; i < recs.size(); ++i) ASSERT_EQ(formats::encodePolytope(faced[i]), formats::encodePolytope(recs[i])) << i;
+    ASSERT_TRUE(read);
+    EXPECT_EQ(read->origin, g.origin);
+    EXPECT_EQ(read->resolution, g.resolution);
+    EXPECT_EQ(read->margin, g.margin);
+  }
+}
+
+// ZPVX: the ranges of rays that stopped at a voxel, predicted from the voxel faces their neighbours
+// entered (the sender's map's grid), are the same polytopes in fewer bytes than ZPLY's; a grid that
+// is not the map's (shifted, another voxel size, no margin) costs bytes, never the polytopes.
+TEST(Packet, VoxelFacesPackTheSamePolytopesInFewerBytes) {
+  for (const auto& sc : test::scenes()) {
+    SCOPED_TRACE(sc.name);
+    std::vector<PolytopeRecord> recs;
+    for (std::uint32_t r = 0; r < 2; ++r) {
+      const auto t = test::trajectory(sc, 40 + r, test::scaled(6, 3), r);
+      recs.insert(recs.end(), t.begin(), t.end());
+    }
+    const double s = sc.grid.resolution();
+    const formats::VoxelFaces right{sc.grid.origin(), s, 2 * s};  // mmm-star's default margin: two voxels
+    const std::size_t zply = formats::packPolytopes(recs).size();
+    std::size_t sizes[4] = {0, 0, 0, 0};
+    const formats::VoxelFaces grids[4] = {right, {sc.grid.origin() + Vec3::Constant(0.37 * s), s, 2 * s}, {sc.grid.origin(), 1.5 * s, 3 * s},
+                                          {sc.grid.origin(), s, 0}};
+    for (int g = 0; g < 4; ++g) {
+      const Bytes packed = formats::packPolytopes(recs, grids[g]);
+      sizes[g] = packed.size();
+      const auto back = formats::unpackPolytopes(packed, "faced", 0, formats::kPackedVoxelPolytopesChunk);
+      ASSERT_EQ(back.size(), recs.size());
+      for (std::size_t i = 0; i < recs.size(); ++i) ASSERT_EQ(formats::encodePolytope(back[i]), formats::encodePolytope(recs[i])) << g << " " << i;
+    }
+    std::printf("%s: ZPLY %zu bytes, ZPVX with the map's grid %zu (%.0f%%), shifted %zu, coarser %zu, without the margin %zu\n", sc.name.c_str(), zply,
+                sizes[0], 100.0 * double(sizes[0]) / double(zply), sizes[1], sizes[2], sizes[3]);
+    EXPECT_LT(sizes[0], zply);
+    if (sc.name.rfind("world", 0) == 0) {
+      EXPECT_LT(double(sizes[0]), 0.9 * double(zply));
+    }
+    for (int g = 1; g < 4; ++g) EXPECT_LT(double(sizes[g]), 1.15 * double(zply)) << g;
+  }
+}
+
+// A ZPVX grid no reader can predict with is refused, naming the place.
+TEST(Packet, ForgedVoxelGridsAreRefused) {
+  const auto& sc = test::scenes().front();
+  const auto traj = test::trajectory(sc, 3, 2, 0);
+  const Bytes good = formats::packPolytopes(traj, formats::VoxelFaces{sc.grid.origin(), sc.grid.resolution(), 0.2});
+  auto refused = [&](std::size_t field, double value, const std::string& what) {
+    Bytes b = good;
+    std::memcpy(b.data() + 8 * field, &value, 8);
+    try {
+      formats::unpackPolytopes(b, "forged.mmm", 100, formats::kPackedVoxelPolytopesChunk);
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("forged.mmm"), std::string::npos) << e.what();
+    }
+  };
+  refused(0, std::nan(""), "origin");
+  refused(2, 2e9, "origin");
+  refused(3, 0.0, "voxel size");
+  refused(3, -0.1, "voxel size");
+  refused(3, std::numeric_limits<double>::infinity(), "voxel size");
+  refused(4, -0.01, "margin");
+  refused(4, 11.0, "margin");
+  refused(4, std::nan(""), "margin");
+  // Cut inside the grid: too few bytes for it.
+  EXPECT_THROW(formats::unpackPolytopes(ByteSpan(good.data(), 30), "forged.mmm", 0, formats::kPackedVoxelPolytopesChunk), DataError);
+  // A writer given such a grid refuses it (a programming error, not data).
+  EXPECT_THROW(formats::packPolytopes(traj, formats::VoxelFaces{Vec3::Zero(), 0, 0}), Error);
 }
 
 // A packed-polytope payload that unpackPolytopes must refuse with a message holding `what`, naming the file.

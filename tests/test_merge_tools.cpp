@@ -19,12 +19,13 @@ using test::toolPath;
 struct Fixture {
   test::TempDir dir;
   std::string a, b;  // robot 0's and robot 1's libraries, clustered, with viewpoints
+  std::string world;  // the map their polytopes were cast in
 };
 
 const Fixture& fixture() {
   static Fixture f = [] {
     Fixture x;
-    const std::string world = x.dir / "w.bt";
+    const std::string world = x.world = x.dir / "w.bt";
     EXPECT_EQ(run(toolPath("mmm-world") + " --size 30x24x3 --obstacles 20 --seed 4 -o " + world).code, 0);
     std::ofstream(x.dir / "a.txt") << "15,12,1\n17,12,1\n19,13,1\n";
     std::ofstream(x.dir / "b.txt") << "13,10,1\n11,10,1\n15,8,1\n";
@@ -155,6 +156,43 @@ TEST(MmmMerge, CorruptTruncatedAndForeignPacketsLeaveTheLibraryAsItWas) {
   EXPECT_EQ(test::slurpBytes(lib), original);
 }
 
+// --map: the packet names the voxel grid of the map the polytopes were cast in (ZPVX), so that their
+// ranges are predicted from voxel faces: fewer bytes, and the peer reaches the same full merge.
+TEST(MmmMerge, PacketsWithTheMapsVoxelGridAreSmallerAndApplyAlike) {
+  const auto& f = fixture();
+  test::TempDir d;
+  const std::string plain = d / "p.mmm", faced = d / "v.mmm", off = d / "off.mmm";
+  ASSERT_EQ(run(toolPath("mmm-merge") + " --packet --for " + f.b + " " + f.a + " -o " + plain).code, 0);
+  auto r = run(toolPath("mmm-merge") + " --packet --for " + f.b + " --map " + f.world + " " + f.a + " -o " + faced + " --json " + (d / "v.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::size_t plain_bytes = test::slurpBytes(plain).size(), faced_bytes = test::slurpBytes(faced).size();
+  std::printf("robot 0's packet for robot 1: %zu bytes as ZPLY, %zu with the map's voxel grid (ZPVX)\n", plain_bytes, faced_bytes);
+  EXPECT_LT(faced_bytes, plain_bytes);
+  EXPECT_EQ(summary(d / "v.json")["counts"]["bytes"].get<std::size_t>(), faced_bytes);
+  // mmm-info shows the grid: the world's voxel size, and mmm-star's default margin of two voxels.
+  r = run(toolPath("mmm-info") + " --json " + faced);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto info = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(info["voxel_grid"].is_object()) << r.out;
+  const double res = info["voxel_grid"]["resolution"].get<double>();
+  EXPECT_GT(res, 0);
+  EXPECT_DOUBLE_EQ(info["voxel_grid"]["margin"].get<double>(), 2 * res);
+  EXPECT_TRUE(nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + plain).out)["voxel_grid"].is_null());
+  // A margin that is not the one mmm-star used costs bytes, not content.
+  ASSERT_EQ(run(toolPath("mmm-merge") + " --packet --for " + f.b + " --map " + f.world + " --margin 0 " + f.a + " -o " + off).code, 0);
+  // Each applied to robot 1's library: the same library, byte for byte.
+  std::vector<Bytes> applied;
+  for (const std::string& packet : {plain, faced, off}) {
+    const std::string lib = d / "b.mmm";
+    std::filesystem::copy_file(f.b, lib, std::filesystem::copy_options::overwrite_existing);
+    r = run(toolPath("mmm-merge") + " " + lib + " " + packet + " -o " + lib);
+    ASSERT_EQ(r.code, 0) << r.err;
+    applied.push_back(test::slurpBytes(lib));
+  }
+  EXPECT_EQ(applied[0], applied[1]);
+  EXPECT_EQ(applied[0], applied[2]);
+}
+
 TEST(MmmMerge, UsageErrors) {
   const auto& f = fixture();
   test::TempDir d;
@@ -169,6 +207,11 @@ TEST(MmmMerge, UsageErrors) {
   EXPECT_EQ(run(toolPath("mmm-merge") + " " + packet + " " + f.a + " -o " + out).code, 64);             // packet first
   EXPECT_EQ(run(toolPath("mmm-merge") + " " + f.a + " missing.mmm -o " + out).code, 66);
   EXPECT_EQ(run(toolPath("mmm-merge") + " --packet --for none " + packet + " -o " + out).code, 65);     // not a library
+  EXPECT_EQ(run(toolPath("mmm-merge") + " --map " + f.world + " " + f.a + " " + f.b + " -o " + out).code, 64);   // --map without --packet
+  EXPECT_EQ(run(toolPath("mmm-merge") + " --packet --for none --margin 0.1 " + f.a + " -o " + out).code, 64);   // --margin without --map
+  EXPECT_EQ(run(toolPath("mmm-merge") + " --packet --for none --map " + f.world + " --margin nan " + f.a + " -o " + out).code, 64);
+  EXPECT_EQ(run(toolPath("mmm-merge") + " --packet --for none --map missing.bt " + f.a + " -o " + out).code, 66);
+  EXPECT_EQ(run(toolPath("mmm-merge") + " --packet --for none --map " + f.a + " " + f.a + " -o " + out).code, 65);  // not a map
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 

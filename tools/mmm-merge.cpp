@@ -2,6 +2,7 @@
 // or, with --packet, writes what this robot sends a peer: the polytopes the peer lacks by its
 // version vector, packed.
 #include <charconv>
+#include <cmath>
 #include <chrono>
 #include <filesystem>
 #include <optional>
@@ -13,6 +14,7 @@
 #include "formats/container.hpp"
 #include "formats/packet.hpp"
 #include "formats/records.hpp"
+#include "map/map_io.hpp"
 #include "merge/library_merge.hpp"
 
 namespace {
@@ -55,6 +57,9 @@ int main(int argc, char** argv) {
   std::string output, peer;
   bool packet = false;
   std::optional<std::uint32_t> robot;
+  std::string map_path;
+  mmm::map::MapLoadOptions map_options;
+  double margin = -1;
   auto& cli = tool.cli();
   cli.add_option("inputs", inputs,
                  "Libraries and packets; the first must be a library (the one packets apply to). With --packet: the "
@@ -66,6 +71,14 @@ int main(int argc, char** argv) {
                                 "(NEXT: one past the highest sequence it holds from ROBOT) or none")
       ->type_name("PEER");
   cli.add_option("--robot", robot, "Owner robot id of the merged library (default: the first library's owner)");
+  cli.add_option("--map", map_path, "With --packet: the map the sender's polytopes were cast in (mmm-star --map); its voxel grid "
+                                    "lets the packet predict ranges from voxel faces (ZPVX: smaller, the same polytopes)")
+      ->type_name("MAP");
+  cli.add_option("--resolution", map_options.resolution, "With --map: voxel size for point-cloud maps, metres (as mmm-star)")
+      ->capture_default_str();
+  cli.add_option("--margin", margin, "With --map: how far short of a voxel mmm-star stopped its rays, metres (as mmm-star; "
+                                     "negative: two voxels)")
+      ->capture_default_str();
   return tool.run(
       argc, argv,
       [&] {
@@ -74,6 +87,10 @@ int main(int argc, char** argv) {
         if (!packet && !peer.empty()) throw mmm::UsageError("--for goes with --packet");
         if (packet && inputs.size() != 1) throw mmm::UsageError("--packet takes exactly one library, the sender's");
         if (packet && robot) throw mmm::UsageError("--robot goes with a merge, not with --packet");
+        if (!map_path.empty() && !packet) throw mmm::UsageError("--map goes with --packet");
+        if (map_path.empty() && (cli.count("--resolution") || cli.count("--margin"))) throw mmm::UsageError("--resolution and --margin go with --map");
+        if (!(map_options.resolution >= 0.005 && map_options.resolution <= 10)) throw mmm::UsageError("--resolution must be between 0.005 and 10 m");
+        if (!(std::isfinite(margin) && margin <= 5)) throw mmm::UsageError("--margin must be at most 5 m (negative: two voxels of the map)");
       },
       [&] {
         auto t0 = std::chrono::steady_clock::now();
@@ -116,7 +133,12 @@ int main(int argc, char** argv) {
           } else {
             throw mmm::Error(mmm::ExitCode::no_input, "--for " + peer + ": no such library file (and not a version vector ROBOT:NEXT,...)");
           }
-          const auto p = mmm::merge::makePacket(libraries.front().file, base, recipient);
+          auto p = mmm::merge::makePacket(libraries.front().file, base, recipient);
+          if (!map_path.empty()) {
+            const auto grid = mmm::map::loadMap(map_path, map_options);
+            tool.addInput(map_path);
+            p.voxels = mmm::formats::VoxelFaces{grid.origin(), grid.resolution(), margin < 0 ? 2 * grid.resolution() : margin};
+          }
           const mmm::Bytes bytes = mmm::formats::writePacketFile(p);
           mmm::writeOutput(output, bytes);
           tool.setTiming("packet", mmm::msSince(t0));

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <optional>
 
 #include "core/error.hpp"
@@ -40,12 +41,15 @@ std::uint32_t u32At(ByteSpan b, std::size_t at) {
 // neighbours' end points, or the line through the end points of the two before it along the azimuth
 // or along the height (the surface they hit, followed exactly rather than linearly in range), when
 // that lies within 0.8 to 1.25 times their ranges; ZPOL has only the rules above.
+// ZPVX (`faces`, the sender's voxel grid) predicts a ray that stopped at a voxel from the voxel faces
+// its neighbours entered, before the rules above (faceOf, byFaces).
 // The rays' offsets are added in ray order (a refinement ray once its parents are in rec.extra).
 class RangePredictor {
  public:
-  RangePredictor(const PolytopeRecord& rec, bool surfaces)
-      : rec_(rec), base_(rec.pattern.baseRays()), rv_(rec.pattern.rays_v), rh_(rec.pattern.rays_h), surfaces_(surfaces) {}
-  RangePredictor(const PolytopeRecord& rec, bool surfaces, const std::vector<Vec3>& offsets) : RangePredictor(rec, surfaces) {
+  RangePredictor(const PolytopeRecord& rec, bool surfaces, const VoxelFaces* faces = nullptr)
+      : rec_(rec), base_(rec.pattern.baseRays()), rv_(rec.pattern.rays_v), rh_(rec.pattern.rays_h), surfaces_(surfaces), faces_(faces) {}
+  RangePredictor(const PolytopeRecord& rec, bool surfaces, const std::vector<Vec3>& offsets, const VoxelFaces* faces = nullptr)
+      : RangePredictor(rec, surfaces, faces) {
     full_.reserve(offsets.size());
     norm_.reserve(offsets.size());
     dir_.reserve(offsets.size());
@@ -57,8 +61,123 @@ class RangePredictor {
     full_.push_back(std::floor(maxRayLength(rec_, dir_.back()) / double(rec_.quantum)));
   }
   std::int64_t free(std::uint32_t i) const { return std::int64_t(std::min(full_[i], 65535.0)); }
+  // Ray i is a free ray (bit 0); `r` holds every earlier ray's range. With faces, a base ray next to
+  // rays that stopped short of their full length (at unknown space) is predicted to stop at the
+  // face two of them agree on; else its full length.
+  std::int64_t freeRay(const std::vector<std::uint16_t>& r, std::uint32_t i) const {
+    const std::int64_t full = free(i);
+    if (!faces_ || i >= base_) return full;
+    std::uint32_t near[kNeighbours];
+    const int n = neighbours(i, near, [&](std::uint32_t x) { return !rec_.obstacle[x] && r[x] + 1 < free(x); });
+    if (n == 0) return full;
+    const auto face = byFaces(r, i, near, n, full, 2, full);
+    return face && *face < full ? *face : full;
+  }
   // Ray i is an obstacle ray; `r` holds every earlier obstacle ray's range.
   std::int64_t obstacle(const std::vector<std::uint16_t>& r, std::uint32_t i) const {
+    const std::int64_t rule = obstacleRule(r, i);
+    if (!faces_) return rule;
+    std::uint32_t near[kNeighbours];
+    int n = 0;
+    if (i >= base_) {
+      for (auto p : rec_.extra[i - base_])
+        if (rec_.obstacle[p]) near[n++] = p;
+    } else {
+      n = neighbours(i, near, [&](std::uint32_t x) { return rec_.obstacle[x] != 0; });
+    }
+    return byFaces(r, i, near, n, rule, 1, kFaceReach).value_or(rule);
+  }
+  std::int64_t predict(const std::vector<std::uint16_t>& r, std::uint32_t i) const {
+    return rec_.obstacle[i] ? obstacle(r, i) : freeRay(r, i);
+  }
+  const Vec3& dir(std::uint32_t i) const { return dir_[i]; }  // the unit direction, offset / |offset|
+
+ private:
+  static constexpr int kNeighbours = 6;
+  // A face predicts a range at most this many quanta from the rules' own prediction (farther, the
+  // face is another surface's).
+  static constexpr std::int64_t kFaceReach = 30;
+  // The earlier base rays around base ray i (azimuth j, height k) for which keep(x) holds: (j-1, k),
+  // (j-1, k-1), (j-1, k+1), (j, k-1), (j-2, k), (j, k-2), within its ring; how many, in `out`.
+  template <class Keep>
+  int neighbours(std::uint32_t i, std::uint32_t (&out)[kNeighbours], Keep&& keep) const {
+    const std::uint32_t k = i % rv_, j = (i / rv_) % rh_;
+    int n = 0;
+    auto take = [&](std::uint32_t x) {
+      if (keep(x)) out[n++] = x;
+    };
+    if (j > 0) {
+      take(i - rv_);
+      if (k > 0) take(i - rv_ - 1);
+      if (k + 1 < rv_) take(i - rv_ + 1);
+    }
+    if (k > 0) take(i - 1);
+    if (j > 1) take(i - 2 * rv_);
+    if (k > 1) take(i - 2);
+    return n;
+  }
+  // The voxel face ray x entered, from its range: the stop lies within one quantum past range x
+  // quantum + margin along it; at the middle of that, the axis whose coordinate lies nearest a
+  // voxel boundary (measured along the ray), and that boundary's coordinate. None for a ray
+  // nearly parallel to all three axes' faces it could meet.
+  struct Face {
+    int axis = -1;
+    double at = 0;
+  };
+  Face faceOf(const std::vector<std::uint16_t>& r, std::uint32_t x) const {
+    const double t = (double(r[x]) + 0.5) * double(rec_.quantum) + faces_->margin;
+    Face best;
+    double nearest = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a) {
+      const double da = dir_[x][a];
+      if (!(std::abs(da) >= 0.05)) continue;
+      const double u = (rec_.origin[a] + da * t - faces_->origin[a]) / faces_->resolution;
+      const double c = std::round(u);
+      const double along = std::abs(u - c) * faces_->resolution / std::abs(da);
+      if (along < nearest) nearest = along, best = {a, faces_->origin[a] + c * faces_->resolution};
+    }
+    return best;
+  }
+  // The range of ray i had it stopped on face f: floor((t - margin) / quantum), t where it meets the
+  // face's plane; none when it runs nearly parallel to it or meets it within the margin.
+  std::optional<std::int64_t> onFace(const Face& f, std::uint32_t i) const {
+    const double da = dir_[i][f.axis];
+    if (!(std::abs(da) >= 0.05)) return std::nullopt;
+    const double t = (f.at - rec_.origin[f.axis]) / da;
+    if (!(t > faces_->margin && t < 1e6)) return std::nullopt;
+    return std::int64_t(std::floor((t - faces_->margin) / double(rec_.quantum)));
+  }
+  // Of the faces the rays `near` entered, the one that gives most of them their own range back
+  // (ties: the nearer to `rule`), and ray i's range on it, when that is at most kFaceReach quanta from
+  // `rule` and at least `support` of them agree.
+  std::optional<std::int64_t> byFaces(const std::vector<std::uint16_t>& r, std::uint32_t i, const std::uint32_t* near, int n,
+                                      std::int64_t rule, int support, std::int64_t reach) const {
+    int best_support = 0;
+    std::int64_t best = 0, best_gap = 0;
+    Face seen[kNeighbours];
+    for (int m = 0; m < n; ++m) {
+      const Face f = faceOf(r, near[m]);
+      // A face an earlier candidate entered too gives the same answer: weighed once.
+      if (f.axis < 0 || std::any_of(seen, seen + m, [&](const Face& g) { return g.axis == f.axis && g.at == f.at; })) {
+        seen[m] = {};
+        continue;
+      }
+      seen[m] = f;
+      const auto here = onFace(f, i);
+      if (!here || std::abs(*here - rule) > reach) continue;
+      int agree = 0;
+      for (int y = 0; y < n; ++y) {
+        const auto there = onFace(f, near[y]);
+        agree += there && *there == r[near[y]];
+      }
+      const std::int64_t gap = std::abs(*here - rule);
+      if (agree > best_support || (agree == best_support && agree > 0 && gap < best_gap)) best_support = agree, best = *here, best_gap = gap;
+    }
+    if (best_support < support) return std::nullopt;
+    return best;
+  }
+  // The rules without faces.
+  std::int64_t obstacleRule(const std::vector<std::uint16_t>& r, std::uint32_t i) const {
     const auto& hit = rec_.obstacle;
     if (i >= base_) {
       const auto& e = rec_.extra[i - base_];
@@ -86,12 +205,6 @@ class RangePredictor {
     if (has_below) return r[i - 1];
     return free(i) / 2;
   }
-  std::int64_t predict(const std::vector<std::uint16_t>& r, std::uint32_t i) const {
-    return rec_.obstacle[i] ? obstacle(r, i) : free(i);
-  }
-  const Vec3& dir(std::uint32_t i) const { return dir_[i]; }  // the unit direction, offset / |offset|
-
- private:
   // The surface prediction of base obstacle ray i (azimuth j, height k), or nothing.
   std::optional<std::int64_t> onSurface(const std::vector<std::uint16_t>& r, std::uint32_t i, std::uint32_t j, std::uint32_t k,
                                         bool has_left, bool has_below) const {
@@ -126,6 +239,7 @@ class RangePredictor {
   const PolytopeRecord& rec_;
   std::uint32_t base_, rv_, rh_;
   bool surfaces_;
+  const VoxelFaces* faces_;
   std::vector<double> full_, norm_;
   std::vector<Vec3> dir_;
 };
@@ -390,6 +504,17 @@ class ParentDecoder {
   std::int64_t pa_ = -1, pb_ = -1, last_explicit_ = 0;
 };
 
+constexpr std::size_t kVoxelFacesBytes = 40;  // ZPVX's grid: f64 x 3 origin, f64 resolution, f64 margin
+// A grid every reader can predict with: finite, the origin within 1e9 m, the voxel size in (0, 100] m
+// and the margin in [0, 10] m; else fail(what).
+template <class Fail>
+void checkVoxelFaces(const VoxelFaces& v, const std::string& what, Fail&& fail) {
+  if (!(v.origin.allFinite() && v.origin.cwiseAbs().maxCoeff() <= 1e9))
+    fail(what + ": the origin is not finite or lies beyond 1e9 m");
+  if (!(v.resolution > 0 && v.resolution <= 100)) fail(what + ": the voxel size is not in (0, 100] m");
+  if (!(v.margin >= 0 && v.margin <= 10)) fail(what + ": the margin is not in [0, 10] m");
+}
+
 // Obstacle bit i of a POLY-style bit field.
 bool bitAt(ByteSpan bits, std::uint64_t i) { return (bits[i / 8] >> (i % 8)) & 1; }
 
@@ -482,8 +607,8 @@ PolytopeRecord unpackZpol(ByteReader& in, std::uint32_t n, const std::string& na
   return checked(rec, start, name);
 }
 
-// One polytope of a ZPLY stream (1.4).
-PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& name) {
+// One polytope of a ZPLY stream (1.4), or of ZPVX's (1.5: `faces`, its grid).
+PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& name, const VoxelFaces* faces) {
   // (Plain copies, not a structured binding: Clang 14 does not let the lambdas below capture one.)
   const PackedHead h = readHead(in, n);
   const std::size_t start = h.start;
@@ -516,7 +641,7 @@ PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& na
   rec.extra.reserve(extra);
   std::vector<Vec3> offsets = sampleOffsets(rec, name);
   offsets.reserve(rays);
-  RangePredictor predict(rec, true, offsets);
+  RangePredictor predict(rec, true, offsets, faces);
   auto decodeRange = [&](std::uint32_t i) {
     rec.range[i] = nextRange(rec.obstacle[i] ? obstacle_res : free_res, predict.predict(rec.range, i));
   };
@@ -565,13 +690,14 @@ PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& na
 // obstacle rays' residuals; then the flags, the parents, the obstacle bits and the two residual
 // sections. Residuals are range minus prediction, zigzag, LEB128, in ray order; grouping the free
 // rays' (nearly all zero) apart from the obstacle rays' helps deflate.
-Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes) {
+Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes, const std::optional<VoxelFaces>& voxels) {
+  if (voxels) checkVoxelFaces(*voxels, "the packet's voxel grid", [](const std::string& what) { throw Error(ExitCode::software, what); });
   Bytes raw;
   for (const auto& p : polytopes) {
     const Bytes poly = encodePolytope(p);
     const std::size_t head = kPolytopeHead + 8 * p.extra.size(), n = p.range.size();
     const std::vector<Vec3> offsets = sampleOffsets(p);
-    const RangePredictor predict(p, true, offsets);
+    const RangePredictor predict(p, true, offsets, voxels ? &*voxels : nullptr);
     const Replay replay = replayOf(p, offsets, predict);
     const ParentCodes rest = encodeParents(p, replay.made);
     Bytes residuals[2];  // free, obstacle
@@ -588,17 +714,34 @@ Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes) {
   }
   const Bytes packed = deflateRaw(raw);
   // Sized first and filled by memcpy: GCC 12 sees a false -Wstringop-overflow in insert() here.
-  Bytes out(8 + packed.size());
+  const std::size_t grid = voxels ? kVoxelFacesBytes : 0;
+  Bytes out(grid + 8 + packed.size());
+  if (voxels) {
+    const double fields[5] = {voxels->origin.x(), voxels->origin.y(), voxels->origin.z(), voxels->resolution, voxels->margin};
+    std::memcpy(out.data(), fields, kVoxelFacesBytes);
+  }
   const std::uint32_t counts[2] = {std::uint32_t(polytopes.size()), std::uint32_t(raw.size())};
-  std::memcpy(out.data(), counts, 8);
-  std::memcpy(out.data() + 8, packed.data(), packed.size());
+  std::memcpy(out.data() + grid, counts, 8);
+  std::memcpy(out.data() + grid + 8, packed.data(), packed.size());
   return out;
 }
 
-std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string& file, std::uint64_t offset, ChunkType layout) {
-  if (layout != kPackedPolytopesChunk && layout != kPackedPolytopes13Chunk)
+std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string& file, std::uint64_t offset, ChunkType layout,
+                                            std::optional<VoxelFaces>* voxels) {
+  if (layout != kPackedPolytopesChunk && layout != kPackedPolytopes13Chunk && layout != kPackedVoxelPolytopesChunk)
     throw Error(ExitCode::software, "unpackPolytopes: " + typeName(layout) + " is no packed-polytope layout");
   ByteReader r(payload, file, offset);
+  std::optional<VoxelFaces> faces;
+  if (layout == kPackedVoxelPolytopesChunk) {
+    const auto at = r.offset();
+    VoxelFaces v;
+    for (int a = 0; a < 3; ++a) v.origin[a] = r.get<double>("voxel grid origin");
+    v.resolution = r.get<double>("voxel size");
+    v.margin = r.get<double>("voxel margin");
+    checkVoxelFaces(v, "the packet's voxel grid", [&](const std::string& what) { r.fail(at, what); });
+    faces = v;
+  }
+  if (voxels) *voxels = faces;
   const auto count_at = r.offset();
   const auto count = r.get<std::uint32_t>("packed polytope count");
   if (count > kMaxPacketPolytopes) r.fail(count_at, "packet declares " + std::to_string(count) + " polytopes, more than the limit");
@@ -618,7 +761,7 @@ std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string&
   out.reserve(count);
   for (std::uint32_t n = 0; n < count; ++n) {
     const std::string name = where + " polytope " + std::to_string(n);
-    out.push_back(layout == kPackedPolytopesChunk ? unpackZply(in, n, name) : unpackZpol(in, n, name));
+    out.push_back(layout == kPackedPolytopes13Chunk ? unpackZpol(in, n, name) : unpackZply(in, n, name, faces ? &*faces : nullptr));
   }
   if (in.remaining() != 0) in.fail(in.offset(), std::to_string(in.remaining()) + " bytes after the last packed polytope");
   return out;
@@ -640,7 +783,7 @@ Bytes writePacketFile(const PacketFile& p) {
   w.add(kPacketHeaderChunk, header);
   w.add(kVersionVectorChunk, encodeVersionVector(p.head));
   w.add(kBaseVersionChunk, encodeVersionVector(p.base));
-  w.add(kPackedPolytopesChunk, packPolytopes(p.polytopes));
+  w.add(p.voxels ? kPackedVoxelPolytopesChunk : kPackedPolytopesChunk, packPolytopes(p.polytopes, p.voxels));
   return w.finish();
 }
 
@@ -671,17 +814,17 @@ PacketFile readPacketFile(const Container& c, const std::string& file) {
     } else if (ch.type == kBaseVersionChunk) {
       once(base, ch);
       out.base = decodeVersionVector(ch, file);
-    } else if (ch.type == kPackedPolytopesChunk || ch.type == kPackedPolytopes13Chunk) {
-      if (zpol) throw DataError(file, ch.offset, "second packed-polytope chunk (ZPLY or ZPOL) in a packet");
+    } else if (ch.type == kPackedVoxelPolytopesChunk || ch.type == kPackedPolytopesChunk || ch.type == kPackedPolytopes13Chunk) {
+      if (zpol) throw DataError(file, ch.offset, "second packed-polytope chunk (ZPVX, ZPLY or ZPOL) in a packet");
       zpol = true;
       if (!lhdr || !phdr || !head || !base) throw DataError(file, ch.offset, typeName(ch.type) + " chunk before LHDR, PHDR, VVEC and VBAS");
-      out.polytopes = unpackPolytopes(ch.payload, file, ch.payload_offset, ch.type);
+      out.polytopes = unpackPolytopes(ch.payload, file, ch.payload_offset, ch.type, &out.voxels);
       zpol_at = ch.offset;
     } else {
       out.skipped.push_back(typeName(ch.type));
     }
   }
-  if (!zpol) throw DataError(file, c.offset + c.size, "packet has no ZPLY (or ZPOL) chunk, or no LHDR, PHDR, VVEC, VBAS");
+  if (!zpol) throw DataError(file, c.offset + c.size, "packet has no ZPVX, ZPLY or ZPOL chunk, or no LHDR, PHDR, VVEC, VBAS");
   checkIntegrity(out, file, zpol_at);
   return out;
 }

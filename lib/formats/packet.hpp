@@ -4,6 +4,7 @@
 // clusters, viewpoints). Polytopes travel in the packed form: ranges predicted from their
 // neighbours in the sampling pattern, residuals as variable-length integers, all deflated (zlib).
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,7 +15,9 @@ namespace mmm::formats {
 
 inline constexpr ChunkType kPacketHeaderChunk = chunkType("PHDR");
 inline constexpr ChunkType kBaseVersionChunk = chunkType("VBAS");
-// The packed polytopes: ZPLY (since 1.4) is written; ZPOL (1.3) is still read.
+// The packed polytopes: ZPVX (since 1.5) when the sender names the voxel grid its rays were cast in,
+// else ZPLY (since 1.4); ZPOL (1.3) is still read.
+inline constexpr ChunkType kPackedVoxelPolytopesChunk = chunkType("ZPVX");
 inline constexpr ChunkType kPackedPolytopesChunk = chunkType("ZPLY");
 inline constexpr ChunkType kPackedPolytopes13Chunk = chunkType("ZPOL");
 inline constexpr std::uint32_t kMaxPacketPolytopes = 1u << 24;
@@ -24,6 +27,16 @@ std::uint32_t nextSequence(const VersionVector& v, std::uint32_t robot);  // 0 w
 VersionVector maxVersions(const VersionVector& a, const VersionVector& b);
 bool dominates(const VersionVector& a, const VersionVector& b);  // a >= b entry by entry
 
+// The voxel grid a sender's rays were cast in (its map's), as side information for the packed
+// ranges: a ray that stopped at a voxel entered it through an axis-aligned face on the grid, so a
+// neighbour's face predicts its range (SPEC.md, "Packets", ZPVX). Only the compression depends on
+// it: any grid, right or wrong, decodes to the same polytopes.
+struct VoxelFaces {
+  Vec3 origin = Vec3::Zero();  // the minimum corner of voxel (0, 0, 0)
+  double resolution = 0.1;     // voxel size, metres: (0, 100]
+  double margin = 0.2;         // how far short of the voxel mmm-star stopped its rays (--margin), metres: [0, 10]
+};
+
 struct PacketFile {
   LibraryHeader sender;          // the sending library's owner and region (LHDR)
   std::uint32_t recipient = kNoId;  // the peer it was made for, kNoId when made for a bare version vector
@@ -32,15 +45,18 @@ struct PacketFile {
   // Every polytope of the sender whose sequence is at or above the base's entry for its robot,
   // sorted by (robot, sequence).
   std::vector<PolytopeRecord> polytopes;
+  // The sender's voxel grid: written as ZPVX when given, else ZPLY (read back from ZPVX).
+  std::optional<VoxelFaces> voxels;
   std::vector<std::string> skipped;
 };
 
-// The packed polytopes (a ZPLY payload), and back from either layout (`layout`: the chunk type).
+// The packed polytopes (a ZPLY payload, or ZPVX's with `voxels`), and back from any layout
+// (`layout`: the chunk type; a ZPVX payload's grid is returned in `voxels` when given).
 // unpackPolytopes checks every polytope as decodePolytope does; `file` and `offset` (of the payload)
 // name the place of an error.
-Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes);
+Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes, const std::optional<VoxelFaces>& voxels = std::nullopt);
 std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string& file, std::uint64_t offset,
-                                            ChunkType layout = kPackedPolytopesChunk);
+                                            ChunkType layout = kPackedPolytopesChunk, std::optional<VoxelFaces>* voxels = nullptr);
 
 // How many of p's refinement rays (the first of p.extra) ZPLY finds again by replaying the
 // refinement rule, rather than naming their parents (SPEC.md, "Packets"): all of a castPolytope

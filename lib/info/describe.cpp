@@ -143,6 +143,11 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
     j["region"] = f.sender.bounded ? bounds(f.sender.region) : json(nullptr);
     j["version_vector"] = vv(f.head);
     j["base_version_vector"] = vv(f.base);
+    // ZPVX's voxel grid (the sender's map's), or null for ZPLY and ZPOL.
+    j["voxel_grid"] = f.voxels ? json{{"origin", {f.voxels->origin.x(), f.voxels->origin.y(), f.voxels->origin.z()}},
+                                      {"resolution", f.voxels->resolution},
+                                      {"margin", f.voxels->margin}}
+                               : json(nullptr);
     skipped = f.skipped;
   } else if (c.kind == fmt::Kind::mission) {
     const auto m = plan::readMissionFile(c, name);

@@ -277,6 +277,16 @@ class Simulation {
 
   bool mmm() const { return o_.method == "mmm"; }
 
+  // The voxel grid every robot's polytopes were cast in (the world's): packets name it (ZPVX), so
+  // that their ranges are predicted from voxel faces. The same polytopes arrive, in fewer bytes.
+  formats::VoxelFaces voxels() const {
+    return {world_.origin(), world_.resolution(), star_.margin < 0 ? 2 * world_.resolution() : star_.margin};
+  }
+  formats::PacketFile withVoxels(formats::PacketFile p) const {
+    p.voxels = voxels();
+    return p;
+  }
+
   void refreshSfi(Robot& r, const std::vector<frontier::FrontierFacet>& before) {
     Stopwatch w(timings_.sfi);
     const auto after = r.lib.frontiers();
@@ -684,7 +694,7 @@ class Simulation {
       // A hello: each side's version vector.
       transmit(formats::encodeVersionVector(host_v), by_type, bytes, "hello");
       transmit(formats::encodeVersionVector(m.lib.versions()), by_type, bytes, "hello");
-      const Bytes pb = formats::writePacketFile(merge::makePacket(fileOf(m), host_v, host.id));
+      const Bytes pb = formats::writePacketFile(withVoxels(merge::makePacket(fileOf(m), host_v, host.id)));
       if (!transmit(pb, by_type, bytes)) continue;
       deliver(pb, host.id, in, "packet from robot " + std::to_string(m.id), by_type, bytes);
     }
@@ -695,7 +705,7 @@ class Simulation {
     const LibraryFile merged = fileOf(host);
     for (std::size_t i = 1; i < g.size(); ++i) {
       Robot& m = robot(g[i]);
-      const Bytes pb = formats::writePacketFile(merge::makePacket(merged, m.lib.versions(), m.id));
+      const Bytes pb = formats::writePacketFile(withVoxels(merge::makePacket(merged, m.lib.versions(), m.id)));
       if (!transmit(pb, by_type, bytes)) continue;
       std::vector<merge::NamedPacket> back;
       deliver(pb, m.id, back, "packet from the host", by_type, bytes);
@@ -888,6 +898,7 @@ class Simulation {
     packet.sender.bounded = from.lib.region().has_value();
     if (from.lib.region()) packet.sender.region = *from.lib.region();
     packet.head = from.lib.versions();
+    packet.voxels = voxels();
     for (auto id : from.group) {
       if (id == from.id || !robot(id).alive) continue;
       Robot& q = robot(id);
