@@ -63,12 +63,22 @@ class RangePredictor {
   std::int64_t free(std::uint32_t i) const { return std::int64_t(std::min(full_[i], 65535.0)); }
   // Ray i is a free ray (bit 0); `r` holds every earlier ray's range. With faces, a base ray next to
   // rays that stopped short of their full length (at unknown space) is predicted to stop at the
-  // face two of them agree on; else its full length.
+  // face two of them agree on, a refinement ray with such a parent at its parents' face; else its
+  // full length.
   std::int64_t freeRay(const std::vector<std::uint16_t>& r, std::uint32_t i) const {
     const std::int64_t full = free(i);
-    if (!faces_ || i >= base_) return full;
+    if (!faces_) return full;
     std::uint32_t near[kNeighbours];
-    const int n = neighbours(i, near, [&](std::uint32_t x) { return !rec_.obstacle[x] && r[x] + 1 < free(x); });
+    auto stoppedShort = [&](std::uint32_t x) { return !rec_.obstacle[x] && r[x] + 1 < free(x); };
+    int n = 0;
+    if (i >= base_) {
+      for (auto p : rec_.extra[i - base_])
+        if (stoppedShort(p)) near[n++] = p;
+      if (n == 0) return full;
+      const auto face = byFaces(r, i, near, n, full, 1, full);
+      return face && *face < full ? *face : full;
+    }
+    n = neighbours(i, near, stoppedShort);
     if (n == 0) return full;
     const auto face = byFaces(r, i, near, n, full, 2, full);
     return face && *face < full ? *face : full;
