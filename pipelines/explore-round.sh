@@ -53,17 +53,17 @@ for ((i = 0; i < ${#events[@]}; i++)); do
       if [ "$nk" = meeting ] && [ "$nb" = "$a" ]; then
         n=$(printf %03d "$na")
         "$here/meeting.sh" --robots "$rec/meetings/$n-robots.json" --now "$a" --extra-time "$extra" --strategy "$strategy" \
-          --passes "$passes" --min-area "$min_area" -o "$out/missions/$na.mmm" "${group[@]}"
+          --passes "$passes" --min-area "$min_area" --map "$world" -o "$out/missions/$na.mmm" "${group[@]}"
         i=$((i + 1))
         kind=meeting a=$na c=$nc
       else
-        "$here/meeting.sh" "${group[@]}"
+        "$here/meeting.sh" --map "$world" "${group[@]}"
       fi ;;
     meeting)  # a robot alone at its rendezvous: meeting N TIME ROBOT
       n=$(printf %03d "$a")
       mapfile -t group < <(libs_of "$c")
       "$here/meeting.sh" --robots "$rec/meetings/$n-robots.json" --now "$b" --extra-time "$extra" --strategy "$strategy" \
-        --passes "$passes" --min-area "$min_area" -o "$out/missions/$a.mmm" "${group[@]}" ;;
+        --passes "$passes" --min-area "$min_area" --map "$world" -o "$out/missions/$a.mmm" "${group[@]}" ;;
     *) echo "explore-round.sh: $rec/events.txt: unknown event '$kind'" >&2; exit 65 ;;
   esac
   if [ "$kind" = meeting ]; then

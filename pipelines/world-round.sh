@@ -42,7 +42,8 @@ mmm-export "$out/library.mmm" -o "$out/library.ply"
 mmm-export "$out/library.mmm" -o "$out/library.obj"
 
 # A second robot leaves the start the other way, then they meet: each sends the other a packet of what
-# it lacks (by the other's version vector), and each applies the one it got. Both end with the same
+# it lacks (by the other's version vector; --map: the ranges predicted from the map's voxel faces), and
+# each applies the one it got. Both end with the same
 # library, the one a host would make by merging the two whole libraries.
 printf '%s\n' 25,25,1 23.5,25,1 23.5,23.5,1 > "$out/poses2.txt"
 rm -f "$out/library2.mmm"
@@ -50,8 +51,8 @@ mmm-star --map "$out/world.bt" --poses "$out/poses2.txt" --robot 2 -o - |
   mmm-frontier --library "$out/library2.mmm" --robot 2 --region 0,0,0,50,50,3 - -o "$out/library2.mmm"
 mmm-cluster "$out/library2.mmm" -o "$out/library2.mmm"
 mmm-viewpoint "$out/library2.mmm" -o "$out/library2.mmm"
-mmm-merge --packet --for "$(mmm-info --versions "$out/library2.mmm")" "$out/library.mmm" -o "$out/to2.mmm"
-mmm-merge --packet --for "$(mmm-info --versions "$out/library.mmm")" "$out/library2.mmm" -o "$out/to1.mmm"
+mmm-merge --packet --for "$(mmm-info --versions "$out/library2.mmm")" --map "$out/world.bt" "$out/library.mmm" -o "$out/to2.mmm"
+mmm-merge --packet --for "$(mmm-info --versions "$out/library.mmm")" --map "$out/world.bt" "$out/library2.mmm" -o "$out/to1.mmm"
 mmm-merge "$out/library.mmm" "$out/library2.mmm" -o "$out/host.mmm"
 mmm-merge "$out/library.mmm" "$out/to1.mmm" -o "$out/library.mmm"
 mmm-merge "$out/library2.mmm" "$out/to2.mmm" --robot 1 -o "$out/library2-as-1.mmm"
