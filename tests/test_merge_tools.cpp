@@ -118,9 +118,9 @@ TEST(MmmMerge, CorruptTruncatedAndForeignPacketsLeaveTheLibraryAsItWas) {
   const auto& f = fixture();
   test::TempDir d;
   const std::string packet = d / "p.mmm", lib = d / "b.mmm";
-  ASSERT_EQ(run(toolPath("mmm-merge") + " --packet --for " + f.b + " " + f.a + " -o " + packet).code, 0);
   std::filesystem::copy_file(f.b, lib);
-  const Bytes original = test::slurpBytes(lib), good = test::slurpBytes(packet);
+  const Bytes original = test::slurpBytes(lib);
+  Bytes good;
   auto refused = [&](const Bytes& bad, const std::string& what) {
     const std::string file = d / "bad.mmm";
     test::spit(file, bad);
@@ -129,13 +129,18 @@ TEST(MmmMerge, CorruptTruncatedAndForeignPacketsLeaveTheLibraryAsItWas) {
     EXPECT_NE(r.err.find("bad.mmm"), std::string::npos) << r.err;
     EXPECT_EQ(test::slurpBytes(lib), original) << what;
   };
-  for (std::size_t at : {std::size_t(9), std::size_t(30), std::size_t(100), good.size() / 2, good.size() - 20}) {
-    Bytes bad = good;
-    bad[at] ^= 0x10;
-    refused(bad, "bit flipped at " + std::to_string(at));
+  // A packet as ZPLY, and one with the map's voxel grid (ZPVX).
+  for (const std::string& map : {std::string(), " --map " + f.world}) {
+    ASSERT_EQ(run(toolPath("mmm-merge") + " --packet --for " + f.b + map + " " + f.a + " -o " + packet).code, 0);
+    good = test::slurpBytes(packet);
+    for (std::size_t at : {std::size_t(9), std::size_t(30), std::size_t(100), good.size() / 2, good.size() - 20}) {
+      Bytes bad = good;
+      bad[at] ^= 0x10;
+      refused(bad, "bit flipped at " + std::to_string(at) + map);
+    }
+    for (std::size_t n : {std::size_t(0), std::size_t(10), std::size_t(60), good.size() / 2, good.size() - 1})
+      refused(Bytes(good.begin(), good.begin() + std::ptrdiff_t(n)), "cut at " + std::to_string(n) + map);
   }
-  for (std::size_t n : {std::size_t(0), std::size_t(10), std::size_t(60), good.size() / 2, good.size() - 1})
-    refused(Bytes(good.begin(), good.begin() + std::ptrdiff_t(n)), "cut at " + std::to_string(n));
   // A foreign major version with a valid header CRC: refused as such.
   Bytes foreign = good;
   foreign[8] = 2;
