@@ -268,6 +268,9 @@ std::string formatText(const json& d) {
       if (c.contains("sender"))
         s << indent << "packet from robot " << c["sender"] << " for " << (c["recipient"].is_null() ? std::string("a version vector") : "robot " + c["recipient"].dump())
           << ", region " << box(c["region"]) << ", carries " << c["version_vector"].dump() << " above " << c["base_version_vector"].dump() << '\n';
+      if (c.contains("voxel_grid") && c["voxel_grid"].is_object())
+        s << indent << "voxel grid of the sender's map (ZPVX): voxel " << c["voxel_grid"]["resolution"].get<double>() << " m from "
+          << c["voxel_grid"]["origin"].dump() << ", margin " << c["voxel_grid"]["margin"].get<double>() << " m\n";
       if (c.contains("meeting"))
         s << indent << "rendezvous at super viewpoint " << c["meeting"]["super_viewpoint"] << " " << c["meeting"]["position"].dump() << " at "
           << c["meeting"]["time"].get<double>() << " s (" << c["meeting"]["strategy"].get<std::string>() << "), " << c["routes"].size()
