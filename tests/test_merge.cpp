@@ -548,25 +548,53 @@ TEST(Packet, A13PacketReadsAsTodaysDoes) {
 
 // A ZPLY stream forged section by section (valid deflate, impossible content) is refused with the
 // place named.
+// The inflated stream of a packed-polytope payload whose count and size start at byte `at` (0 for
+// ZPLY, 40 for ZPVX).
+Bytes inflatedStream(const Bytes& payload, std::size_t at) {
+  std::uint32_t size;
+  std::memcpy(&size, payload.data() + at + 4, 4);
+  Bytes raw(size);
+  z_stream z{};
+  EXPECT_EQ(inflateInit2(&z, -15), Z_OK);
+  z.next_in = const_cast<Bytef*>(payload.data() + at + 8);
+  z.avail_in = uInt(payload.size() - at - 8);
+  z.next_out = raw.data();
+  z.avail_out = uInt(raw.size());
+  EXPECT_EQ(inflate(&z, Z_FINISH), Z_STREAM_END);
+  inflateEnd(&z);
+  return raw;
+}
+
+// An inflated stream of one polytope deflated and framed as packPolytopes frames it, after `prefix`
+// (ZPVX's grid, or nothing).
+Bytes framedStream(const Bytes& stream, const Bytes& prefix = {}) {
+  uLongf n = compressBound(uLong(stream.size()));
+  Bytes z(n);
+  z_stream zs{};
+  deflateInit2(&zs, 9, Z_DEFLATED, -15, 9, Z_DEFAULT_STRATEGY);
+  zs.next_in = const_cast<Bytef*>(stream.data());
+  zs.avail_in = uInt(stream.size());
+  zs.next_out = z.data();
+  zs.avail_out = uInt(z.size());
+  deflate(&zs, Z_FINISH);
+  z.resize(zs.total_out);
+  deflateEnd(&zs);
+  // Sized first and filled by memcpy (GCC 12 warns falsely of insert() after an 8-byte vector).
+  Bytes out(prefix.size() + 8 + z.size());
+  if (!prefix.empty()) std::memcpy(out.data(), prefix.data(), prefix.size());
+  const std::uint32_t counts[2] = {1, std::uint32_t(stream.size())};
+  std::memcpy(out.data() + prefix.size(), counts, 8);
+  std::memcpy(out.data() + prefix.size() + 8, z.data(), z.size());
+  return out;
+}
+
 TEST(Packet, ForgedZplySectionsAreRefused) {
   const auto& sc = test::scenes().front();
   const auto rec = test::trajectory(sc, 3, 1, 0).front();
   ASSERT_FALSE(rec.extra.empty());
   const Bytes good = formats::packPolytopes({rec});
   // The inflated stream, and its fields: head, depth, the four section sizes, the sections.
-  std::uint32_t size;
-  std::memcpy(&size, good.data() + 4, 4);
-  Bytes raw(size);
-  {
-    z_stream z{};
-    ASSERT_EQ(inflateInit2(&z, -15), Z_OK);
-    z.next_in = const_cast<Bytef*>(good.data() + 8);
-    z.avail_in = uInt(good.size() - 8);
-    z.next_out = raw.data();
-    z.avail_out = uInt(raw.size());
-    ASSERT_EQ(inflate(&z, Z_FINISH), Z_STREAM_END);
-    inflateEnd(&z);
-  }
+  const Bytes raw = inflatedStream(good, 0);
   std::size_t at = 89;
   auto leb = [&]() {
     std::uint64_t v = 0;
@@ -599,23 +627,7 @@ TEST(Packet, ForgedZplySectionsAreRefused) {
       } while (v);
     }
     for (const auto& p : parts) s.insert(s.end(), p.begin(), p.end());
-    uLongf n = compressBound(uLong(s.size()));
-    Bytes z(n);
-    z_stream zs{};
-    deflateInit2(&zs, 9, Z_DEFLATED, -15, 9, Z_DEFAULT_STRATEGY);
-    zs.next_in = s.data();
-    zs.avail_in = uInt(s.size());
-    zs.next_out = z.data();
-    zs.avail_out = uInt(z.size());
-    deflate(&zs, Z_FINISH);
-    z.resize(zs.total_out);
-    deflateEnd(&zs);
-    // Sized first and filled by memcpy (GCC 12 warns falsely of insert() after an 8-byte vector).
-    Bytes out(8 + z.size());
-    const std::uint32_t counts[2] = {1, std::uint32_t(s.size())};
-    std::memcpy(out.data(), counts, 8);
-    std::memcpy(out.data() + 8, z.data(), z.size());
-    return out;
+    return framedStream(s);
   };
   const std::array<Bytes, 5> parts = {section[0], section[1], section[2], section[3], section[4]};
   const std::array<std::uint64_t, 4> declared = {sizes[0], sizes[1], sizes[2], sizes[3]};
@@ -644,6 +656,81 @@ TEST(Packet, ForgedZplySectionsAreRefused) {
     d = declared;
     d[2] = 0, d[3] = 0;
     expectRefused(build(depth, parts, d), "section sizes do not fit");
+  }
+}
+
+// ZPVX's four residual groups: a residual moved from one group to another, a byte too many in a
+// group, or sizes that do not fit, are refused with the place named.
+TEST(Packet, ForgedZpvxSectionsAreRefused) {
+  const auto& sc = test::scenes().front();
+  const auto rec = test::trajectory(sc, 3, 1, 0).front();
+  const formats::VoxelFaces grid{sc.grid.origin(), sc.grid.resolution(), 2 * sc.grid.resolution()};
+  const Bytes good = formats::packPolytopes({rec}, grid);
+  const Bytes prefix(good.begin(), good.begin() + 40);
+  const Bytes raw = inflatedStream(good, 40);
+  // Head (88), depth, six sizes (flags, parents, four residual groups), flags, parents, bits, groups.
+  std::size_t at = 89;
+  std::uint64_t sizes[6];
+  for (auto& x : sizes) {
+    x = 0;
+    for (int shift = 0;; shift += 7) {
+      const std::uint8_t b = raw.at(at++);
+      x |= std::uint64_t(b & 0x7f) << shift;
+      if (!(b & 0x80)) break;
+    }
+  }
+  const std::size_t rays = rec.range.size(), bits = (rays + 7) / 8;
+  const std::size_t groups_at = at + sizes[0] + sizes[1] + bits;
+  ASSERT_EQ(groups_at + sizes[2] + sizes[3] + sizes[4] + sizes[5], raw.size());
+  ASSERT_GT(sizes[4], 0u);  // obstacle rays by the rules
+  ASSERT_GT(sizes[5], 0u);  // and on faces
+  auto rebuilt = [&](std::array<std::uint64_t, 6> declared, const Bytes& groups) {
+    Bytes s(raw.begin(), raw.begin() + 89);
+    for (auto v : declared) {
+      do {
+        s.push_back(std::uint8_t((v & 0x7f) | (v >= 0x80 ? 0x80 : 0)));
+        v >>= 7;
+      } while (v);
+    }
+    s.insert(s.end(), raw.begin() + std::ptrdiff_t(at), raw.begin() + std::ptrdiff_t(groups_at));
+    s.insert(s.end(), groups.begin(), groups.end());
+    return framedStream(s, prefix);
+  };
+  auto refused = [&](const Bytes& payload, const std::string& what) {
+    try {
+      formats::unpackPolytopes(payload, "forged.mmm", 0, formats::kPackedVoxelPolytopesChunk);
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("forged.mmm"), std::string::npos) << e.what();
+    }
+  };
+  const Bytes groups(raw.begin() + std::ptrdiff_t(groups_at), raw.end());
+  const std::array<std::uint64_t, 6> declared = {sizes[0], sizes[1], sizes[2], sizes[3], sizes[4], sizes[5]};
+  // Put back as they were: the same record.
+  {
+    const auto back = formats::unpackPolytopes(rebuilt(declared, groups), "rebuilt.mmm", 0, formats::kPackedVoxelPolytopesChunk);
+    ASSERT_EQ(back.size(), 1u);
+    EXPECT_EQ(back[0], rec);
+  }
+  // The boundary between the obstacle groups moved by one byte: one group ends early, or the other
+  // has a byte left over.
+  {
+    auto d = declared;
+    --d[4], ++d[5];
+    EXPECT_THROW(formats::unpackPolytopes(rebuilt(d, groups), "forged.mmm", 0, formats::kPackedVoxelPolytopesChunk), DataError);
+  }
+  {
+    auto d = declared;
+    Bytes g = groups;
+    g.push_back(0), ++d[5];
+    refused(rebuilt(d, g), "left over in a section");
+    d = declared;
+    d[5] += 1000;
+    refused(rebuilt(d, groups), "section sizes do not fit");
+    d = declared;
+    d[2] = d[3] = d[4] = d[5] = 0;
+    refused(rebuilt(d, groups), "section sizes do not fit");
   }
 }
 

@@ -65,8 +65,10 @@ class RangePredictor {
   // rays that stopped short of their full length (at unknown space) is predicted to stop at the
   // face two of them agree on, a refinement ray with such a parent at its parents' face; else its
   // full length.
-  std::int64_t freeRay(const std::vector<std::uint16_t>& r, std::uint32_t i) const {
+  // `on_face`, when given, is set to whether the prediction is a face's.
+  std::int64_t freeRay(const std::vector<std::uint16_t>& r, std::uint32_t i, bool* on_face = nullptr) const {
     const std::int64_t full = free(i);
+    if (on_face) *on_face = false;
     if (!faces_) return full;
     std::uint32_t near[kNeighbours];
     auto stoppedShort = [&](std::uint32_t x) { return !rec_.obstacle[x] && r[x] + 1 < free(x); };
@@ -75,17 +77,16 @@ class RangePredictor {
       for (auto p : rec_.extra[i - base_])
         if (stoppedShort(p)) near[n++] = p;
       if (n == 0) return full;
-      const auto face = byFaces(r, i, near, n, full, 1, full);
-      return face && *face < full ? *face : full;
+      return belowFull(byFaces(r, i, near, n, full, 1, full), full, on_face);
     }
     n = neighbours(i, near, stoppedShort);
     if (n == 0) return full;
-    const auto face = byFaces(r, i, near, n, full, 2, full);
-    return face && *face < full ? *face : full;
+    return belowFull(byFaces(r, i, near, n, full, 2, full), full, on_face);
   }
   // Ray i is an obstacle ray; `r` holds every earlier obstacle ray's range.
-  std::int64_t obstacle(const std::vector<std::uint16_t>& r, std::uint32_t i) const {
+  std::int64_t obstacle(const std::vector<std::uint16_t>& r, std::uint32_t i, bool* on_face = nullptr) const {
     const std::int64_t rule = obstacleRule(r, i);
+    if (on_face) *on_face = false;
     if (!faces_) return rule;
     std::uint32_t near[kNeighbours];
     int n = 0;
@@ -95,15 +96,23 @@ class RangePredictor {
     } else {
       n = neighbours(i, near, [&](std::uint32_t x) { return rec_.obstacle[x] != 0; });
     }
-    return byFaces(r, i, near, n, rule, 1, kFaceReach).value_or(rule);
+    const auto face = byFaces(r, i, near, n, rule, 1, kFaceReach);
+    if (on_face) *on_face = face.has_value();
+    return face.value_or(rule);
   }
-  std::int64_t predict(const std::vector<std::uint16_t>& r, std::uint32_t i) const {
-    return rec_.obstacle[i] ? obstacle(r, i) : freeRay(r, i);
+  std::int64_t predict(const std::vector<std::uint16_t>& r, std::uint32_t i, bool* on_face = nullptr) const {
+    return rec_.obstacle[i] ? obstacle(r, i, on_face) : freeRay(r, i, on_face);
   }
   const Vec3& dir(std::uint32_t i) const { return dir_[i]; }  // the unit direction, offset / |offset|
 
  private:
   static constexpr int kNeighbours = 6;
+  // A free ray's face prediction, when there is one below its full length.
+  static std::int64_t belowFull(const std::optional<std::int64_t>& face, std::int64_t full, bool* on_face) {
+    const bool use = face && *face < full;
+    if (on_face) *on_face = use;
+    return use ? *face : full;
+  }
   // A face predicts a range at most this many quanta from the rules' own prediction (farther, the
   // face is another surface's).
   static constexpr std::int64_t kFaceReach = 30;
@@ -525,6 +534,13 @@ void checkVoxelFaces(const VoxelFaces& v, const std::string& what, Fail&& fail) 
   if (!(v.margin >= 0 && v.margin <= 10)) fail(what + ": the margin is not in [0, 10] m");
 }
 
+// Which residual section a ray's residual goes to: ZPLY's free (0) and obstacle (1) rays'; ZPVX's
+// free rays' at full length (0), free rays' on a face (1), obstacle rays' by rule (2), on a face (3).
+int residualSection(bool obstacle, bool on_face, bool zpvx) {
+  if (!zpvx) return obstacle ? 1 : 0;
+  return (obstacle ? 2 : 0) + (on_face ? 1 : 0);
+}
+
 // Obstacle bit i of a POLY-style bit field.
 bool bitAt(ByteSpan bits, std::uint64_t i) { return (bits[i / 8] >> (i % 8)) & 1; }
 
@@ -629,20 +645,31 @@ PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& na
   const int depth = in.get<std::uint8_t>("refinement depth");
   if (depth > kMaxRefineDepth) in.fail(depth_at, "refinement depth " + std::to_string(depth) + " is above 12");
   const auto sizes_at = in.offset();
-  std::uint64_t sizes[4];  // flags, parents, free residuals, obstacle residuals
-  for (auto& x : sizes) x = varint(in);
+  // Flags, parents, then the residual sections: ZPLY's free and obstacle rays'; ZPVX's free rays'
+  // predicted at full length, free rays' predicted on a face, obstacle rays' by ZPLY's rules, obstacle
+  // rays' predicted on a face.
+  const int kinds = faces ? 4 : 2;
+  std::uint64_t sizes[6] = {0, 0, 0, 0, 0, 0};
+  for (int k = 0; k < 2 + kinds; ++k) sizes[k] = varint(in);
+  std::uint64_t residual_bytes = 0;
+  for (int k = 0; k < kinds; ++k) residual_bytes += sizes[2 + k];
   // Every ray has a residual of at least one byte; the sections must fit in what is left.
-  if (sizes[2] + sizes[3] < rays || sizes[0] + sizes[1] + (rays + 7) / 8 + sizes[2] + sizes[3] > in.remaining())
+  if (residual_bytes < rays || sizes[0] + sizes[1] + (rays + 7) / 8 + residual_bytes > in.remaining())
     in.fail(sizes_at, "packed polytope " + std::to_string(n) + ": section sizes do not fit its " + std::to_string(rays) +
                           " rays and the bytes left");
   const auto flags_at = in.offset();
   const ByteSpan flags = in.take(sizes[0], "refinement flags");
   ByteReader parents(in.take(sizes[1], "refinement parents"), in.file(), in.offset() - sizes[1]);
   const ByteSpan bits = in.take((rays + 7) / 8, "obstacle bits");
-  ByteReader free_res(in.take(sizes[2], "free rays' residuals"), in.file(), in.offset() - sizes[2]);
-  ByteReader obstacle_res(in.take(sizes[3], "obstacle rays' residuals"), in.file(), in.offset() - sizes[3]);
+  static const char* const kSectionNames[2][4] = {
+      {"free rays' residuals", "obstacle rays' residuals", "", ""},
+      {"free rays' residuals", "free rays' residuals on faces", "obstacle rays' residuals", "obstacle rays' residuals on faces"}};
+  std::vector<ByteReader> residuals;
+  residuals.reserve(std::size_t(kinds));
+  for (int k = 0; k < kinds; ++k)
+    residuals.emplace_back(in.take(sizes[2 + k], kSectionNames[faces ? 1 : 0][k]), in.file(), in.offset() - sizes[2 + k]);
   if (rays % 8 && (bits.back() >> (rays % 8)))
-    in.fail(in.offset() - sizes[2] - sizes[3] - 1, "obstacle bits past the last ray are not zero");
+    in.fail(in.offset() - residual_bytes - 1, "obstacle bits past the last ray are not zero");
 
   PolytopeRecord rec = decodeHead(head, base, start, name);
   rec.obstacle.resize(rays);
@@ -653,7 +680,9 @@ PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& na
   offsets.reserve(rays);
   RangePredictor predict(rec, true, offsets, faces);
   auto decodeRange = [&](std::uint32_t i) {
-    rec.range[i] = nextRange(rec.obstacle[i] ? obstacle_res : free_res, predict.predict(rec.range, i));
+    bool on_face = false;
+    const std::int64_t guess = predict.predict(rec.range, i, &on_face);
+    rec.range[i] = nextRange(residuals[std::size_t(residualSection(rec.obstacle[i] != 0, on_face, faces != nullptr))], guess);
   };
   auto addRay = [&](std::uint32_t a, std::uint32_t b) {
     rec.extra.push_back({a, b});
@@ -687,8 +716,9 @@ PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& na
     offsets.push_back(0.5 * (offsets[ab[0]] + offsets[ab[1]]));
     addRay(ab[0], ab[1]);
   }
-  for (const ByteReader* section : {&parents, &free_res, &obstacle_res})
-    if (section->remaining() != 0) section->fail(section->offset(), std::to_string(section->remaining()) + " bytes left over in a section");
+  if (parents.remaining() != 0) parents.fail(parents.offset(), std::to_string(parents.remaining()) + " bytes left over in a section");
+  for (const ByteReader& section : residuals)
+    if (section.remaining() != 0) section.fail(section.offset(), std::to_string(section.remaining()) + " bytes left over in a section");
   return checked(rec, start, name);
 }
 
@@ -699,7 +729,10 @@ PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& na
 // the parents of the refinement rays the walk does not make, the free rays' residuals and the
 // obstacle rays' residuals; then the flags, the parents, the obstacle bits and the two residual
 // sections. Residuals are range minus prediction, zigzag, LEB128, in ray order; grouping the free
-// rays' (nearly all zero) apart from the obstacle rays' helps deflate.
+// rays' (nearly all zero) apart from the obstacle rays' helps deflate. ZPVX's stream (`voxels`)
+// splits each residual section in two, by whether a face predicted the ray (residualSection): the
+// faces' residuals are mostly 0, the rules' are not, and deflate codes each group better alone (3-5%
+// smaller packets on the generated worlds).
 Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes, const std::optional<VoxelFaces>& voxels) {
   if (voxels) checkVoxelFaces(*voxels, "the packet's voxel grid", [](const std::string& what) { throw Error(ExitCode::software, what); });
   Bytes raw;
@@ -710,14 +743,18 @@ Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes, const std::opt
     const RangePredictor predict(p, true, offsets, voxels ? &*voxels : nullptr);
     const Replay replay = replayOf(p, offsets, predict);
     const ParentCodes rest = encodeParents(p, replay.made);
-    Bytes residuals[2];  // free, obstacle
-    for (std::uint32_t i = 0; i < n; ++i) putVarint(residuals[p.obstacle[i]], zigzag(std::int64_t(p.range[i]) - predict.predict(p.range, i)));
+    const int kinds = voxels ? 4 : 2;
+    Bytes residuals[4];  // by residualSection
+    for (std::uint32_t i = 0; i < n; ++i) {
+      bool on_face = false;
+      const std::int64_t guess = predict.predict(p.range, i, &on_face);
+      putVarint(residuals[residualSection(p.obstacle[i] != 0, on_face, voxels.has_value())], zigzag(std::int64_t(p.range[i]) - guess));
+    }
     raw.insert(raw.end(), poly.begin(), poly.begin() + std::ptrdiff_t(kPolytopeHead));
     raw.push_back(std::uint8_t(replay.depth));
     putVarint(raw, std::uint32_t(replay.flags.size()));
     putVarint(raw, std::uint32_t(rest.symbols.size() + rest.explicit_ids.size()));
-    putVarint(raw, std::uint32_t(residuals[0].size()));
-    putVarint(raw, std::uint32_t(residuals[1].size()));
+    for (int k = 0; k < kinds; ++k) putVarint(raw, std::uint32_t(residuals[k].size()));
     for (const Bytes* b : {&replay.flags, &rest.symbols, &rest.explicit_ids}) raw.insert(raw.end(), b->begin(), b->end());
     raw.insert(raw.end(), poly.begin() + std::ptrdiff_t(head + 2 * n), poly.end());
     for (const Bytes& b : residuals) raw.insert(raw.end(), b.begin(), b.end());
