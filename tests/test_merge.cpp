@@ -377,6 +377,18 @@ TEST(Packet, PackedPolytopesDecodeToTheSameRecords) {
   }
 }
 
+// A packed-polytope payload (of `layout`) that unpackPolytopes must refuse with a message holding
+// `what`, naming the file.
+void expectRefused(const Bytes& payload, const std::string& what, formats::ChunkType layout = formats::kPackedPolytopesChunk) {
+  try {
+    formats::unpackPolytopes(payload, "forged.mmm", 0, layout);
+    ADD_FAILURE() << "accepted: " << what;
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("forged.mmm"), std::string::npos) << e.what();
+  }
+}
+
 // ZPVX: the ranges of rays that stopped at a voxel, predicted from the voxel faces their neighbours
 // entered (the sender's map's grid), are the same polytopes in fewer bytes than ZPLY's; a grid that
 // is not the map's (shifted, another voxel size, no margin) costs bytes, never the polytopes.
@@ -419,13 +431,7 @@ TEST(Packet, ForgedVoxelGridsAreRefused) {
   auto refused = [&](std::size_t field, double value, const std::string& what) {
     Bytes b = good;
     std::memcpy(b.data() + 8 * field, &value, 8);
-    try {
-      formats::unpackPolytopes(b, "forged.mmm", 100, formats::kPackedVoxelPolytopesChunk);
-      ADD_FAILURE() << "accepted: " << what;
-    } catch (const DataError& e) {
-      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("forged.mmm"), std::string::npos) << e.what();
-    }
+    expectRefused(b, what, formats::kPackedVoxelPolytopesChunk);
   };
   refused(0, std::nan(""), "origin");
   refused(2, 2e9, "origin");
@@ -439,17 +445,6 @@ TEST(Packet, ForgedVoxelGridsAreRefused) {
   EXPECT_THROW(formats::unpackPolytopes(ByteSpan(good.data(), 30), "forged.mmm", 0, formats::kPackedVoxelPolytopesChunk), DataError);
   // A writer given such a grid refuses it (a programming error, not data).
   EXPECT_THROW(formats::packPolytopes(traj, formats::VoxelFaces{Vec3::Zero(), 0, 0}), Error);
-}
-
-// A packed-polytope payload that unpackPolytopes must refuse with a message holding `what`, naming the file.
-void expectRefused(const Bytes& payload, const std::string& what) {
-  try {
-    formats::unpackPolytopes(payload, "forged.mmm", 0);
-    ADD_FAILURE() << "accepted: " << what;
-  } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("forged.mmm"), std::string::npos) << e.what();
-  }
 }
 
 // Payloads with valid CRCs but impossible content are refused without allocating what they declare.
@@ -696,15 +691,7 @@ TEST(Packet, ForgedZpvxSectionsAreRefused) {
     s.insert(s.end(), groups.begin(), groups.end());
     return framedStream(s, prefix);
   };
-  auto refused = [&](const Bytes& payload, const std::string& what) {
-    try {
-      formats::unpackPolytopes(payload, "forged.mmm", 0, formats::kPackedVoxelPolytopesChunk);
-      ADD_FAILURE() << "accepted: " << what;
-    } catch (const DataError& e) {
-      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("forged.mmm"), std::string::npos) << e.what();
-    }
-  };
+  auto refused = [&](const Bytes& payload, const std::string& what) { expectRefused(payload, what, formats::kPackedVoxelPolytopesChunk); };
   const Bytes groups(raw.begin() + std::ptrdiff_t(groups_at), raw.end());
   const std::array<std::uint64_t, 6> declared = {sizes[0], sizes[1], sizes[2], sizes[3], sizes[4], sizes[5]};
   // Put back as they were: the same record.
