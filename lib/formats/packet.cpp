@@ -76,12 +76,15 @@ class RangePredictor {
     if (i >= base_) {
       for (auto p : rec_.extra[i - base_])
         if (stoppedShort(p)) near[n++] = p;
-      if (n == 0) return full;
-      return belowFull(byFaces(r, i, near, n, full, 1, full), full, on_face);
+    } else {
+      n = neighbours(i, near, stoppedShort);
     }
-    n = neighbours(i, near, stoppedShort);
     if (n == 0) return full;
-    return belowFull(byFaces(r, i, near, n, full, 2, full), full, on_face);
+    // One short parent is enough; a base ray needs two neighbours to agree.
+    const auto face = byFaces(r, i, near, n, full, i >= base_ ? 1 : 2, full);
+    const bool use = face && *face < full;
+    if (on_face) *on_face = use;
+    return use ? *face : full;
   }
   // Ray i is an obstacle ray; `r` holds every earlier obstacle ray's range.
   std::int64_t obstacle(const std::vector<std::uint16_t>& r, std::uint32_t i, bool* on_face = nullptr) const {
@@ -107,12 +110,6 @@ class RangePredictor {
 
  private:
   static constexpr int kNeighbours = 6;
-  // A free ray's face prediction, when there is one below its full length.
-  static std::int64_t belowFull(const std::optional<std::int64_t>& face, std::int64_t full, bool* on_face) {
-    const bool use = face && *face < full;
-    if (on_face) *on_face = use;
-    return use ? *face : full;
-  }
   // A face predicts a range at most this many quanta from the rules' own prediction (farther, the
   // face is another surface's).
   static constexpr std::int64_t kFaceReach = 30;
