@@ -98,8 +98,7 @@ int main(int argc, char** argv) {
           o.band = std::make_pair(b[0], b[1]);
         }
         if (!std::isfinite(stamp)) throw mmm::UsageError("--stamp must be a finite number");
-        if (!(mo.resolution >= 0.005 && mo.resolution <= 10)) throw mmm::UsageError("--resolution must be between 0.005 and 10 m");
-        if (!(mo.inflate >= 0 && mo.inflate <= 10)) throw mmm::UsageError("--inflate must be between 0 and 10 m");
+        mmm::map::checkLoadOptions(mo);
         mmm::freespace::validateOptions(o);
       },
       [&] {

@@ -68,6 +68,11 @@ VoxelGrid loadMapBytes(ByteSpan bytes, const std::string& name, const MapLoadOpt
   throw DataError(name, 0, "not a map: expected OctoMap .bt/.ot, PCD or PLY");
 }
 
+void checkLoadOptions(const MapLoadOptions& o) {
+  if (!(o.resolution >= 0.005 && o.resolution <= 10)) throw UsageError("--resolution must be between 0.005 and 10 m");
+  if (!(o.inflate >= 0 && o.inflate <= 10)) throw UsageError("--inflate must be between 0 and 10 m");
+}
+
 VoxelGrid loadMap(const std::string& path, const MapLoadOptions& o) {
   const Bytes bytes = readInput(path);
   return loadMapBytes(bytes, isStdio(path) ? "<stdin>" : path, o);

@@ -27,6 +27,9 @@ struct MapLoadOptions {
 // Throws Error(no_input) when the file cannot be opened and DataError (exit 65) when it is not a
 // readable map, naming the file and, where known, the byte offset.
 VoxelGrid loadMap(const std::string& path, const MapLoadOptions& options = {});
+// Checks the options a tool takes for loading (--resolution in [0.005, 10] m, --inflate in [0, 10] m);
+// throws UsageError naming the option.
+void checkLoadOptions(const MapLoadOptions& options);
 VoxelGrid loadMapBytes(ByteSpan bytes, const std::string& name, const MapLoadOptions& options = {});
 
 struct MapInfo {
