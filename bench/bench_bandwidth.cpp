@@ -187,7 +187,7 @@ Totals run(const Scenario& sc, std::size_t frames_per_meeting, std::size_t meeti
         if (q != r) {
           auto p = merge::makePacket(libs[r], libs[q].versions);
           t.packet_zply += double(formats::writePacketFile(p).size());
-          p.voxels = formats::VoxelFaces{sc.world.grid.origin(), sc.world.grid.resolution(), 2 * sc.world.grid.resolution()};
+          p.voxels = freespace::voxelFacesOf(sc.world.grid, sensing.margin);
           t.packet += double(formats::writePacketFile(p).size());
         }
     formats::LibraryFile all;

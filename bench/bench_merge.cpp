@@ -40,8 +40,7 @@ const std::vector<freespace::StarConvexPolytope>& explorer(std::uint32_t robot) 
 // the world's voxel grid (ZPVX, as mmm-merge --packet --map and the simulator write it).
 formats::PacketFile packetOf(std::size_t n, bool voxels) {
   auto p = merge::makePacket(library(0, n), {});
-  const auto& g = benchWorld().grid;
-  if (voxels) p.voxels = formats::VoxelFaces{g.origin(), g.resolution(), 2 * g.resolution()};
+  if (voxels) p.voxels = freespace::voxelFacesOf(benchWorld().grid, freespace::StarOptions{}.margin);
   return p;
 }
 

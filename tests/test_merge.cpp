@@ -178,7 +178,7 @@ TEST(Merge, PacketsBringThePeerToTheFullMerge) {
         if (from == to) continue;
         PacketFile made = merge::makePacket(*from, to->versions, to->header.owner);
         // Every other packet with the scene's voxel grid (ZPVX), the rest without (ZPLY).
-        if (++pairs % 2) made.voxels = formats::VoxelFaces{sc.grid.origin(), sc.grid.resolution(), 2 * sc.grid.resolution()};
+        if (++pairs % 2) made.voxels = freespace::voxelFacesOf(sc.grid, test::testOptions().margin);
         // Through bytes, as on the wire.
         const Bytes wire = formats::writePacketFile(made);
         const PacketFile p = formats::readPacketFile(formats::parseContainer(wire, "p.mmm"), "p.mmm");
@@ -401,7 +401,7 @@ TEST(Packet, VoxelFacesPackTheSamePolytopesInFewerBytes) {
       recs.insert(recs.end(), t.begin(), t.end());
     }
     const double s = sc.grid.resolution();
-    const formats::VoxelFaces right{sc.grid.origin(), s, 2 * s};  // mmm-star's default margin: two voxels
+    const formats::VoxelFaces right = freespace::voxelFacesOf(sc.grid, test::testOptions().margin);  // as the rays were cast
     const std::size_t zply = formats::packPolytopes(recs).size();
     std::size_t sizes[4] = {0, 0, 0, 0};
     const formats::VoxelFaces grids[4] = {right, {sc.grid.origin() + Vec3::Constant(0.37 * s), s, 2 * s}, {sc.grid.origin(), 1.5 * s, 3 * s},
@@ -659,7 +659,7 @@ TEST(Packet, ForgedZplySectionsAreRefused) {
 TEST(Packet, ForgedZpvxSectionsAreRefused) {
   const auto& sc = test::scenes().front();
   const auto rec = test::trajectory(sc, 3, 1, 0).front();
-  const formats::VoxelFaces grid{sc.grid.origin(), sc.grid.resolution(), 2 * sc.grid.resolution()};
+  const formats::VoxelFaces grid = freespace::voxelFacesOf(sc.grid, test::testOptions().margin);
   const Bytes good = formats::packPolytopes({rec}, grid);
   const Bytes prefix(good.begin(), good.begin() + 40);
   const Bytes raw = inflatedStream(good, 40);

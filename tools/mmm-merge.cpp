@@ -2,7 +2,6 @@
 // or, with --packet, writes what this robot sends a peer: the polytopes the peer lacks by its
 // version vector, packed.
 #include <charconv>
-#include <cmath>
 #include <chrono>
 #include <filesystem>
 #include <optional>
@@ -14,6 +13,7 @@
 #include "formats/container.hpp"
 #include "formats/packet.hpp"
 #include "formats/records.hpp"
+#include "freespace/cast_polytope.hpp"
 #include "map/map_io.hpp"
 #include "merge/library_merge.hpp"
 
@@ -89,8 +89,10 @@ int main(int argc, char** argv) {
         if (packet && robot) throw mmm::UsageError("--robot goes with a merge, not with --packet");
         if (!map_path.empty() && !packet) throw mmm::UsageError("--map goes with --packet");
         if (map_path.empty() && (cli.count("--resolution") || cli.count("--margin"))) throw mmm::UsageError("--resolution and --margin go with --map");
-        if (!(map_options.resolution >= 0.005 && map_options.resolution <= 10)) throw mmm::UsageError("--resolution must be between 0.005 and 10 m");
-        if (!(std::isfinite(margin) && margin <= 5)) throw mmm::UsageError("--margin must be at most 5 m (negative: two voxels of the map)");
+        mmm::map::checkLoadOptions(map_options);
+        mmm::freespace::StarOptions cast;  // --margin is mmm-star's, checked as mmm-star checks it
+        cast.margin = margin;
+        mmm::freespace::validateOptions(cast);
       },
       [&] {
         auto t0 = std::chrono::steady_clock::now();
@@ -137,7 +139,7 @@ int main(int argc, char** argv) {
           if (!map_path.empty()) {
             const auto grid = mmm::map::loadMap(map_path, map_options);
             tool.addInput(map_path);
-            p.voxels = mmm::formats::VoxelFaces{grid.origin(), grid.resolution(), margin < 0 ? 2 * grid.resolution() : margin};
+            p.voxels = mmm::freespace::voxelFacesOf(grid, margin);
           }
           const mmm::Bytes bytes = mmm::formats::writePacketFile(p);
           mmm::writeOutput(output, bytes);

@@ -117,6 +117,12 @@ void validateOptions(const StarOptions& o) {
   }
 }
 
+double stopMargin(double margin, const map::VoxelGrid& grid) { return margin < 0 ? 2 * grid.resolution() : margin; }
+
+formats::VoxelFaces voxelFacesOf(const map::VoxelGrid& grid, double margin) {
+  return {grid.origin(), grid.resolution(), stopMargin(margin, grid)};
+}
+
 formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::string& map_name, const Vec3& position,
                                      double yaw, const StarOptions& o, const PolytopeId& id, CastStats* stats,
                                      StarConvexPolytope* polytope) {
@@ -170,7 +176,7 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
   stopped.reserve(base * 2);
   std::size_t steps = 0;
   const double q = o.quantum;
-  const double margin = o.margin < 0 ? 2 * grid.resolution() : o.margin;
+  const double margin = stopMargin(o.margin, grid);
   // A ray's end point in the record, from what the map says along it: `margin` (default two
   // voxels) short of the first non-free voxel, floored to the quantum:
   // the stored end point never passes it, and facets between such points stay clear of voxelised

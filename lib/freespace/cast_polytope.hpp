@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/geometry.hpp"
+#include "formats/packet.hpp"
 #include "formats/records.hpp"
 #include "freespace/star_options.hpp"
 #include "map/voxel_grid.hpp"
@@ -38,5 +39,12 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
 
 // Checks the options alone (bounds of every number); throws UsageError naming the option.
 void validateOptions(const StarOptions& options);
+
+// How far short of the voxel that stopped it a ray ends: `margin` (StarOptions::margin), or two of
+// the grid's voxels when it is negative.
+double stopMargin(double margin, const map::VoxelGrid& grid);
+// The voxel grid rays cast with `margin` (StarOptions::margin) in `grid` entered voxels on, as a
+// packet names it (ZPVX): the grid's origin and voxel size, and stopMargin(margin, grid).
+formats::VoxelFaces voxelFacesOf(const map::VoxelGrid& grid, double margin);
 
 }  // namespace mmm::freespace

@@ -279,9 +279,7 @@ class Simulation {
 
   // The voxel grid every robot's polytopes were cast in (the world's): packets name it (ZPVX), so
   // that their ranges are predicted from voxel faces. The same polytopes arrive, in fewer bytes.
-  formats::VoxelFaces voxels() const {
-    return {world_.origin(), world_.resolution(), star_.margin < 0 ? 2 * world_.resolution() : star_.margin};
-  }
+  formats::VoxelFaces voxels() const { return freespace::voxelFacesOf(world_, star_.margin); }
   formats::PacketFile withVoxels(formats::PacketFile p) const {
     p.voxels = voxels();
     return p;
