@@ -1,6 +1,6 @@
 // The container framing and every record reader behind it: the bytes as given (framing, CRCs,
 // header) and again with the CRCs made valid (the decoders of each kind and chunk: POLY, LHDR, VVEC,
-// FRNT, CLST, FCID, VIEW, SVPT, PHDR, VBAS, ZPVX, ZPLY, ZPOL, MHDR, MRTE, ROUT), as a stream of containers.
+// FRNT, CLST, FCID, VIEW, SVPT, PHDR, VBAS, ZPVC, ZPVX, ZPLY, ZPOL, MHDR, MRTE, ROUT), as a stream of containers.
 #include "formats/container.hpp"
 #include "formats/packet.hpp"
 #include "formats/records.hpp"

@@ -1,4 +1,4 @@
-// A packet: PHDR, VVEC, VBAS and the packed polytopes (ZPVX, ZPLY, or the 1.3 ZPOL) read and checked,
+// A packet: PHDR, VVEC, VBAS and the packed polytopes (ZPVC, ZPLY, or the 1.5 ZPVX and 1.3 ZPOL) read and checked,
 // then each polytope's mesh rebuilt, as mmm-merge does when it applies the packet.
 #include "formats/container.hpp"
 #include "formats/packet.hpp"

@@ -90,7 +90,7 @@ inline std::vector<std::pair<std::string, Bytes>> goldenSamples() {
     for (const auto& q : lib.polytopes)
       if (q.robot == 1) p.polytopes.push_back(q);
     out.emplace_back("packet.mmm", formats::writePacketFile(p));
-    // The same, packed with the voxel grid of the map its rays were cast in (ZPVX).
+    // The same, packed with the voxel grid of the map its rays were cast in (ZPVC).
     p.voxels = formats::VoxelFaces{Vec3(-5, -5, -0.5), 0.1, 0.2};
     out.emplace_back("packet-voxels.mmm", formats::writePacketFile(p));
   }

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstdio>
 #include <cmath>
 #include <cstring>
@@ -363,18 +364,19 @@ TEST(Packet, PackedPolytopesDecodeToTheSameRecords) {
   ASSERT_EQ(back.size(), recs.size());
   for (std::size_t i = 0; i < recs.size(); ++i) ASSERT_EQ(formats::encodePolytope(back[i]), formats::encodePolytope(recs[i])) << i;
   EXPECT_EQ(formats::unpackPolytopes(formats::packPolytopes({}), "empty", 0).size(), 0u);
-  // With voxel grids (ZPVX) that have nothing to do with these ranges: the same records.
+  // With voxel grids (ZPVC and ZPVX) that have nothing to do with these ranges: the same records.
   for (const formats::VoxelFaces& g : {formats::VoxelFaces{Vec3(0, 0, 0), 0.1, 0.2}, formats::VoxelFaces{Vec3(-3.7, 2.01, -1), 0.013, 0},
-                                      formats::VoxelFaces{Vec3(1e8, -1e8, 5), 99.5, 10}}) {
-    std::optional<formats::VoxelFaces> read;
-    const auto faced = formats::unpackPolytopes(formats::packPolytopes(recs, g), "faced", 0, formats::kPackedVoxelPolytopesChunk, &read);
-    ASSERT_EQ(faced.size(), recs.size());
-    for (std::size_t i = 0; i < recs.size(); ++i) ASSERT_EQ(formats::encodePolytope(faced[i]), formats::encodePolytope(recs[i])) << i;
-    ASSERT_TRUE(read);
-    EXPECT_EQ(read->origin, g.origin);
-    EXPECT_EQ(read->resolution, g.resolution);
-    EXPECT_EQ(read->margin, g.margin);
-  }
+                                      formats::VoxelFaces{Vec3(1e8, -1e8, 5), 99.5, 10}, formats::VoxelFaces{Vec3(0.5, 0, -1e9), 1e-4, 0.3}})
+    for (const formats::ChunkType layout : {formats::kPackedCrossingPolytopesChunk, formats::kPackedVoxelPolytopesChunk}) {
+      std::optional<formats::VoxelFaces> read;
+      const auto faced = formats::unpackPolytopes(formats::packPolytopes(recs, g, layout), "faced", 0, layout, &read);
+      ASSERT_EQ(faced.size(), recs.size());
+      for (std::size_t i = 0; i < recs.size(); ++i) ASSERT_EQ(formats::encodePolytope(faced[i]), formats::encodePolytope(recs[i])) << i;
+      ASSERT_TRUE(read);
+      EXPECT_EQ(read->origin, g.origin);
+      EXPECT_EQ(read->resolution, g.resolution);
+      EXPECT_EQ(read->margin, g.margin);
+    }
 }
 
 // A packed-polytope payload (of `layout`) that unpackPolytopes must refuse with a message holding
@@ -390,7 +392,8 @@ void expectRefused(const Bytes& payload, const std::string& what, formats::Chunk
 }
 
 // ZPVX: the ranges of rays that stopped at a voxel, predicted from the voxel faces their neighbours
-// entered (the sender's map's grid), are the same polytopes in fewer bytes than ZPLY's; a grid that
+// entered (the sender's map's grid), are the same polytopes in fewer bytes than ZPLY's; ZPVC, the
+// same ranges as voxel-boundary crossings where that is smaller, in fewer bytes again; a grid that
 // is not the map's (shifted, another voxel size, no margin) costs bytes, never the polytopes.
 TEST(Packet, VoxelFacesPackTheSamePolytopesInFewerBytes) {
   for (const auto& sc : test::scenes()) {
@@ -406,21 +409,76 @@ TEST(Packet, VoxelFacesPackTheSamePolytopesInFewerBytes) {
     std::size_t sizes[4] = {0, 0, 0, 0};
     const formats::VoxelFaces grids[4] = {right, {sc.grid.origin() + Vec3::Constant(0.37 * s), s, 2 * s}, {sc.grid.origin(), 1.5 * s, 3 * s},
                                           {sc.grid.origin(), s, 0}};
-    for (int g = 0; g < 4; ++g) {
-      const Bytes packed = formats::packPolytopes(recs, grids[g]);
-      sizes[g] = packed.size();
-      const auto back = formats::unpackPolytopes(packed, "faced", 0, formats::kPackedVoxelPolytopesChunk);
-      ASSERT_EQ(back.size(), recs.size());
-      for (std::size_t i = 0; i < recs.size(); ++i) ASSERT_EQ(formats::encodePolytope(back[i]), formats::encodePolytope(recs[i])) << g << " " << i;
-    }
-    std::printf("%s: ZPLY %zu bytes, ZPVX with the map's grid %zu (%.0f%%), shifted %zu, coarser %zu, without the margin %zu\n", sc.name.c_str(), zply,
-                sizes[0], 100.0 * double(sizes[0]) / double(zply), sizes[1], sizes[2], sizes[3]);
+    std::size_t zpvc[4] = {0, 0, 0, 0};
+    for (int g = 0; g < 4; ++g)
+      for (const formats::ChunkType layout : {formats::kPackedVoxelPolytopesChunk, formats::kPackedCrossingPolytopesChunk}) {
+        const Bytes packed = formats::packPolytopes(recs, grids[g], layout);
+        (layout == formats::kPackedVoxelPolytopesChunk ? sizes : zpvc)[g] = packed.size();
+        const auto back = formats::unpackPolytopes(packed, "faced", 0, layout);
+        ASSERT_EQ(back.size(), recs.size());
+        for (std::size_t i = 0; i < recs.size(); ++i) ASSERT_EQ(formats::encodePolytope(back[i]), formats::encodePolytope(recs[i])) << g << " " << i;
+      }
+    std::printf("%s: ZPLY %zu bytes, ZPVX with the map's grid %zu (%.0f%%), ZPVC %zu (%.0f%%); ZPVX / ZPVC shifted %zu / %zu, coarser %zu / %zu, without "
+                "the margin %zu / %zu\n",
+                sc.name.c_str(), zply, sizes[0], 100.0 * double(sizes[0]) / double(zply), zpvc[0], 100.0 * double(zpvc[0]) / double(zply), sizes[1],
+                zpvc[1], sizes[2], zpvc[2], sizes[3], zpvc[3]);
     EXPECT_LT(sizes[0], zply);
+    EXPECT_LT(zpvc[0], sizes[0]);
     if (sc.name.rfind("world", 0) == 0) {
       EXPECT_LT(double(sizes[0]), 0.9 * double(zply));
     }
-    for (int g = 1; g < 4; ++g) EXPECT_LT(double(sizes[g]), 1.15 * double(zply)) << g;
+    for (int g = 1; g < 4; ++g) {
+      EXPECT_LT(double(sizes[g]), 1.15 * double(zply)) << g;
+      EXPECT_LT(double(zpvc[g]), 1.15 * double(zply)) << g;
+    }
   }
+}
+
+// ZPVC's values of a ray, as its coder walks them (up and down), are those of a brute-force list of
+// every voxel-boundary crossing along the ray (SPEC.md, "ZPVC"): on the map's grid, on grids far off,
+// with no margin, and with voxels so small that several crossings fall in one quantum.
+TEST(Packet, CrossingValuesAreEveryVoxelBoundaryTheRayCrosses) {
+  const auto& sc = test::scenes().front();
+  const auto recs = test::trajectory(sc, 7, 2, 0);
+  std::mt19937 rng(5);
+  const formats::VoxelFaces grids[] = {freespace::voxelFacesOf(sc.grid, test::testOptions().margin),
+                                       {Vec3(-3.71, 2.013, -1.1), 0.013, 0},
+                                       {Vec3(1e8, -1e8, 5), 0.5, 10},
+                                       {Vec3(0.5, 0.25, -7), 1e-4, 0.3},
+                                       {Vec3(1e9, 1e9, -1e9), 0.1, 0.2}};
+  std::size_t rays = 0, values = 0;
+  for (const auto& rec : recs) {
+    const auto offsets = formats::sampleOffsets(rec);
+    for (const auto& g : grids)
+      for (int n = 0; n < (g.resolution < 1e-3 ? 4 : 40); ++n) {
+        const std::uint32_t i = std::uint32_t(rng() % rec.range.size());
+        const Vec3 u = offsets[i] / offsets[i].norm();
+        const double q = rec.quantum, full = std::floor(formats::maxRayLength(rec, u) / q);
+        const std::int64_t cap = std::int64_t(std::min(full, 65535.0));
+        std::vector<std::int64_t> expected;
+        for (int a = 0; a < 3; ++a) {
+          if (!(std::abs(u[a]) >= 1e-9)) continue;
+          const double reach = double(cap + 2) * q + g.margin;
+          const double c0 = (rec.origin[a] - g.origin[a]) / g.resolution, c1 = (rec.origin[a] + reach * u[a] - g.origin[a]) / g.resolution;
+          for (double c = std::floor(std::min(c0, c1)) - 2; c <= std::ceil(std::max(c0, c1)) + 2; ++c) {
+            const double t = (g.origin[a] + c * g.resolution - rec.origin[a]) / u[a];
+            if (!(t > 0)) continue;
+            const double x = std::floor((t - g.margin) / q);
+            if (x >= 0 && x <= double(cap)) expected.push_back(std::int64_t(x));
+          }
+        }
+        if (!rec.obstacle[i]) expected.push_back(cap);
+        std::sort(expected.begin(), expected.end());
+        expected.erase(std::unique(expected.begin(), expected.end()), expected.end());
+        ASSERT_EQ(formats::crossingValues(rec, g, i), expected) << "ray " << i << ", voxel " << g.resolution;
+        std::reverse(expected.begin(), expected.end());
+        ASSERT_EQ(formats::crossingValues(rec, g, i, true), expected) << "ray " << i << ", voxel " << g.resolution;
+        ++rays;
+        values += expected.size();
+      }
+  }
+  std::printf("%zu rays, %zu crossing values, each list as the brute force's\n", rays, values);
+  EXPECT_GT(values, 1000u);
 }
 
 // A ZPVX grid no reader can predict with is refused, naming the place.
@@ -521,24 +579,40 @@ TEST(Packet, RefinementRaysAreFoundAgainByTheRule) {
   std::printf("refinement rays found again by the rule: %zu of %zu, over %zu scenes\n", found, refinement, scenes);
 }
 
-// A 1.3 packet (ZPOL: every refinement ray's parents coded) still reads, to the same content as the
-// same packet written today (ZPLY): formats/samples/packet-1.3.mmm was written by the 1.3 writer from
-// the same PacketFile that tests/samples.hpp writes as packet.mmm.
-TEST(Packet, A13PacketReadsAsTodaysDoes) {
+// An old packet reads to the same content as the same PacketFile written today: `old_name` was
+// written by an earlier writer (`minor`, as `layout`) from the PacketFile that tests/samples.hpp
+// writes as `new_name` (of `new_layout`).
+void expectOldPacketReadsAsTodays(const std::string& old_name, int minor, formats::ChunkType layout, const std::string& new_name,
+                                  formats::ChunkType new_layout) {
+  SCOPED_TRACE(old_name);
   const auto dir = test::fs::path(MMM_SOURCE_DIR) / "formats" / "samples";
-  const Bytes old_bytes = test::slurpBytes(dir / "packet-1.3.mmm"), new_bytes = test::slurpBytes(dir / "packet.mmm");
-  const auto old_c = formats::parseContainer(old_bytes, "packet-1.3.mmm"), new_c = formats::parseContainer(new_bytes, "packet.mmm");
-  EXPECT_EQ(old_c.minor, 3);
+  const Bytes old_bytes = test::slurpBytes(dir / old_name), new_bytes = test::slurpBytes(dir / new_name);
+  const auto old_c = formats::parseContainer(old_bytes, old_name), new_c = formats::parseContainer(new_bytes, new_name);
+  EXPECT_EQ(old_c.minor, minor);
   EXPECT_EQ(new_c.minor, formats::kMinor);
-  ASSERT_TRUE(std::any_of(old_c.chunks.begin(), old_c.chunks.end(), [](const auto& c) { return c.type == formats::kPackedPolytopes13Chunk; }));
-  ASSERT_TRUE(std::any_of(new_c.chunks.begin(), new_c.chunks.end(), [](const auto& c) { return c.type == formats::kPackedPolytopesChunk; }));
-  const auto a = formats::readPacketFile(old_c, "packet-1.3.mmm"), b = formats::readPacketFile(new_c, "packet.mmm");
+  ASSERT_TRUE(std::any_of(old_c.chunks.begin(), old_c.chunks.end(), [&](const auto& c) { return c.type == layout; }));
+  ASSERT_TRUE(std::any_of(new_c.chunks.begin(), new_c.chunks.end(), [&](const auto& c) { return c.type == new_layout; }));
+  const auto a = formats::readPacketFile(old_c, old_name), b = formats::readPacketFile(new_c, new_name);
   ASSERT_EQ(a.polytopes.size(), b.polytopes.size());
   ASSERT_FALSE(a.polytopes.empty());
   for (std::size_t i = 0; i < a.polytopes.size(); ++i) EXPECT_EQ(a.polytopes[i], b.polytopes[i]) << i;
   EXPECT_EQ(a.head, b.head);
   EXPECT_EQ(a.base, b.base);
   EXPECT_EQ(a.recipient, b.recipient);
+  EXPECT_EQ(a.voxels.has_value(), b.voxels.has_value());
+}
+
+// A 1.3 packet (ZPOL: every refinement ray's parents coded) still reads, to the same content as the
+// same packet written today (ZPLY): formats/samples/packet-1.3.mmm was written by the 1.3 writer.
+TEST(Packet, A13PacketReadsAsTodaysDoes) {
+  expectOldPacketReadsAsTodays("packet-1.3.mmm", 3, formats::kPackedPolytopes13Chunk, "packet.mmm", formats::kPackedPolytopesChunk);
+}
+
+// A 1.5 packet with the sender's voxel grid (ZPVX) still reads, to the same content as today's
+// (ZPVC): formats/samples/packet-1.5.mmm is the 1.5 writer's packet-voxels.mmm.
+TEST(Packet, A15PacketReadsAsTodaysDoes) {
+  expectOldPacketReadsAsTodays("packet-1.5.mmm", 5, formats::kPackedVoxelPolytopesChunk, "packet-voxels.mmm",
+                               formats::kPackedCrossingPolytopesChunk);
 }
 
 // A ZPLY stream forged section by section (valid deflate, impossible content) is refused with the
@@ -660,7 +734,7 @@ TEST(Packet, ForgedZpvxSectionsAreRefused) {
   const auto& sc = test::scenes().front();
   const auto rec = test::trajectory(sc, 3, 1, 0).front();
   const formats::VoxelFaces grid = freespace::voxelFacesOf(sc.grid, test::testOptions().margin);
-  const Bytes good = formats::packPolytopes({rec}, grid);
+  const Bytes good = formats::packPolytopes({rec}, grid, formats::kPackedVoxelPolytopesChunk);
   const Bytes prefix(good.begin(), good.begin() + 40);
   const Bytes raw = inflatedStream(good, 40);
   // Head (88), depth, six sizes (flags, parents, four residual groups), flags, parents, bits, groups.
@@ -718,6 +792,87 @@ TEST(Packet, ForgedZpvxSectionsAreRefused) {
     d = declared;
     d[2] = d[3] = d[4] = d[5] = 0;
     refused(rebuilt(d, groups), "section sizes do not fit");
+  }
+}
+
+// ZPVC's coding byte and crossing symbols: bits above the four groups', and a symbol that steps past
+// the crossings a ray has (or past the bound of 64), are refused with the place named; a group read
+// the other way gives another record or a refusal, never this one.
+TEST(Packet, ForgedZpvcCodingIsRefused) {
+  const auto& sc = test::scenes().front();
+  const auto rec = test::trajectory(sc, 3, 1, 0).front();
+  const formats::VoxelFaces grid = freespace::voxelFacesOf(sc.grid, test::testOptions().margin);
+  const Bytes good = formats::packPolytopes({rec}, grid);
+  const Bytes prefix(good.begin(), good.begin() + 40);
+  const Bytes raw = inflatedStream(good, 40);
+  // Head (88), depth, the coding byte, six sizes, flags, parents, bits, the four groups.
+  const std::uint8_t modes = raw.at(89);
+  ASSERT_NE(modes, 0) << "no group of this polytope is coded as crossings";
+  std::size_t at = 90;
+  std::uint64_t sizes[6];
+  for (auto& x : sizes) {
+    x = 0;
+    for (int shift = 0;; shift += 7) {
+      const std::uint8_t b = raw.at(at++);
+      x |= std::uint64_t(b & 0x7f) << shift;
+      if (!(b & 0x80)) break;
+    }
+  }
+  const std::size_t bits = (rec.range.size() + 7) / 8;
+  std::size_t group_at[4];
+  group_at[0] = at + sizes[0] + sizes[1] + bits;
+  for (int g = 1; g < 4; ++g) group_at[g] = group_at[g - 1] + sizes[1 + g];
+  ASSERT_EQ(group_at[3] + sizes[5], raw.size());
+  auto refused = [&](const Bytes& stream, const std::string& what) { expectRefused(framedStream(stream, prefix), what, formats::kPackedCrossingPolytopesChunk); };
+  {
+    const auto back = formats::unpackPolytopes(framedStream(raw, prefix), "rebuilt.mmm", 0, formats::kPackedCrossingPolytopesChunk);
+    ASSERT_EQ(back.size(), 1u);
+    EXPECT_EQ(back[0], rec);
+  }
+  {
+    Bytes b = raw;
+    b[89] |= 0x10;
+    refused(b, "bits set above the fourth");
+  }
+  const int g = std::countr_zero(unsigned(modes));  // a group of crossing symbols
+  ASSERT_GT(sizes[2 + g], 0u);
+  // Its first symbol replaced by one 65 crossings up (2 zigzag(65) = 260, two bytes), or by one far
+  // beyond any ray's crossings but within the bound (2 zigzag(-64) = 254, two bytes).
+  for (const std::uint32_t symbol : {260u, 254u}) {
+    std::size_t len = 1;
+    while (raw.at(group_at[g] + len - 1) & 0x80) ++len;
+    Bytes b(raw.begin(), raw.begin() + std::ptrdiff_t(group_at[g]));
+    b.push_back(std::uint8_t((symbol & 0x7f) | 0x80));
+    b.push_back(std::uint8_t(symbol >> 7));
+    b.insert(b.end(), raw.begin() + std::ptrdiff_t(group_at[g] + len), raw.end());
+    // The group's declared size: one byte more or less; sizes below 128 keep their one byte.
+    const std::uint64_t old_size = sizes[2 + g], new_size = old_size + 2 - len;
+    ASSERT_TRUE(old_size < 128 && new_size < 128) << "the group's size would change its length: pick another scene";
+    std::size_t size_at = 90;
+    for (int k = 0; k < 2 + g; ++k)
+      while (b.at(size_at++) & 0x80) {
+      }
+    b[size_at] = std::uint8_t(new_size);
+    try {
+      const auto back = formats::unpackPolytopes(framedStream(b, prefix), "forged.mmm", 0, formats::kPackedCrossingPolytopesChunk);
+      ASSERT_EQ(back.size(), 1u);
+      EXPECT_NE(back[0], rec) << symbol;  // a crossing that exists, far down: another record
+      EXPECT_EQ(symbol, 254u) << "a step beyond 64 crossings was accepted";
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("crossing"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("forged.mmm"), std::string::npos) << e.what();
+    }
+  }
+  // The group read as residuals instead: not this record.
+  {
+    Bytes b = raw;
+    b[89] = std::uint8_t(modes & ~(1u << g));
+    try {
+      const auto back = formats::unpackPolytopes(framedStream(b, prefix), "forged.mmm", 0, formats::kPackedCrossingPolytopesChunk);
+      ASSERT_EQ(back.size(), 1u);
+      EXPECT_NE(back[0], rec);
+    } catch (const DataError&) {
+    }
   }
 }
 

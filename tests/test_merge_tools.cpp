@@ -129,7 +129,7 @@ TEST(MmmMerge, CorruptTruncatedAndForeignPacketsLeaveTheLibraryAsItWas) {
     EXPECT_NE(r.err.find("bad.mmm"), std::string::npos) << r.err;
     EXPECT_EQ(test::slurpBytes(lib), original) << what;
   };
-  // A packet as ZPLY, and one with the map's voxel grid (ZPVX).
+  // A packet as ZPLY, and one with the map's voxel grid (ZPVC).
   for (const std::string& map : {std::string(), " --map " + f.world}) {
     ASSERT_EQ(run(toolPath("mmm-merge") + " --packet --for " + f.b + map + " " + f.a + " -o " + packet).code, 0);
     good = test::slurpBytes(packet);
@@ -161,7 +161,7 @@ TEST(MmmMerge, CorruptTruncatedAndForeignPacketsLeaveTheLibraryAsItWas) {
   EXPECT_EQ(test::slurpBytes(lib), original);
 }
 
-// --map: the packet names the voxel grid of the map the polytopes were cast in (ZPVX), so that their
+// --map: the packet names the voxel grid of the map the polytopes were cast in (ZPVC), so that their
 // ranges are predicted from voxel faces: fewer bytes, and the peer reaches the same full merge.
 TEST(MmmMerge, PacketsWithTheMapsVoxelGridAreSmallerAndApplyAlike) {
   const auto& f = fixture();
@@ -171,7 +171,7 @@ TEST(MmmMerge, PacketsWithTheMapsVoxelGridAreSmallerAndApplyAlike) {
   auto r = run(toolPath("mmm-merge") + " --packet --for " + f.b + " --map " + f.world + " " + f.a + " -o " + faced + " --json " + (d / "v.json"));
   ASSERT_EQ(r.code, 0) << r.err;
   const std::size_t plain_bytes = test::slurpBytes(plain).size(), faced_bytes = test::slurpBytes(faced).size();
-  std::printf("robot 0's packet for robot 1: %zu bytes as ZPLY, %zu with the map's voxel grid (ZPVX)\n", plain_bytes, faced_bytes);
+  std::printf("robot 0's packet for robot 1: %zu bytes as ZPLY, %zu with the map's voxel grid (ZPVC)\n", plain_bytes, faced_bytes);
   EXPECT_LT(faced_bytes, plain_bytes);
   EXPECT_EQ(summary(d / "v.json")["counts"]["bytes"].get<std::size_t>(), faced_bytes);
   // mmm-info shows the grid: the world's voxel size, and mmm-star's default margin of two voxels.

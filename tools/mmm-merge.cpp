@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
       ->type_name("PEER");
   cli.add_option("--robot", robot, "Owner robot id of the merged library (default: the first library's owner)");
   cli.add_option("--map", map_path, "With --packet: the map the sender's polytopes were cast in (mmm-star --map); its voxel grid "
-                                    "lets the packet predict ranges from voxel faces (ZPVX: smaller, the same polytopes)")
+                                    "lets the packet predict ranges from voxel faces and code them as voxel-boundary crossings (ZPVC: smaller, the same polytopes)")
       ->type_name("MAP");
   cli.add_option("--resolution", map_options.resolution, "With --map: voxel size for point-cloud maps, metres (as mmm-star)")
       ->capture_default_str();

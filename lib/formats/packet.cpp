@@ -30,6 +30,153 @@ std::uint32_t u32At(ByteSpan b, std::size_t at) {
   return v;
 }
 
+// ---- ZPVC (1.6): ranges as voxel-boundary crossings
+
+// The ranges a ray could hold had the map stopped it where it crosses a voxel boundary (SPEC.md,
+// "ZPVC"): the distinct values floor((t - margin) / quantum) within [0, cap] over every t > 0 at which
+// the ray meets a grid plane (origin_a + c x voxel, c an integer, for each axis with |u_a| >= 1e-9),
+// and cap itself for a free ray (its full length). Every range castPolytope gives a stopped ray is
+// one of them, so the index of a range among them, counted from the one nearest its prediction, is
+// a smaller number than its distance in quanta: at 1 cm quanta in 10 cm voxels, about a sixth.
+// atLeast / atMost walk them in order without listing them: per axis, the first crossing at or
+// past a value comes from inverting t, then a step or two either way (t and the floor of the units
+// are monotone in c in floating point, so the steps settle on the exact answer).
+class Crossings {
+ public:
+  Crossings(const PolytopeRecord& rec, const VoxelFaces& grid, const Vec3& u, std::int64_t cap, bool with_cap)
+      : cap_(cap), with_cap_(with_cap), q_(rec.quantum), m_(grid.margin), s_(grid.resolution) {
+    for (int a = 0; a < 3; ++a) {
+      axis_[a] = std::abs(u[a]) >= 1e-9;
+      sign_[a] = u[a] > 0 ? 1.0 : -1.0;
+      u_[a] = u[a];
+      g_[a] = grid.origin[a];
+      o_[a] = rec.origin[a];
+    }
+  }
+  // The least value >= v, or none.
+  std::optional<std::int64_t> atLeast(std::int64_t v) const {
+    v = std::max<std::int64_t>(v, 0);
+    if (v > cap_) return std::nullopt;
+    double best = with_cap_ ? double(cap_) : std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a)
+      if (axis_[a]) best = std::min(best, units(a, firstAtLeast(a, v)));
+    if (!(best <= double(cap_))) return std::nullopt;
+    return std::int64_t(best);
+  }
+  // The greatest value <= v, or none.
+  std::optional<std::int64_t> atMost(std::int64_t v) const {
+    v = std::min(v, cap_);
+    if (v < 0) return std::nullopt;
+    if (with_cap_ && v == cap_) return cap_;
+    double best = -1;
+    for (int a = 0; a < 3; ++a) {
+      if (!axis_[a]) continue;
+      best = std::max(best, units(a, firstAtLeast(a, v + 1) - 1));  // the last crossing below v + 1 (-inf at t <= 0)
+    }
+    if (!(best >= 0)) return std::nullopt;
+    return std::int64_t(best);
+  }
+  // Whether a prediction p is known to be a value without a search: a free ray's cap (its full
+  // length), or a range on a face (RangePredictor::onFace computes exactly a crossing's units) within
+  // the cap.
+  bool known(std::int64_t p, bool on_face) const { return (with_cap_ && p == cap_) || (on_face && p >= 0 && p <= cap_); }
+  // The value nearest `p` (the lower on a tie), or none; `p_known`: p is a value (known()).
+  std::optional<std::int64_t> nearest(std::int64_t p, bool p_known) const {
+    if (p_known) return p;
+    const auto lo = atMost(p), hi = atLeast(p);
+    if (lo && (!hi || p - *lo <= *hi - p)) return lo;
+    return hi;
+  }
+  // The values above `from` (up > 0, ascending) or below it (up < 0, descending), from a value,
+  // each given to visit(value) until it returns false or they run out: a merge of the three axes'
+  // crossings, one step per axis a value (a second look from firstAtLeast where crossings lie
+  // closer than a quantum).
+  template <class Visit>
+  void walk(std::int64_t from, int up, Visit&& visit) const {
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    double k[3] = {0, 0, 0}, val[3];
+    for (int a = 0; a < 3; ++a) {
+      val[a] = up > 0 ? inf : -inf;
+      if (!axis_[a]) continue;
+      k[a] = up > 0 ? firstAtLeast(a, from + 1) : firstAtLeast(a, from) - 1;
+      val[a] = units(a, k[a]);
+    }
+    bool cap = up > 0 && with_cap_ && cap_ > from;
+    for (;;) {
+      double next = up > 0 ? std::min({val[0], val[1], val[2]}) : std::max({val[0], val[1], val[2]});
+      if (cap) next = std::min(next, double(cap_));
+      if (up > 0 ? !(next <= double(cap_)) : !(next >= 0)) return;
+      if (!visit(std::int64_t(next))) return;
+      for (int a = 0; a < 3; ++a) {
+        if (!axis_[a] || (up > 0 ? val[a] > next : val[a] < next)) continue;
+        k[a] += up > 0 ? 1 : -1;
+        val[a] = units(a, k[a]);
+        if (up > 0 ? val[a] > next : val[a] < next) continue;
+        k[a] = up > 0 ? firstAtLeast(a, std::int64_t(next) + 1) : firstAtLeast(a, std::int64_t(next)) - 1;
+        val[a] = units(a, k[a]);
+      }
+      if (cap && double(cap_) <= next) cap = false;
+    }
+  }
+
+ private:
+  // Crossing k of axis a (c = k along the ray's direction, so t grows with k): where, and its units.
+  double t(int a, double k) const { return (g_[a] + sign_[a] * k * s_ - o_[a]) / u_[a]; }
+  double units(int a, double k) const {
+    const double x = t(a, k);
+    return x > 0 ? std::floor((x - m_) / q_) : -std::numeric_limits<double>::infinity();
+  }
+  // The first crossing of axis a whose units reach v >= 0 (units >= 0 implies t > 0 but when the
+  // margin is 0; then t > 0 is asked too).
+  double firstAtLeast(int a, std::int64_t v) const {
+    auto reaches = [&](double k) { return t(a, k) > 0 && units(a, k) >= double(v); };
+    // The crossing at t = v q + m, rounded down, then settled: the estimate is off by far less than
+    // a crossing (coordinates within 1e9 m, voxels of at least 1e-4 m: c below 2^45).
+    double k = std::floor(sign_[a] * (o_[a] + (double(v) * q_ + m_) * u_[a] - g_[a]) / s_);
+    for (int n = 0; reaches(k); ++n) {
+      if (n > 64) throw Error(ExitCode::software, "Crossings: the walk along the ray does not settle");
+      k -= 1;
+    }
+    for (int n = 0; !reaches(k); ++n) {
+      if (n > 64) throw Error(ExitCode::software, "Crossings: the walk along the ray does not settle");
+      k += 1;
+    }
+    return k;
+  }
+  std::int64_t cap_;
+  bool with_cap_;
+  double q_, m_, s_;
+  bool axis_[3];
+  double sign_[3], u_[3], g_[3], o_[3];
+};
+
+// A crossing-coded range is at most this many crossings from the one nearest its prediction (else
+// it is sent as a residual): a bound on a decoder's walk per ray.
+constexpr std::int64_t kMaxCrossingStep = 64;
+
+void putVarint(Bytes& out, std::uint32_t v) {
+  while (v >= 0x80) {
+    out.push_back(std::uint8_t(v | 0x80));
+    v >>= 7;
+  }
+  out.push_back(std::uint8_t(v));
+}
+
+// LEB128, at most 5 bytes for 32 bits.
+std::uint32_t varint(ByteReader& in) {
+  const auto at = in.offset();
+  std::uint32_t v = 0;
+  for (int shift = 0;; shift += 7) {
+    const auto byte = in.get<std::uint8_t>("variable-length integer");
+    if (shift == 28 && byte > 0x0f) in.fail(at, "variable-length integer is too long");
+    v |= std::uint32_t(byte & 0x7f) << shift;
+    if (!(byte & 0x80)) return v;
+  }
+}
+
+std::uint32_t zigzag(std::int64_t d) { return std::uint32_t(d >= 0 ? 2 * d : -2 * d - 1); }
+std::int64_t unzigzag(std::uint32_t v) { return (v & 1) ? -std::int64_t(v >> 1) - 1 : std::int64_t(v >> 1); }
+
 // The prediction of each ray's range from what the decoder already has: the pattern, the obstacle
 // bits, and the ranges decoded before it. A free ray (bit 0) mostly ran its full length: predicted
 // floor(L / quantum). An obstacle ray, from the obstacle rays next to it: within a ring, LOCO-I's
@@ -107,6 +254,8 @@ class RangePredictor {
     return rec_.obstacle[i] ? obstacle(r, i, on_face) : freeRay(r, i, on_face);
   }
   const Vec3& dir(std::uint32_t i) const { return dir_[i]; }  // the unit direction, offset / |offset|
+  // ZPVC: the voxel-boundary crossings of ray i, on the grid the predictor was given.
+  Crossings crossings(std::uint32_t i) const { return Crossings(rec_, *faces_, dir_[i], free(i), rec_.obstacle[i] == 0); }
 
  private:
   static constexpr int kNeighbours = 6;
@@ -260,28 +409,45 @@ class RangePredictor {
   std::vector<Vec3> dir_;
 };
 
-void putVarint(Bytes& out, std::uint32_t v) {
-  while (v >= 0x80) {
-    out.push_back(std::uint8_t(v | 0x80));
-    v >>= 7;
-  }
-  out.push_back(std::uint8_t(v));
+// The crossing symbol of range r predicted p: 2 zigzag(k) when r is the crossing k steps from the
+// one nearest p (|k| <= kMaxCrossingStep), else 2 zigzag(r - p) + 1. `p_known`: Crossings::known.
+std::uint32_t crossingSymbol(const Crossings& c, std::int64_t r, std::int64_t p, bool p_known) {
+  if (r == p && p_known) return 0;  // most rays: a free ray's full length, or a face predicted right
+  const std::uint32_t escape = 2 * zigzag(r - p) + 1;
+  const auto at = c.atLeast(r);
+  if (!at || *at != r) return escape;
+  if (r == p) return 0;  // r is a value, so the nearest to p
+  const std::int64_t from = *c.nearest(p, p_known);  // r is a value: there are values
+  if (r == from) return 0;
+  const bool up = r > from;
+  std::int64_t k = 0;
+  bool found = false;
+  c.walk(from, up ? 1 : -1, [&](std::int64_t x) {
+    ++k;
+    found = x == r;
+    return !found && (up ? x < r : x > r) && k < kMaxCrossingStep;
+  });
+  if (!found) return escape;
+  return 2 * zigzag(up ? k : -k);
 }
 
-// LEB128, at most 5 bytes for 32 bits.
-std::uint32_t varint(ByteReader& in) {
-  const auto at = in.offset();
-  std::uint32_t v = 0;
-  for (int shift = 0;; shift += 7) {
-    const auto byte = in.get<std::uint8_t>("variable-length integer");
-    if (shift == 28 && byte > 0x0f) in.fail(at, "variable-length integer is too long");
-    v |= std::uint32_t(byte & 0x7f) << shift;
-    if (!(byte & 0x80)) return v;
-  }
+// The range a crossing symbol gives (crossingSymbol backwards), or none when it names a crossing
+// the ray does not have or steps past kMaxCrossingStep.
+std::optional<std::int64_t> rangeOfCrossingSymbol(const Crossings& c, std::uint32_t v, std::int64_t p, bool p_known) {
+  if (v & 1) return p + unzigzag(v >> 1);
+  const std::int64_t k = unzigzag(v >> 1);
+  if (std::abs(k) > kMaxCrossingStep) return std::nullopt;
+  const std::optional<std::int64_t> from = c.nearest(p, p_known);
+  if (!from || k == 0) return from;
+  std::optional<std::int64_t> x;
+  std::int64_t n = 0;
+  c.walk(*from, k > 0 ? 1 : -1, [&](std::int64_t value) {
+    if (++n < std::abs(k)) return true;
+    x = value;
+    return false;
+  });
+  return x;
 }
-
-std::uint32_t zigzag(std::int64_t d) { return std::uint32_t(d >= 0 ? 2 * d : -2 * d - 1); }
-std::int64_t unzigzag(std::uint32_t v) { return (v & 1) ? -std::int64_t(v >> 1) - 1 : std::int64_t(v >> 1); }
 
 // Refinement rays come from bisection walks (castPolytope bisects a pair, then the new ray with
 // one end, and so on): a ray's parents are mostly the two rays just made or the previous ray's
@@ -312,6 +478,28 @@ ParentCodes encodeParents(const PolytopeRecord& p, std::size_t first = 0) {
     pb = b;
   }
   return out;
+}
+
+// The size deflateRaw would give, from one stream kept per thread (reset, not made again: a fresh
+// stream's allocation and tables cost more than a small buffer's deflate).
+std::size_t deflatedSize(const Bytes& in) {
+  struct Stream {
+    z_stream z{};
+    Stream() {
+      if (deflateInit2(&z, 9, Z_DEFLATED, -15, 9, Z_DEFAULT_STRATEGY) != Z_OK) throw Error(ExitCode::software, "zlib: deflateInit2 failed");
+    }
+    ~Stream() { deflateEnd(&z); }
+  };
+  thread_local Stream s;
+  thread_local Bytes out;
+  deflateReset(&s.z);
+  out.resize(deflateBound(&s.z, uLong(in.size())));
+  s.z.next_in = const_cast<Bytef*>(in.data());
+  s.z.avail_in = uInt(in.size());
+  s.z.next_out = out.data();
+  s.z.avail_out = uInt(out.size());
+  if (deflate(&s.z, Z_FINISH) != Z_STREAM_END) throw Error(ExitCode::software, "zlib: deflate did not finish");
+  return s.z.total_out;
 }
 
 Bytes deflateRaw(const Bytes& in) {
@@ -523,11 +711,14 @@ class ParentDecoder {
 constexpr std::size_t kVoxelFacesBytes = 40;  // ZPVX's grid: f64 x 3 origin, f64 resolution, f64 margin
 // A grid every reader can predict with: finite, the origin within 1e9 m, the voxel size in (0, 100] m
 // and the margin in [0, 10] m; else fail(what).
+// ZPVC (`crossings`) asks for voxels of at least 1e-4 m, so that its crossings' indices stay exact
+// integers in f64 (Crossings).
 template <class Fail>
-void checkVoxelFaces(const VoxelFaces& v, const std::string& what, Fail&& fail) {
+void checkVoxelFaces(const VoxelFaces& v, const std::string& what, bool crossings, Fail&& fail) {
   if (!(v.origin.allFinite() && v.origin.cwiseAbs().maxCoeff() <= 1e9))
     fail(what + ": the origin is not finite or lies beyond 1e9 m");
   if (!(v.resolution > 0 && v.resolution <= 100)) fail(what + ": the voxel size is not in (0, 100] m");
+  if (crossings && !(v.resolution >= 1e-4)) fail(what + ": the voxel size is below 1e-4 m (ZPVC)");
   if (!(v.margin >= 0 && v.margin <= 10)) fail(what + ": the margin is not in [0, 10] m");
 }
 
@@ -630,8 +821,9 @@ PolytopeRecord unpackZpol(ByteReader& in, std::uint32_t n, const std::string& na
   return checked(rec, start, name);
 }
 
-// One polytope of a ZPLY stream (1.4), or of ZPVX's (1.5: `faces`, its grid).
-PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& name, const VoxelFaces* faces) {
+// One polytope of a ZPLY stream (1.4), of ZPVX's (1.5: `faces`, its grid) or of ZPVC's (1.6:
+// `crossings` too).
+PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& name, const VoxelFaces* faces, bool crossings) {
   // (Plain copies, not a structured binding: Clang 14 does not let the lambdas below capture one.)
   const PackedHead h = readHead(in, n);
   const std::size_t start = h.start;
@@ -641,6 +833,13 @@ PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& na
   const auto depth_at = in.offset();
   const int depth = in.get<std::uint8_t>("refinement depth");
   if (depth > kMaxRefineDepth) in.fail(depth_at, "refinement depth " + std::to_string(depth) + " is above 12");
+  // ZPVC: which of the four residual groups hold crossing symbols (bit k: group k).
+  std::uint8_t modes = 0;
+  if (crossings) {
+    const auto modes_at = in.offset();
+    modes = in.get<std::uint8_t>("residual groups' coding");
+    if (modes > 0x0f) in.fail(modes_at, "residual groups' coding has bits set above the fourth");
+  }
   const auto sizes_at = in.offset();
   // Flags, parents, then the residual sections: ZPLY's free and obstacle rays'; ZPVX's free rays'
   // predicted at full length, free rays' predicted on a face, obstacle rays' by ZPLY's rules, obstacle
@@ -679,7 +878,21 @@ PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& na
   auto decodeRange = [&](std::uint32_t i) {
     bool on_face = false;
     const std::int64_t guess = predict.predict(rec.range, i, &on_face);
-    rec.range[i] = nextRange(residuals[std::size_t(residualSection(rec.obstacle[i] != 0, on_face, faces != nullptr))], guess);
+    const int group = residualSection(rec.obstacle[i] != 0, on_face, faces != nullptr);
+    ByteReader& section = residuals[std::size_t(group)];
+    if (!((modes >> group) & 1)) {
+      rec.range[i] = nextRange(section, guess);
+      return;
+    }
+    const auto at = section.offset();
+    const std::uint32_t symbol = varint(section);
+    const Crossings c = predict.crossings(i);
+    const auto x = rangeOfCrossingSymbol(c, symbol, guess, c.known(guess, on_face));
+    if (!x)
+      section.fail(at, "crossing symbol " + std::to_string(symbol) + " names a voxel-boundary crossing the ray does not have (or one more than " +
+                           std::to_string(kMaxCrossingStep) + " away)");
+    if (*x < 0 || *x > 0xffff) section.fail(at, "range residual gives a range outside 0..65535");
+    rec.range[i] = std::uint16_t(*x);
   };
   auto addRay = [&](std::uint32_t a, std::uint32_t b) {
     rec.extra.push_back({a, b});
@@ -729,9 +942,19 @@ PolytopeRecord unpackZply(ByteReader& in, std::uint32_t n, const std::string& na
 // rays' (nearly all zero) apart from the obstacle rays' helps deflate. ZPVX's stream (`voxels`)
 // splits each residual section in two, by whether a face predicted the ray (residualSection): the
 // faces' residuals are mostly 0, the rules' are not, and deflate codes each group better alone (3-5%
-// smaller packets on the generated worlds).
-Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes, const std::optional<VoxelFaces>& voxels) {
-  if (voxels) checkVoxelFaces(*voxels, "the packet's voxel grid", [](const std::string& what) { throw Error(ExitCode::software, what); });
+// smaller packets on the generated worlds). ZPVC's (`crossings`) may send a group's ranges as
+// crossing symbols instead (crossingSymbol), one bit a group in a byte after the depth: each group
+// is coded both ways and deflated alone, and the smaller kept (the crossings lose where a rule's
+// residuals repeat, as a flat floor's do along a ring, and at 5 cm quanta in 10 cm voxels).
+Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes, const std::optional<VoxelFaces>& voxels, std::optional<ChunkType> layout) {
+  const ChunkType chunk = layout.value_or(voxels ? kPackedCrossingPolytopesChunk : kPackedPolytopesChunk);
+  if (chunk != kPackedPolytopesChunk && chunk != kPackedVoxelPolytopesChunk && chunk != kPackedCrossingPolytopesChunk)
+    throw Error(ExitCode::software, "packPolytopes: " + typeName(chunk) + " is not a layout that is written");
+  if ((chunk == kPackedPolytopesChunk) == voxels.has_value())
+    throw Error(ExitCode::software, "packPolytopes: ZPVX and ZPVC need a voxel grid, ZPLY has none");
+  const bool crossings = chunk == kPackedCrossingPolytopesChunk;
+  if (voxels)
+    checkVoxelFaces(*voxels, "the packet's voxel grid", crossings, [](const std::string& what) { throw Error(ExitCode::software, what); });
   Bytes raw;
   for (const auto& p : polytopes) {
     const Bytes poly = encodePolytope(p);
@@ -741,14 +964,27 @@ Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes, const std::opt
     const Replay replay = replayOf(p, offsets, predict);
     const ParentCodes rest = encodeParents(p, replay.made);
     const int kinds = voxels ? 4 : 2;
-    Bytes residuals[4];  // by residualSection
+    Bytes residuals[4], symbols[4];  // by residualSection: range - prediction; ZPVC's crossing symbols
     for (std::uint32_t i = 0; i < n; ++i) {
       bool on_face = false;
       const std::int64_t guess = predict.predict(p.range, i, &on_face);
-      putVarint(residuals[residualSection(p.obstacle[i] != 0, on_face, voxels.has_value())], zigzag(std::int64_t(p.range[i]) - guess));
+      const int group = residualSection(p.obstacle[i] != 0, on_face, voxels.has_value());
+      putVarint(residuals[group], zigzag(std::int64_t(p.range[i]) - guess));
+      if (crossings) {
+        const Crossings c = predict.crossings(i);
+        putVarint(symbols[group], crossingSymbol(c, p.range[i], guess, c.known(guess, on_face)));
+      }
     }
+    std::uint8_t modes = 0;
+    if (crossings)
+      for (int k = 0; k < 4; ++k)
+        if (residuals[k] != symbols[k] && deflatedSize(symbols[k]) < deflatedSize(residuals[k])) {
+          modes |= std::uint8_t(1u << k);
+          residuals[k].swap(symbols[k]);
+        }
     raw.insert(raw.end(), poly.begin(), poly.begin() + std::ptrdiff_t(kPolytopeHead));
     raw.push_back(std::uint8_t(replay.depth));
+    if (crossings) raw.push_back(modes);
     putVarint(raw, std::uint32_t(replay.flags.size()));
     putVarint(raw, std::uint32_t(rest.symbols.size() + rest.explicit_ids.size()));
     for (int k = 0; k < kinds; ++k) putVarint(raw, std::uint32_t(residuals[k].size()));
@@ -772,17 +1008,18 @@ Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes, const std::opt
 
 std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string& file, std::uint64_t offset, ChunkType layout,
                                             std::optional<VoxelFaces>* voxels) {
-  if (layout != kPackedPolytopesChunk && layout != kPackedPolytopes13Chunk && layout != kPackedVoxelPolytopesChunk)
+  const bool crossings = layout == kPackedCrossingPolytopesChunk;
+  if (layout != kPackedPolytopesChunk && layout != kPackedPolytopes13Chunk && layout != kPackedVoxelPolytopesChunk && !crossings)
     throw Error(ExitCode::software, "unpackPolytopes: " + typeName(layout) + " is no packed-polytope layout");
   ByteReader r(payload, file, offset);
   std::optional<VoxelFaces> faces;
-  if (layout == kPackedVoxelPolytopesChunk) {
+  if (layout == kPackedVoxelPolytopesChunk || crossings) {
     const auto at = r.offset();
     VoxelFaces v;
     for (int a = 0; a < 3; ++a) v.origin[a] = r.get<double>("voxel grid origin");
     v.resolution = r.get<double>("voxel size");
     v.margin = r.get<double>("voxel margin");
-    checkVoxelFaces(v, "the packet's voxel grid", [&](const std::string& what) { r.fail(at, what); });
+    checkVoxelFaces(v, "the packet's voxel grid", crossings, [&](const std::string& what) { r.fail(at, what); });
     faces = v;
   }
   if (voxels) *voxels = faces;
@@ -805,9 +1042,24 @@ std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string&
   out.reserve(count);
   for (std::uint32_t n = 0; n < count; ++n) {
     const std::string name = where + " polytope " + std::to_string(n);
-    out.push_back(layout == kPackedPolytopes13Chunk ? unpackZpol(in, n, name) : unpackZply(in, n, name, faces ? &*faces : nullptr));
+    out.push_back(layout == kPackedPolytopes13Chunk ? unpackZpol(in, n, name) : unpackZply(in, n, name, faces ? &*faces : nullptr, crossings));
   }
   if (in.remaining() != 0) in.fail(in.offset(), std::to_string(in.remaining()) + " bytes after the last packed polytope");
+  return out;
+}
+
+std::vector<std::int64_t> crossingValues(const PolytopeRecord& p, const VoxelFaces& grid, std::uint32_t ray, bool descending) {
+  checkVoxelFaces(grid, "crossingValues", true, [](const std::string& what) { throw Error(ExitCode::software, what); });
+  const RangePredictor predict(p, true, sampleOffsets(p), &grid);
+  const Crossings c = predict.crossings(ray);
+  std::vector<std::int64_t> out;
+  const auto first = descending ? c.atMost(std::numeric_limits<std::int64_t>::max()) : c.atLeast(0);
+  if (!first) return out;
+  out.push_back(*first);
+  c.walk(*first, descending ? -1 : 1, [&](std::int64_t v) {
+    out.push_back(v);
+    return true;
+  });
   return out;
 }
 
@@ -827,7 +1079,7 @@ Bytes writePacketFile(const PacketFile& p) {
   w.add(kPacketHeaderChunk, header);
   w.add(kVersionVectorChunk, encodeVersionVector(p.head));
   w.add(kBaseVersionChunk, encodeVersionVector(p.base));
-  w.add(p.voxels ? kPackedVoxelPolytopesChunk : kPackedPolytopesChunk, packPolytopes(p.polytopes, p.voxels));
+  w.add(p.layout.value_or(p.voxels ? kPackedCrossingPolytopesChunk : kPackedPolytopesChunk), packPolytopes(p.polytopes, p.voxels, p.layout));
   return w.finish();
 }
 
@@ -858,17 +1110,19 @@ PacketFile readPacketFile(const Container& c, const std::string& file) {
     } else if (ch.type == kBaseVersionChunk) {
       once(base, ch);
       out.base = decodeVersionVector(ch, file);
-    } else if (ch.type == kPackedVoxelPolytopesChunk || ch.type == kPackedPolytopesChunk || ch.type == kPackedPolytopes13Chunk) {
-      if (zpol) throw DataError(file, ch.offset, "second packed-polytope chunk (ZPVX, ZPLY or ZPOL) in a packet");
+    } else if (ch.type == kPackedCrossingPolytopesChunk || ch.type == kPackedVoxelPolytopesChunk || ch.type == kPackedPolytopesChunk ||
+               ch.type == kPackedPolytopes13Chunk) {
+      if (zpol) throw DataError(file, ch.offset, "second packed-polytope chunk (ZPVC, ZPVX, ZPLY or ZPOL) in a packet");
       zpol = true;
       if (!lhdr || !phdr || !head || !base) throw DataError(file, ch.offset, typeName(ch.type) + " chunk before LHDR, PHDR, VVEC and VBAS");
       out.polytopes = unpackPolytopes(ch.payload, file, ch.payload_offset, ch.type, &out.voxels);
+      out.layout = ch.type;
       zpol_at = ch.offset;
     } else {
       out.skipped.push_back(typeName(ch.type));
     }
   }
-  if (!zpol) throw DataError(file, c.offset + c.size, "packet has no ZPVX, ZPLY or ZPOL chunk, or no LHDR, PHDR, VVEC, VBAS");
+  if (!zpol) throw DataError(file, c.offset + c.size, "packet has no ZPVC, ZPVX, ZPLY or ZPOL chunk, or no LHDR, PHDR, VVEC, VBAS");
   checkIntegrity(out, file, zpol_at);
   return out;
 }

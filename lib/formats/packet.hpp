@@ -15,8 +15,9 @@ namespace mmm::formats {
 
 inline constexpr ChunkType kPacketHeaderChunk = chunkType("PHDR");
 inline constexpr ChunkType kBaseVersionChunk = chunkType("VBAS");
-// The packed polytopes: ZPVX (since 1.5) when the sender names the voxel grid its rays were cast in,
-// else ZPLY (since 1.4); ZPOL (1.3) is still read.
+// The packed polytopes: ZPVC (since 1.6) when the sender names the voxel grid its rays were cast in,
+// else ZPLY (since 1.4); ZPVX (1.5) is still read and written on request, ZPOL (1.3) still read.
+inline constexpr ChunkType kPackedCrossingPolytopesChunk = chunkType("ZPVC");
 inline constexpr ChunkType kPackedVoxelPolytopesChunk = chunkType("ZPVX");
 inline constexpr ChunkType kPackedPolytopesChunk = chunkType("ZPLY");
 inline constexpr ChunkType kPackedPolytopes13Chunk = chunkType("ZPOL");
@@ -29,11 +30,12 @@ bool dominates(const VersionVector& a, const VersionVector& b);  // a >= b entry
 
 // The voxel grid a sender's rays were cast in (its map's), as side information for the packed
 // ranges: a ray that stopped at a voxel entered it through an axis-aligned face on the grid, so a
-// neighbour's face predicts its range (SPEC.md, "Packets", ZPVX). Only the compression depends on
-// it: any grid, right or wrong, decodes to the same polytopes.
+// neighbour's face predicts its range, and its range is one of the few at which the ray crosses a
+// voxel boundary (SPEC.md, "Packets", ZPVX and ZPVC). Only the compression depends on it: any grid,
+// right or wrong, decodes to the same polytopes.
 struct VoxelFaces {
   Vec3 origin = Vec3::Zero();  // the minimum corner of voxel (0, 0, 0)
-  double resolution = 0.1;     // voxel size, metres: (0, 100]
+  double resolution = 0.1;     // voxel size, metres: (0, 100] ([1e-4, 100] for ZPVC)
   double margin = 0.2;         // how far short of the voxel mmm-star stopped its rays (--margin), metres: [0, 10]
 };
 
@@ -45,16 +47,21 @@ struct PacketFile {
   // Every polytope of the sender whose sequence is at or above the base's entry for its robot,
   // sorted by (robot, sequence).
   std::vector<PolytopeRecord> polytopes;
-  // The sender's voxel grid: written as ZPVX when given, else ZPLY (read back from ZPVX).
+  // The sender's voxel grid: written as ZPVC when given, else ZPLY (read back from ZPVC and ZPVX).
   std::optional<VoxelFaces> voxels;
+  // The packed polytopes' chunk type to write when not the default above (ZPVX with `voxels`, for a
+  // peer that reads 1.5); what it was, when read.
+  std::optional<ChunkType> layout;
   std::vector<std::string> skipped;
 };
 
-// The packed polytopes (a ZPLY payload, or ZPVX's with `voxels`), and back from any layout
-// (`layout`: the chunk type; a ZPVX payload's grid is returned in `voxels` when given).
+// The packed polytopes (a ZPLY payload, or ZPVC's with `voxels`; `layout` kPackedVoxelPolytopesChunk
+// writes 1.5's ZPVX, for a peer that reads no ZPVC), and back from any layout (`layout`: the chunk
+// type; a ZPVC or ZPVX payload's grid is returned in `voxels` when given).
 // unpackPolytopes checks every polytope as decodePolytope does; `file` and `offset` (of the payload)
 // name the place of an error.
-Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes, const std::optional<VoxelFaces>& voxels = std::nullopt);
+Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes, const std::optional<VoxelFaces>& voxels = std::nullopt,
+                    std::optional<ChunkType> layout = std::nullopt);
 std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string& file, std::uint64_t offset,
                                             ChunkType layout = kPackedPolytopesChunk, std::optional<VoxelFaces>* voxels = nullptr);
 
@@ -62,6 +69,11 @@ std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string&
 // refinement rule, rather than naming their parents (SPEC.md, "Packets"): all of a castPolytope
 // record's but its safety rays. For tests and benchmarks.
 std::uint32_t raysFoundByRefinementRule(const PolytopeRecord& p);
+
+// ZPVC's values of ray `ray` of p on `grid` (SPEC.md, "ZPVC"): the ranges at which it crosses a voxel
+// boundary, within its full length, and that full length for a free ray; ascending, or descending,
+// as the coder walks them. For tests.
+std::vector<std::int64_t> crossingValues(const PolytopeRecord& p, const VoxelFaces& grid, std::uint32_t ray, bool descending = false);
 
 Bytes writePacketFile(const PacketFile& p);
 // Also checks the packet's integrity: polytopes unique, each within [base, head) of its robot.

@@ -44,7 +44,7 @@ void validateOptions(const StarOptions& options);
 // the grid's voxels when it is negative.
 double stopMargin(double margin, const map::VoxelGrid& grid);
 // The voxel grid rays cast with `margin` (StarOptions::margin) in `grid` entered voxels on, as a
-// packet names it (ZPVX): the grid's origin and voxel size, and stopMargin(margin, grid).
+// packet names it (ZPVC): the grid's origin and voxel size, and stopMargin(margin, grid).
 formats::VoxelFaces voxelFacesOf(const map::VoxelGrid& grid, double margin);
 
 }  // namespace mmm::freespace

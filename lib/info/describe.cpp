@@ -143,7 +143,7 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
     j["region"] = f.sender.bounded ? bounds(f.sender.region) : json(nullptr);
     j["version_vector"] = vv(f.head);
     j["base_version_vector"] = vv(f.base);
-    // ZPVX's voxel grid (the sender's map's), or null for ZPLY and ZPOL.
+    // ZPVC's or ZPVX's voxel grid (the sender's map's), or null for ZPLY and ZPOL.
     j["voxel_grid"] = f.voxels ? json{{"origin", {f.voxels->origin.x(), f.voxels->origin.y(), f.voxels->origin.z()}},
                                       {"resolution", f.voxels->resolution},
                                       {"margin", f.voxels->margin}}
@@ -269,7 +269,7 @@ std::string formatText(const json& d) {
         s << indent << "packet from robot " << c["sender"] << " for " << (c["recipient"].is_null() ? std::string("a version vector") : "robot " + c["recipient"].dump())
           << ", region " << box(c["region"]) << ", carries " << c["version_vector"].dump() << " above " << c["base_version_vector"].dump() << '\n';
       if (c.contains("voxel_grid") && c["voxel_grid"].is_object())
-        s << indent << "voxel grid of the sender's map (ZPVX): voxel " << c["voxel_grid"]["resolution"].get<double>() << " m from "
+        s << indent << "voxel grid of the sender's map: voxel " << c["voxel_grid"]["resolution"].get<double>() << " m from "
           << c["voxel_grid"]["origin"].dump() << ", margin " << c["voxel_grid"]["margin"].get<double>() << " m\n";
       if (c.contains("meeting"))
         s << indent << "rendezvous at super viewpoint " << c["meeting"]["super_viewpoint"] << " " << c["meeting"]["position"].dump() << " at "

@@ -277,7 +277,7 @@ class Simulation {
 
   bool mmm() const { return o_.method == "mmm"; }
 
-  // The voxel grid every robot's polytopes were cast in (the world's): packets name it (ZPVX), so
+  // The voxel grid every robot's polytopes were cast in (the world's): packets name it (ZPVC), so
   // that their ranges are predicted from voxel faces. The same polytopes arrive, in fewer bytes.
   formats::VoxelFaces voxels() const { return freespace::voxelFacesOf(world_, star_.margin); }
   formats::PacketFile withVoxels(formats::PacketFile p) const {
