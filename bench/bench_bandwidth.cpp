@@ -3,8 +3,9 @@
 //
 // Two robots leave the same start and explore greedily (bench/exploration.hpp), one polytope a
 // frame; they meet every `kFramesPerMeeting` frames each, and each sends the other a packet
-// (mmm-merge --packet --map: the polytopes the peer lacks, packed with the map's voxel grid, ZPVX;
-// the column "ZPLY (no grid)" is the same packet without it). Against, for the same frames:
+// (mmm-merge --packet --map: the polytopes the peer lacks, packed with the map's voxel grid, ZPVC;
+// the column "ZPVX (1.5)" is the same packet as format 1.5 packed it, "ZPLY (no grid)" the same
+// without the grid). Against, for the same frames:
 //   - a GMM of each frame's raw cloud with J = |Z| / 160 components of 10 float32 (Corah 2019);
 //     |Z| = the returns of a simulated 16-beam lidar (elevations -15..15 degrees every 2, 1,800
 //     azimuths every 0.2 degrees: 28,800 beams a frame) within the sensor range in the ground truth,
@@ -57,7 +58,7 @@ struct Scenario {
 
 struct Totals {
   std::size_t meetings = 0, frames = 0, polytopes = 0, rays = 0, returns = 0;
-  double packet = 0, packet_zply = 0, plain = 0, zlib_ranges = 0, gmm = 0, gmm_frame = 0, bt = 0, voxels = 0, facets = 0, bt_polytopes = 0;
+  double packet = 0, packet_zpvx = 0, packet_zply = 0, plain = 0, zlib_ranges = 0, gmm = 0, gmm_frame = 0, bt = 0, voxels = 0, facets = 0, bt_polytopes = 0;
 };
 
 // The simulated lidar: returns within `range`, and the explored space into `tree`.
@@ -188,7 +189,11 @@ Totals run(const Scenario& sc, std::size_t frames_per_meeting, std::size_t meeti
           auto p = merge::makePacket(libs[r], libs[q].versions);
           t.packet_zply += double(formats::writePacketFile(p).size());
           p.voxels = freespace::voxelFacesOf(sc.world.grid, sensing.margin);
-          t.packet += double(formats::writePacketFile(p).size());
+          const double whole = double(formats::writePacketFile(p).size());
+          t.packet += whole;
+          // The same file with 1.5's chunk in place of ZPVC's (the framing is the same).
+          t.packet_zpvx += whole - double(formats::packPolytopes(p.polytopes, p.voxels).size()) +
+                           double(formats::packPolytopes(p.polytopes, p.voxels, formats::kPackedVoxelPolytopesChunk).size());
         }
     formats::LibraryFile all;
     for (const auto& l : libs) {
@@ -369,16 +374,16 @@ int main(int argc, char** argv) {
   }
 
   std::vector<Row> rows;
-  std::printf("| scenario | range | density | frames | rays/frame | lidar returns/frame | mmm packets | ZPLY (no grid) | GMM | GMM, 28,800 | .bt | .bt of the polytopes | voxels 5 B | facets 52 B | POLY plain | zlib ranges | GMM / mmm | GMM 28,800 / mmm | .bt / mmm | voxels / mmm |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| scenario | range | density | frames | rays/frame | lidar returns/frame | mmm packets | ZPVX (1.5) | ZPLY (no grid) | GMM | GMM, 28,800 | .bt | .bt of the polytopes | voxels 5 B | facets 52 B | POLY plain | zlib ranges | GMM / mmm | GMM 28,800 / mmm | .bt / mmm | voxels / mmm |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& sc : scenarios) {
     const auto t0 = std::chrono::steady_clock::now();
     const Totals t = run(sc, per_meeting, meetings);
     const double m = double(t.meetings);
     const std::string name = sc.lever.empty() ? sc.name : sc.name + " (" + sc.lever + ")";
-    std::printf("| %s | %.0f m | %.1f%% | %zu | %.0f | %.0f | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %.1f | %.1f | %.1f | %.0f |\n", name.c_str(), sc.range,
+    std::printf("| %s | %.0f m | %.1f%% | %zu | %.0f | %.0f | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %.1f | %.1f | %.1f | %.0f |\n", name.c_str(), sc.range,
                 sc.density, t.frames, double(t.rays) / double(t.polytopes), double(t.returns) / double(t.frames),
-                fmtBytes(t.packet / m).c_str(), fmtBytes(t.packet_zply / m).c_str(), fmtBytes(t.gmm / m).c_str(), fmtBytes(t.gmm_frame / m).c_str(), fmtBytes(t.bt / m).c_str(), fmtBytes(t.bt_polytopes / m).c_str(), fmtBytes(t.voxels / m).c_str(),
+                fmtBytes(t.packet / m).c_str(), fmtBytes(t.packet_zpvx / m).c_str(), fmtBytes(t.packet_zply / m).c_str(), fmtBytes(t.gmm / m).c_str(), fmtBytes(t.gmm_frame / m).c_str(), fmtBytes(t.bt / m).c_str(), fmtBytes(t.bt_polytopes / m).c_str(), fmtBytes(t.voxels / m).c_str(),
                 fmtBytes(t.facets / m).c_str(), fmtBytes(t.plain / m).c_str(), fmtBytes(t.zlib_ranges / m).c_str(), t.gmm / t.packet,
                 t.gmm_frame / t.packet, t.bt / t.packet, t.voxels / t.packet);
     std::fflush(stdout);
@@ -388,10 +393,10 @@ int main(int argc, char** argv) {
   }
   if (!csv.empty()) {
     std::ofstream out(csv);
-    out << "scenario,range_m,density_pct,meetings,frames,rays,lidar_returns,packet_B,packet_zply_B,gmm_B,gmm_frame_B,bt_B,bt_polytopes_B,voxels_B,facets_B,poly_plain_B,zlib_ranges_B\n";
+    out << "scenario,range_m,density_pct,meetings,frames,rays,lidar_returns,packet_B,packet_zpvx_B,packet_zply_B,gmm_B,gmm_frame_B,bt_B,bt_polytopes_B,voxels_B,facets_B,poly_plain_B,zlib_ranges_B\n";
     for (const auto& r : rows)
       out << '"' << r.sc.name << (r.sc.lever.empty() ? "" : " (" + r.sc.lever + ")") << "\"," << r.sc.range << ',' << r.sc.density << ',' << r.t.meetings << ',' << r.t.frames << ',' << r.t.rays << ','
-          << r.t.returns << ',' << r.t.packet << ',' << r.t.packet_zply << ',' << r.t.gmm << ',' << r.t.gmm_frame << ',' << r.t.bt << ',' << r.t.bt_polytopes << ',' << r.t.voxels << ',' << r.t.facets << ',' << r.t.plain
+          << r.t.returns << ',' << r.t.packet << ',' << r.t.packet_zpvx << ',' << r.t.packet_zply << ',' << r.t.gmm << ',' << r.t.gmm_frame << ',' << r.t.bt << ',' << r.t.bt_polytopes << ',' << r.t.voxels << ',' << r.t.facets << ',' << r.t.plain
           << ',' << r.t.zlib_ranges << '\n';
   }
   if (!svg.empty()) writeSvg(svg, rows);

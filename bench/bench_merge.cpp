@@ -36,11 +36,13 @@ const std::vector<freespace::StarConvexPolytope>& explorer(std::uint32_t robot) 
   return all[robot];
 }
 
-// Robot 0's packet of its first n polytopes for a peer that holds nothing: ZPLY, or with `voxels`
-// the world's voxel grid (ZPVX, as mmm-merge --packet --map and the simulator write it).
-formats::PacketFile packetOf(std::size_t n, bool voxels) {
+// Robot 0's packet of its first n polytopes for a peer that holds nothing: ZPLY (layout 0), or with
+// the world's voxel grid ZPVC (1, as mmm-merge --packet --map and the simulator write it) or 1.5's
+// ZPVX (2).
+formats::PacketFile packetOf(std::size_t n, std::int64_t layout) {
   auto p = merge::makePacket(library(0, n), {});
-  if (voxels) p.voxels = freespace::voxelFacesOf(benchWorld().grid, freespace::StarOptions{}.margin);
+  if (layout != 0) p.voxels = freespace::voxelFacesOf(benchWorld().grid, freespace::StarOptions{}.margin);
+  if (layout == 2) p.layout = formats::kPackedVoxelPolytopesChunk;
   return p;
 }
 
@@ -70,22 +72,22 @@ BENCHMARK(MergeTwoLibraries)->Arg(20)->Arg(50)->Arg(100)->Unit(benchmark::kMilli
 
 void PackPacket(benchmark::State& state) {
   const std::size_t n = std::size_t(state.range(0));
-  const auto p = packetOf(n, state.range(1) != 0);
+  const auto p = packetOf(n, state.range(1));
   std::size_t bytes = 0;
   for (auto _ : state) bytes = formats::writePacketFile(p).size();
   state.counters["bytes_per_polytope"] = double(bytes) / double(n);
   state.counters["us_per_polytope"] = benchmark::Counter(double(n), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
-// Second argument: 1 for the world's voxel grid (ZPVX), 0 without (ZPLY).
-BENCHMARK(PackPacket)->ArgsProduct({{20, 100}, {0, 1}})->Unit(benchmark::kMillisecond);
+// Second argument: 0 ZPLY, 1 ZPVC, 2 ZPVX (packetOf).
+BENCHMARK(PackPacket)->ArgsProduct({{20, 100}, {0, 1, 2}})->Unit(benchmark::kMillisecond);
 
 void UnpackPacket(benchmark::State& state) {
   const std::size_t n = std::size_t(state.range(0));
-  const Bytes wire = formats::writePacketFile(packetOf(n, state.range(1) != 0));
+  const Bytes wire = formats::writePacketFile(packetOf(n, state.range(1)));
   for (auto _ : state) benchmark::DoNotOptimize(formats::readPacketFile(formats::parseContainer(wire, "p"), "p"));
   state.counters["us_per_polytope"] = benchmark::Counter(double(n), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(UnpackPacket)->ArgsProduct({{20, 100}, {0, 1}})->Unit(benchmark::kMillisecond);
+BENCHMARK(UnpackPacket)->ArgsProduct({{20, 100}, {0, 1, 2}})->Unit(benchmark::kMillisecond);
 
 // Applying robot 0's packet of 20 new polytopes to robot 1's library of 100 (plus robot 0's first 80).
 void ApplyPacket(benchmark::State& state) {
