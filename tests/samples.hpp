@@ -37,8 +37,11 @@ inline formats::PolytopeRecord samplePolytope(std::uint32_t robot, std::uint32_t
   return p;
 }
 
+// The voxel grid the samples' rays stand for having been cast in (VGRD, ZPVC).
+inline formats::VoxelFaces sampleVoxels() { return formats::VoxelFaces{Vec3(-5, -5, -0.5), 0.1, 0.2}; }
+
 // A bounded library of two robots' polytopes, built as mmm-frontier builds one (its live frontiers
-// after deletion included).
+// after deletion included, and the voxel grid of its owner's map).
 inline formats::LibraryFile sampleLibrary() {
   Box3 region;
   region.min = Vec3(-5, -5, 0);
@@ -46,6 +49,7 @@ inline formats::LibraryFile sampleLibrary() {
   frontier::EnvironmentLibrary lib(1, region);
   lib.add(samplePolytope(1, 0, Vec3(0, 0, 1)));
   lib.add(samplePolytope(2, 0, Vec3(3, 1, 1)));
+  lib.setVoxels(sampleVoxels());
   return lib.toFile();
 }
 
@@ -65,7 +69,8 @@ inline formats::LibraryFile sampleClusteredLibrary() {
 // The golden files: name -> bytes.
 inline std::vector<std::pair<std::string, Bytes>> goldenSamples() {
   std::vector<std::pair<std::string, Bytes>> out;
-  out.emplace_back("polytope.mmm", formats::writePolytopeFile(samplePolytope(1, 0, Vec3(0, 0, 1))));
+  // As mmm-star writes it: with its map's voxel grid (VGRD).
+  out.emplace_back("polytope.mmm", formats::writePolytopeFile(samplePolytope(1, 0, Vec3(0, 0, 1)), sampleVoxels()));
   out.emplace_back("library.mmm", formats::writeLibraryFile(sampleLibrary()));
   out.emplace_back("library-sfi.mmm", formats::writeLibraryFile(sampleClusteredLibrary()));
   {
@@ -91,7 +96,7 @@ inline std::vector<std::pair<std::string, Bytes>> goldenSamples() {
       if (q.robot == 1) p.polytopes.push_back(q);
     out.emplace_back("packet.mmm", formats::writePacketFile(p));
     // The same, packed with the voxel grid of the map its rays were cast in (ZPVC).
-    p.voxels = formats::VoxelFaces{Vec3(-5, -5, -0.5), 0.1, 0.2};
+    p.voxels = sampleVoxels();
     out.emplace_back("packet-voxels.mmm", formats::writePacketFile(p));
   }
   {

@@ -3,6 +3,8 @@
 // a clean DataError (exit 65), never a crash or a silently accepted file.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "core/crc32.hpp"
@@ -60,6 +62,56 @@ TEST(Container, LibraryRoundTrip) {
   EXPECT_EQ(back.versions, lib.versions);
   ASSERT_EQ(back.polytopes.size(), 2u);
   EXPECT_EQ(fmt::writeLibraryFile(back), b);
+}
+
+// VGRD, the voxel grid a file's polytopes were cast in: kept through a polytope file and a library;
+// one no reader can use (not finite, voxels below 1e-4 m or above 100 m, a margin outside [0, 10] m,
+// the wrong length, a second one) is refused at its chunk, valid CRC or not.
+TEST(Container, VoxelGridsRoundTripAndForgedOnesAreRefused) {
+  const auto p = test::samplePolytope(4, 9, Vec3(1, -2, 0.5));
+  const fmt::VoxelFaces g{Vec3(-3.25, 7, -0.5), 0.05, 0.1};
+  const auto back = fmt::readPolytopeFile(fmt::parseContainer(fmt::writePolytopeFile(p, g), "p.mmm"), "p.mmm");
+  ASSERT_TRUE(back.voxels);
+  EXPECT_EQ(back.voxels->origin, g.origin);
+  EXPECT_EQ(back.voxels->resolution, g.resolution);
+  EXPECT_EQ(back.voxels->margin, g.margin);
+  EXPECT_EQ(fmt::encodePolytope(back.polytope), fmt::encodePolytope(p));
+  EXPECT_FALSE(fmt::readPolytopeFile(fmt::parseContainer(fmt::writePolytopeFile(p), "p.mmm"), "p.mmm").voxels);
+  const auto lib = fmt::readLibraryFile(fmt::parseContainer(fmt::writeLibraryFile(test::sampleLibrary()), "l.mmm"), "l.mmm");
+  ASSERT_TRUE(lib.voxels);
+  EXPECT_EQ(lib.voxels->resolution, test::sampleVoxels().resolution);
+
+  auto forged = [&](const Bytes& grid, int copies) {
+    fmt::ContainerWriter w(fmt::Kind::polytope);
+    for (int k = 0; k < copies; ++k) w.add(fmt::kVoxelGridChunk, grid);
+    w.add(fmt::kPolytopeChunk, fmt::encodePolytope(p));
+    return w.finish();
+  };
+  auto refused = [&](const Bytes& file, const std::string& what) {
+    try {
+      fmt::readPolytopeFile(fmt::parseContainer(file, "forged.mmm"), "forged.mmm");
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("forged.mmm"), std::string::npos) << e.what();
+      EXPECT_GE(e.offset(), fmt::kHeaderSize);
+    }
+  };
+  auto gridBytes = [](Vec3 origin, double res, double margin) { return fmt::encodeVoxelFaces(fmt::VoxelFaces{origin, res, margin}); };
+  refused(forged(gridBytes(Vec3(std::nan(""), 0, 0), 0.1, 0.2), 1), "origin");
+  refused(forged(gridBytes(Vec3(0, 2e9, 0), 0.1, 0.2), 1), "origin");
+  refused(forged(gridBytes(Vec3::Zero(), 0, 0.2), 1), "voxel size");
+  refused(forged(gridBytes(Vec3::Zero(), 5e-5, 0.2), 1), "below 1e-4");
+  refused(forged(gridBytes(Vec3::Zero(), 101, 0.2), 1), "voxel size");
+  refused(forged(gridBytes(Vec3::Zero(), 0.1, -1), 1), "margin");
+  refused(forged(gridBytes(Vec3::Zero(), 0.1, std::numeric_limits<double>::infinity()), 1), "margin");
+  Bytes longer = gridBytes(Vec3::Zero(), 0.1, 0.2);
+  longer.push_back(0);
+  refused(forged(longer, 1), "unexpected bytes");
+  refused(forged(Bytes(longer.begin(), longer.begin() + 39), 1), "truncated");
+  refused(forged(gridBytes(Vec3::Zero(), 0.1, 0.2), 2), "second VGRD");
+  // A writer given such a grid refuses it (a programming error, not data).
+  EXPECT_THROW(fmt::writePolytopeFile(p, fmt::VoxelFaces{Vec3::Zero(), 0, 0}), Error);
 }
 
 TEST(Container, SampleOffsetsFollowThePattern) {

@@ -289,6 +289,33 @@ TEST(Merge, SameMergedSfiOnlyForTheSameContentAndParameters) {
   EXPECT_TRUE(merge::sameMergedSfi(whole, {}, other, {}));
 }
 
+// A merge keeps the first library's voxel grid (VGRD), like its owner, else the first another names;
+// packets do not change it. It shapes only the packets the library sends.
+TEST(Merge, TheVoxelGridIsTheFirstLibrarysElseTheFirstNamed) {
+  const auto& sc = test::scenes().front();
+  Team t = makeTeam(sc, 11);
+  const formats::VoxelFaces g{Vec3(0.05, 0, 0), 0.1, 0.2}, h{Vec3::Zero(), 0.2, 0.4};
+  auto merged = [](const std::vector<std::pair<LibraryFile, std::string>>& in) {
+    std::vector<merge::NamedLibrary> libs;
+    for (const auto& [f, name] : in) libs.push_back({f, name});
+    return merge::mergeLibraries(libs, {}).voxels;
+  };
+  t.b.voxels = g;
+  t.c.voxels = h;
+  EXPECT_FALSE(merged({{t.a, "a"}}).has_value());
+  ASSERT_TRUE(merged({{t.a, "a"}, {t.b, "b"}}).has_value());
+  EXPECT_EQ(merged({{t.a, "a"}, {t.b, "b"}})->origin, g.origin);
+  EXPECT_EQ(merged({{t.b, "b"}, {t.c, "c"}})->resolution, g.resolution);
+  EXPECT_EQ(merged({{t.c, "c"}, {t.b, "b"}})->resolution, h.resolution);
+  // A packet from a library with a grid, applied to one without: still none; and it carries the grid.
+  const auto p = merge::makePacket(t.b, t.a.versions, 0);
+  ASSERT_TRUE(p.voxels.has_value());
+  EXPECT_EQ(p.voxels->origin, g.origin);
+  const formats::PacketFile back = formats::readPacketFile(formats::parseContainer(formats::writePacketFile(p), "p.mmm"), "p.mmm");
+  EXPECT_EQ(back.layout, formats::kPackedCrossingPolytopesChunk);
+  EXPECT_FALSE(merge::mergeLibraries({{t.a, "a"}}, {{back, "p.mmm"}}).voxels.has_value());
+}
+
 TEST(Merge, RefusesWhatWouldCorruptTheLibrary) {
   const auto& sc = test::scenes().front();
   const Team t = makeTeam(sc, 7);

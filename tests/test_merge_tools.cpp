@@ -161,18 +161,42 @@ TEST(MmmMerge, CorruptTruncatedAndForeignPacketsLeaveTheLibraryAsItWas) {
   EXPECT_EQ(test::slurpBytes(lib), original);
 }
 
-// --map: the packet names the voxel grid of the map the polytopes were cast in (ZPVC), so that their
-// ranges are predicted from voxel faces: fewer bytes, and the peer reaches the same full merge.
+// The packet names the voxel grid of the map the polytopes were cast in (ZPVC), so that their ranges
+// are predicted from voxel faces and sent as voxel-boundary crossings: fewer bytes, and the peer
+// reaches the same full merge. The grid comes with the library (VGRD: mmm-star wrote its map's, and
+// mmm-frontier, mmm-cluster and mmm-viewpoint kept it) or from --map; --minor 4 and 5 pack for older
+// peers (ZPLY without the grid, 1.5's ZPVX).
 TEST(MmmMerge, PacketsWithTheMapsVoxelGridAreSmallerAndApplyAlike) {
   const auto& f = fixture();
   test::TempDir d;
-  const std::string plain = d / "p.mmm", faced = d / "v.mmm", off = d / "off.mmm";
-  ASSERT_EQ(run(toolPath("mmm-merge") + " --packet --for " + f.b + " " + f.a + " -o " + plain).code, 0);
+  const std::string plain = d / "p.mmm", faced = d / "v.mmm", off = d / "off.mmm", own = d / "own.mmm", zpvx = d / "x.mmm";
+  ASSERT_EQ(run(toolPath("mmm-merge") + " --packet --minor 4 --for " + f.b + " " + f.a + " -o " + plain).code, 0);
   auto r = run(toolPath("mmm-merge") + " --packet --for " + f.b + " --map " + f.world + " " + f.a + " -o " + faced + " --json " + (d / "v.json"));
   ASSERT_EQ(r.code, 0) << r.err;
-  const std::size_t plain_bytes = test::slurpBytes(plain).size(), faced_bytes = test::slurpBytes(faced).size();
-  std::printf("robot 0's packet for robot 1: %zu bytes as ZPLY, %zu with the map's voxel grid (ZPVC)\n", plain_bytes, faced_bytes);
+  ASSERT_EQ(run(toolPath("mmm-merge") + " --packet --for " + f.b + " " + f.a + " -o " + own).code, 0);
+  ASSERT_EQ(run(toolPath("mmm-merge") + " --packet --minor 5 --for " + f.b + " " + f.a + " -o " + zpvx).code, 0);
+  const std::size_t plain_bytes = test::slurpBytes(plain).size(), faced_bytes = test::slurpBytes(faced).size(),
+                    zpvx_bytes = test::slurpBytes(zpvx).size();
+  std::printf("robot 0's packet for robot 1: %zu bytes as ZPLY, %zu with the map's voxel grid as ZPVX, %zu as ZPVC\n", plain_bytes, zpvx_bytes,
+              faced_bytes);
   EXPECT_LT(faced_bytes, plain_bytes);
+  EXPECT_LT(zpvx_bytes, plain_bytes);
+  EXPECT_LE(faced_bytes, zpvx_bytes);
+  // Without --map, the library's own grid: the same packet, byte for byte.
+  EXPECT_EQ(test::slurpBytes(own), test::slurpBytes(faced));
+  // The libraries name the grid mmm-star's polytope files did (mmm-info: VGRD).
+  for (const std::string& file : {f.a, f.b, f.dir / "a-polytopes.mmm"}) {
+    auto j = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + file).out);
+    if (j.contains("containers")) j = j["containers"][0];  // mmm-star's stream of polytope files
+    ASSERT_TRUE(j["voxel_grid"].is_object()) << file;
+    EXPECT_EQ(j["voxel_grid"], nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + faced).out)["voxel_grid"]) << file;
+  }
+  for (const auto& fc : {std::pair<std::string, std::string>{plain, "ZPLY"}, {zpvx, "ZPVX"}, {faced, "ZPVC"}}) {
+    // (Plain copies: Clang 14 does not let a lambda capture a structured binding.)
+    const std::string file = fc.first, chunk = fc.second;
+    const auto j = nlohmann::json::parse(run(toolPath("mmm-info") + " --json " + file).out);
+    EXPECT_TRUE(std::any_of(j["chunks"].begin(), j["chunks"].end(), [&](const auto& c) { return c["type"] == chunk; })) << file;
+  }
   EXPECT_EQ(summary(d / "v.json")["counts"]["bytes"].get<std::size_t>(), faced_bytes);
   // mmm-info shows the grid: the world's voxel size, and mmm-star's default margin of two voxels.
   r = run(toolPath("mmm-info") + " --json " + faced);
@@ -187,7 +211,7 @@ TEST(MmmMerge, PacketsWithTheMapsVoxelGridAreSmallerAndApplyAlike) {
   ASSERT_EQ(run(toolPath("mmm-merge") + " --packet --for " + f.b + " --map " + f.world + " --margin 0 " + f.a + " -o " + off).code, 0);
   // Each applied to robot 1's library: the same library, byte for byte.
   std::vector<Bytes> applied;
-  for (const std::string& packet : {plain, faced, off}) {
+  for (const std::string& packet : {plain, faced, off, zpvx}) {
     const std::string lib = d / "b.mmm";
     std::filesystem::copy_file(f.b, lib, std::filesystem::copy_options::overwrite_existing);
     r = run(toolPath("mmm-merge") + " " + lib + " " + packet + " -o " + lib);
@@ -196,6 +220,7 @@ TEST(MmmMerge, PacketsWithTheMapsVoxelGridAreSmallerAndApplyAlike) {
   }
   EXPECT_EQ(applied[0], applied[1]);
   EXPECT_EQ(applied[0], applied[2]);
+  EXPECT_EQ(applied[0], applied[3]);
 }
 
 TEST(MmmMerge, UsageErrors) {
@@ -213,6 +238,9 @@ TEST(MmmMerge, UsageErrors) {
   EXPECT_EQ(run(toolPath("mmm-merge") + " " + f.a + " missing.mmm -o " + out).code, 66);
   EXPECT_EQ(run(toolPath("mmm-merge") + " --packet --for none " + packet + " -o " + out).code, 65);     // not a library
   EXPECT_EQ(run(toolPath("mmm-merge") + " --map " + f.world + " " + f.a + " " + f.b + " -o " + out).code, 64);   // --map without --packet
+  EXPECT_EQ(run(toolPath("mmm-merge") + " --minor 4 " + f.a + " " + f.b + " -o " + out).code, 64);               // --minor without --packet
+  for (const char* minor : {"3", "7", "x"})
+    EXPECT_EQ(run(toolPath("mmm-merge") + " --packet --for none --minor " + minor + " " + f.a + " -o " + out).code, 64) << minor;
   EXPECT_EQ(run(toolPath("mmm-merge") + " --packet --for none --margin 0.1 " + f.a + " -o " + out).code, 64);   // --margin without --map
   EXPECT_EQ(run(toolPath("mmm-merge") + " --packet --for none --map " + f.world + " --margin nan " + f.a + " -o " + out).code, 64);
   EXPECT_EQ(run(toolPath("mmm-merge") + " --packet --for none --map missing.bt " + f.a + " -o " + out).code, 66);

@@ -84,15 +84,24 @@ int main(int argc, char** argv) {
           frontiers_added += r.added;
           frontiers_deleted += r.deleted;
         };
+        // A library keeps the voxel grid it has (VGRD: its owner's map's); one without takes the
+        // first an input names (mmm-star writes its map's).
+        auto takeVoxels = [&](const std::optional<mmm::formats::VoxelFaces>& v) {
+          if (!lib.voxels() && v) lib.setVoxels(v);
+        };
         for (const auto& in : inputs) {
           const std::string name = mmm::isStdio(in) ? "<stdin>" : in;
           const mmm::Bytes bytes = mmm::readInput(in);
           tool.addInput(name);
           for (const auto& c : mmm::formats::parseStream(bytes, name)) {
             if (c.kind == mmm::formats::Kind::polytope) {
-              addOne(mmm::formats::readPolytopeFile(c, name).polytope, name);
+              const auto f = mmm::formats::readPolytopeFile(c, name);
+              takeVoxels(f.voxels);
+              addOne(f.polytope, name);
             } else if (c.kind == mmm::formats::Kind::library) {
-              for (const auto& rec : mmm::formats::readLibraryFile(c, name).polytopes) addOne(rec, name);
+              const auto f = mmm::formats::readLibraryFile(c, name);
+              takeVoxels(f.voxels);
+              for (const auto& rec : f.polytopes) addOne(rec, name);
             } else {
               throw mmm::DataError(name, c.offset + 12, std::string("expected polytopes, found a ") +
                                                             mmm::formats::kindName(c.kind));

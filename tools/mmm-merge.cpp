@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
   std::string map_path;
   mmm::map::MapLoadOptions map_options;
   double margin = -1;
+  int minor = mmm::formats::kMinor;
   auto& cli = tool.cli();
   cli.add_option("inputs", inputs,
                  "Libraries and packets; the first must be a library (the one packets apply to). With --packet: the "
@@ -72,12 +73,16 @@ int main(int argc, char** argv) {
       ->type_name("PEER");
   cli.add_option("--robot", robot, "Owner robot id of the merged library (default: the first library's owner)");
   cli.add_option("--map", map_path, "With --packet: the map the sender's polytopes were cast in (mmm-star --map); its voxel grid "
-                                    "lets the packet predict ranges from voxel faces and code them as voxel-boundary crossings (ZPVC: smaller, the same polytopes)")
+                                    "lets the packet predict ranges from voxel faces and code them as voxel-boundary crossings (ZPVC: smaller, the same polytopes). "
+                                    "Default: the grid the library names (VGRD, from mmm-star's files), else none (ZPLY)")
       ->type_name("MAP");
   cli.add_option("--resolution", map_options.resolution, "With --map: voxel size for point-cloud maps, metres (as mmm-star)")
       ->capture_default_str();
   cli.add_option("--margin", margin, "With --map: how far short of a voxel mmm-star stopped its rays, metres (as mmm-star; "
                                      "negative: two voxels)")
+      ->capture_default_str();
+  cli.add_option("--minor", minor, "With --packet: the format minor the peer reads: 4 (ZPLY, no voxel grid), 5 (ZPVX, 1.5's "
+                                   "packing with the grid) or 6 (ZPVC)")
       ->capture_default_str();
   return tool.run(
       argc, argv,
@@ -89,6 +94,9 @@ int main(int argc, char** argv) {
         if (packet && robot) throw mmm::UsageError("--robot goes with a merge, not with --packet");
         if (!map_path.empty() && !packet) throw mmm::UsageError("--map goes with --packet");
         if (map_path.empty() && (cli.count("--resolution") || cli.count("--margin"))) throw mmm::UsageError("--resolution and --margin go with --map");
+        if (cli.count("--minor") && !packet) throw mmm::UsageError("--minor goes with --packet");
+        if (minor < 4 || minor > mmm::formats::kMinor)
+          throw mmm::UsageError("--minor must be 4, 5 or " + std::to_string(mmm::formats::kMinor) + " (1.3's ZPOL is read, not written)");
         mmm::map::checkLoadOptions(map_options);
         mmm::freespace::StarOptions cast;  // --margin is mmm-star's, checked as mmm-star checks it
         cast.margin = margin;
@@ -141,6 +149,10 @@ int main(int argc, char** argv) {
             tool.addInput(map_path);
             p.voxels = mmm::freespace::voxelFacesOf(grid, margin);
           }
+          // (Without --map, makePacket took the library's grid, VGRD, if it names one.) A 1.4 peer
+          // reads no grid; a 1.5 peer reads ZPVX.
+          if (minor == 4) p.voxels.reset();
+          if (minor == 5 && p.voxels) p.layout = mmm::formats::kPackedVoxelPolytopesChunk;
           const mmm::Bytes bytes = mmm::formats::writePacketFile(p);
           mmm::writeOutput(output, bytes);
           tool.setTiming("packet", mmm::msSince(t0));

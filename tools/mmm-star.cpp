@@ -115,6 +115,8 @@ int main(int argc, char** argv) {
         mmm::Bytes out;
         mmm::formats::LibraryFile lib;
         lib.header.owner = robot;
+        // The map's voxel grid (VGRD), for the packets that will carry these polytopes (ZPVC).
+        lib.voxels = mmm::freespace::voxelFacesOf(grid, o.margin);
         double volume = 0;
         std::size_t rays = 0, refinement = 0;
         for (std::size_t i = 0; i < poses.size(); ++i) {
@@ -129,7 +131,7 @@ int main(int argc, char** argv) {
           if (layout == "library" && !poses_path.empty()) {
             lib.polytopes.push_back(std::move(rec));
           } else {
-            const mmm::Bytes b = mmm::formats::writePolytopeFile(rec);
+            const mmm::Bytes b = mmm::formats::writePolytopeFile(rec, lib.voxels);
             out.insert(out.end(), b.begin(), b.end());
           }
         }

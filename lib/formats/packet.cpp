@@ -708,20 +708,6 @@ class ParentDecoder {
   std::int64_t pa_ = -1, pb_ = -1, last_explicit_ = 0;
 };
 
-constexpr std::size_t kVoxelFacesBytes = 40;  // ZPVX's grid: f64 x 3 origin, f64 resolution, f64 margin
-// A grid every reader can predict with: finite, the origin within 1e9 m, the voxel size in (0, 100] m
-// and the margin in [0, 10] m; else fail(what).
-// ZPVC (`crossings`) asks for voxels of at least 1e-4 m, so that its crossings' indices stay exact
-// integers in f64 (Crossings).
-template <class Fail>
-void checkVoxelFaces(const VoxelFaces& v, const std::string& what, bool crossings, Fail&& fail) {
-  if (!(v.origin.allFinite() && v.origin.cwiseAbs().maxCoeff() <= 1e9))
-    fail(what + ": the origin is not finite or lies beyond 1e9 m");
-  if (!(v.resolution > 0 && v.resolution <= 100)) fail(what + ": the voxel size is not in (0, 100] m");
-  if (crossings && !(v.resolution >= 1e-4)) fail(what + ": the voxel size is below 1e-4 m (ZPVC)");
-  if (!(v.margin >= 0 && v.margin <= 10)) fail(what + ": the margin is not in [0, 10] m");
-}
-
 // Which residual section a ray's residual goes to: ZPLY's free (0) and obstacle (1) rays'; ZPVX's
 // free rays' at full length (0), free rays' on a face (1), obstacle rays' by rule (2), on a face (3).
 int residualSection(bool obstacle, bool on_face, bool zpvx) {
@@ -953,8 +939,7 @@ Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes, const std::opt
   if ((chunk == kPackedPolytopesChunk) == voxels.has_value())
     throw Error(ExitCode::software, "packPolytopes: ZPVX and ZPVC need a voxel grid, ZPLY has none");
   const bool crossings = chunk == kPackedCrossingPolytopesChunk;
-  if (voxels)
-    checkVoxelFaces(*voxels, "the packet's voxel grid", crossings, [](const std::string& what) { throw Error(ExitCode::software, what); });
+  if (voxels) checkVoxelFaces(*voxels, "the packet's voxel grid", crossings);
   Bytes raw;
   for (const auto& p : polytopes) {
     const Bytes poly = encodePolytope(p);
@@ -997,8 +982,8 @@ Bytes packPolytopes(const std::vector<PolytopeRecord>& polytopes, const std::opt
   const std::size_t grid = voxels ? kVoxelFacesBytes : 0;
   Bytes out(grid + 8 + packed.size());
   if (voxels) {
-    const double fields[5] = {voxels->origin.x(), voxels->origin.y(), voxels->origin.z(), voxels->resolution, voxels->margin};
-    std::memcpy(out.data(), fields, kVoxelFacesBytes);
+    const Bytes fields = encodeVoxelFaces(*voxels);
+    std::memcpy(out.data(), fields.data(), kVoxelFacesBytes);
   }
   const std::uint32_t counts[2] = {std::uint32_t(polytopes.size()), std::uint32_t(raw.size())};
   std::memcpy(out.data() + grid, counts, 8);
@@ -1013,15 +998,7 @@ std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string&
     throw Error(ExitCode::software, "unpackPolytopes: " + typeName(layout) + " is no packed-polytope layout");
   ByteReader r(payload, file, offset);
   std::optional<VoxelFaces> faces;
-  if (layout == kPackedVoxelPolytopesChunk || crossings) {
-    const auto at = r.offset();
-    VoxelFaces v;
-    for (int a = 0; a < 3; ++a) v.origin[a] = r.get<double>("voxel grid origin");
-    v.resolution = r.get<double>("voxel size");
-    v.margin = r.get<double>("voxel margin");
-    checkVoxelFaces(v, "the packet's voxel grid", crossings, [&](const std::string& what) { r.fail(at, what); });
-    faces = v;
-  }
+  if (layout == kPackedVoxelPolytopesChunk || crossings) faces = decodeVoxelFaces(r, crossings);
   if (voxels) *voxels = faces;
   const auto count_at = r.offset();
   const auto count = r.get<std::uint32_t>("packed polytope count");
@@ -1049,7 +1026,7 @@ std::vector<PolytopeRecord> unpackPolytopes(ByteSpan payload, const std::string&
 }
 
 std::vector<std::int64_t> crossingValues(const PolytopeRecord& p, const VoxelFaces& grid, std::uint32_t ray, bool descending) {
-  checkVoxelFaces(grid, "crossingValues", true, [](const std::string& what) { throw Error(ExitCode::software, what); });
+  checkVoxelFaces(grid, "crossingValues", true);
   const RangePredictor predict(p, true, sampleOffsets(p), &grid);
   const Crossings c = predict.crossings(ray);
   std::vector<std::int64_t> out;

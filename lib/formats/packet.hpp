@@ -28,17 +28,6 @@ std::uint32_t nextSequence(const VersionVector& v, std::uint32_t robot);  // 0 w
 VersionVector maxVersions(const VersionVector& a, const VersionVector& b);
 bool dominates(const VersionVector& a, const VersionVector& b);  // a >= b entry by entry
 
-// The voxel grid a sender's rays were cast in (its map's), as side information for the packed
-// ranges: a ray that stopped at a voxel entered it through an axis-aligned face on the grid, so a
-// neighbour's face predicts its range, and its range is one of the few at which the ray crosses a
-// voxel boundary (SPEC.md, "Packets", ZPVX and ZPVC). Only the compression depends on it: any grid,
-// right or wrong, decodes to the same polytopes.
-struct VoxelFaces {
-  Vec3 origin = Vec3::Zero();  // the minimum corner of voxel (0, 0, 0)
-  double resolution = 0.1;     // voxel size, metres: (0, 100] ([1e-4, 100] for ZPVC)
-  double margin = 0.2;         // how far short of the voxel mmm-star stopped its rays (--margin), metres: [0, 10]
-};
-
 struct PacketFile {
   LibraryHeader sender;          // the sending library's owner and region (LHDR)
   std::uint32_t recipient = kNoId;  // the peer it was made for, kNoId when made for a bare version vector

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "core/error.hpp"
@@ -538,6 +539,48 @@ void checkSfi(const LibraryFile& lib, const std::string& file, std::uint64_t clu
 
 }  // namespace
 
+namespace {
+// What is wrong with a grid, or nothing (checkVoxelFaces, decodeVoxelFaces).
+std::optional<std::string> voxelFacesFault(const VoxelFaces& v, bool crossings) {
+  if (!(v.origin.allFinite() && v.origin.cwiseAbs().maxCoeff() <= 1e9)) return "the origin is not finite or lies beyond 1e9 m";
+  if (!(v.resolution > 0 && v.resolution <= 100)) return "the voxel size is not in (0, 100] m";
+  // ZPVC and VGRD: voxels of at least 1e-4 m keep the crossings' indices exact integers in f64.
+  if (crossings && !(v.resolution >= 1e-4)) return "the voxel size is below 1e-4 m";
+  if (!(v.margin >= 0 && v.margin <= 10)) return "the margin is not in [0, 10] m";
+  return std::nullopt;
+}
+
+// A VGRD chunk, at most one a file.
+VoxelFaces decodeVoxelGrid(const Chunk& ch, const std::string& file, bool seen) {
+  if (seen) throw DataError(file, ch.offset, "second VGRD chunk");
+  ByteReader r(ch.payload, file, ch.payload_offset);
+  const VoxelFaces v = decodeVoxelFaces(r, true);
+  if (r.remaining() != 0) r.fail(r.offset(), "unexpected bytes after the voxel grid");
+  return v;
+}
+}  // namespace
+
+Bytes encodeVoxelFaces(const VoxelFaces& v) {
+  Bytes out(kVoxelFacesBytes);
+  const double fields[5] = {v.origin.x(), v.origin.y(), v.origin.z(), v.resolution, v.margin};
+  std::memcpy(out.data(), fields, kVoxelFacesBytes);
+  return out;
+}
+
+VoxelFaces decodeVoxelFaces(ByteReader& in, bool crossings) {
+  const auto at = in.offset();
+  VoxelFaces v;
+  for (int a = 0; a < 3; ++a) v.origin[a] = in.get<double>("voxel grid origin");
+  v.resolution = in.get<double>("voxel size");
+  v.margin = in.get<double>("voxel margin");
+  if (const auto fault = voxelFacesFault(v, crossings)) in.fail(at, "the voxel grid: " + *fault);
+  return v;
+}
+
+void checkVoxelFaces(const VoxelFaces& v, const std::string& what, bool crossings) {
+  if (const auto fault = voxelFacesFault(v, crossings)) throw Error(ExitCode::software, what + ": " + *fault);
+}
+
 PolytopeFile readPolytopeFile(const Container& c, const std::string& file) {
   if (c.kind != Kind::polytope)
     throw DataError(file, c.offset + 12, std::string("expected a polytope file, found a ") + kindName(c.kind));
@@ -548,6 +591,8 @@ PolytopeFile readPolytopeFile(const Container& c, const std::string& file) {
       if (seen) throw DataError(file, ch.offset, "a polytope file holds exactly one POLY chunk; found a second");
       out.polytope = decodePolytope(ch, file);
       seen = true;
+    } else if (ch.type == kVoxelGridChunk) {
+      out.voxels = decodeVoxelGrid(ch, file, out.voxels.has_value());
     } else {
       out.skipped.push_back(typeName(ch.type));
     }
@@ -573,6 +618,8 @@ LibraryFile readLibraryFile(const Container& c, const std::string& file) {
       if (versions) throw DataError(file, ch.offset, "second VVEC chunk");
       out.versions = decodeVersionVector(ch, file);
       versions = true;
+    } else if (ch.type == kVoxelGridChunk) {
+      out.voxels = decodeVoxelGrid(ch, file, out.voxels.has_value());
     } else if (ch.type == kPolytopeChunk) {
       if (!header) throw DataError(file, ch.offset, "POLY chunk before the LHDR chunk");
       out.polytopes.push_back(decodePolytope(ch, file));
@@ -665,8 +712,12 @@ std::string regionText(const std::optional<Box3>& r) {
   return s;
 }
 
-Bytes writePolytopeFile(const PolytopeRecord& p) {
+Bytes writePolytopeFile(const PolytopeRecord& p, const std::optional<VoxelFaces>& voxels) {
   ContainerWriter w(Kind::polytope);
+  if (voxels) {
+    checkVoxelFaces(*voxels, "writePolytopeFile", true);
+    w.add(kVoxelGridChunk, encodeVoxelFaces(*voxels));
+  }
   w.add(kPolytopeChunk, encodePolytope(p));
   return w.finish();
 }
@@ -675,6 +726,10 @@ Bytes writeLibraryFile(const LibraryFile& lib) {
   ContainerWriter w(Kind::library);
   w.add(kLibraryHeaderChunk, encodeLibraryHeader(lib.header));
   w.add(kVersionVectorChunk, encodeVersionVector(lib.versions));
+  if (lib.voxels) {
+    checkVoxelFaces(*lib.voxels, "writeLibraryFile", true);
+    w.add(kVoxelGridChunk, encodeVoxelFaces(*lib.voxels));
+  }
   for (const auto& p : lib.polytopes) w.add(kPolytopeChunk, encodePolytope(p));
   if (lib.has_frontiers) w.add(kFrontierChunk, encodeFrontiers(lib.frontiers));
   if (lib.has_frontiers && lib.sfi.has_clusters) {

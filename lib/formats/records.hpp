@@ -23,6 +23,8 @@ inline constexpr ChunkType kClusterChunk = chunkType("CLST");
 inline constexpr ChunkType kClusterOfChunk = chunkType("FCID");
 inline constexpr ChunkType kViewpointChunk = chunkType("VIEW");
 inline constexpr ChunkType kSuperViewpointChunk = chunkType("SVPT");
+// The voxel grid a file's polytopes were cast in (since 1.6; polytope files and libraries).
+inline constexpr ChunkType kVoxelGridChunk = chunkType("VGRD");
 
 // Limits every reader enforces (a file declaring more is refused before anything is allocated).
 inline constexpr std::uint32_t kMaxRays = 1u << 20;
@@ -200,8 +202,29 @@ Bytes encodeSuperViewpoints(const SfiRecords& s);
 
 // A whole polytope file or library file, decoded and checked. Unknown chunk types are skipped
 // and listed in `skipped`.
+// The voxel grid of the map a robot's rays were cast in (mmm-star --map): a ray that stopped at a
+// voxel entered it through an axis-aligned face on the grid, so a neighbour's face predicts its
+// range, and its range is one of the few at which the ray crosses a voxel boundary (SPEC.md,
+// "Packets", ZPVX and ZPVC). Only the compression of packets depends on it: any grid, right or
+// wrong, decodes to the same polytopes. Stored as VGRD in polytope files and libraries, and in the
+// packed polytopes of a packet.
+struct VoxelFaces {
+  Vec3 origin = Vec3::Zero();  // the minimum corner of voxel (0, 0, 0)
+  double resolution = 0.1;     // voxel size, metres: (0, 100] ([1e-4, 100] for ZPVC and VGRD)
+  double margin = 0.2;         // how far short of the voxel mmm-star stopped its rays (--margin), metres: [0, 10]
+};
+inline constexpr std::size_t kVoxelFacesBytes = 40;  // f64 x 3 origin, f64 voxel size, f64 margin
+// The 40 bytes of a grid (as VGRD's payload and ZPVC's prefix), and back from `at` in `in`: a grid no
+// reader can predict with (not finite, origin beyond 1e9 m, voxel size outside (0, 100] m, or below
+// 1e-4 m with `crossings`, margin outside [0, 10] m) is an error naming the place.
+Bytes encodeVoxelFaces(const VoxelFaces& v);
+VoxelFaces decodeVoxelFaces(ByteReader& in, bool crossings);
+// The same check for a grid in memory: throws Error(software) naming `what` (a writer's grid).
+void checkVoxelFaces(const VoxelFaces& v, const std::string& what, bool crossings);
+
 struct PolytopeFile {
   PolytopeRecord polytope;
+  std::optional<VoxelFaces> voxels;  // VGRD: the grid its rays were cast in, when the file names it
   std::vector<std::string> skipped;
 };
 struct LibraryFile {
@@ -213,6 +236,8 @@ struct LibraryFile {
   // the frontiers have not been computed; EnvironmentLibrary::fromFile computes them.
   bool has_frontiers = false;
   SfiRecords sfi;  // clusters and viewpoints (format 1.2); empty when the file has none
+  // VGRD: the voxel grid of the owner's map, its polytopes' rays were cast in (packets use it).
+  std::optional<VoxelFaces> voxels;
   std::vector<std::string> skipped;
 };
 PolytopeFile readPolytopeFile(const Container& c, const std::string& file);
@@ -225,7 +250,7 @@ LibraryFile readLibraryFile(const Container& c, const std::string& file);
 LibraryFile loadLibraryFile(const std::string& path);
 // An exploration region as the tools print it: "x0,y0,z0,x1,y1,z1", or "unbounded".
 std::string regionText(const std::optional<Box3>& region);
-Bytes writePolytopeFile(const PolytopeRecord& p);
+Bytes writePolytopeFile(const PolytopeRecord& p, const std::optional<VoxelFaces>& voxels = std::nullopt);
 Bytes writeLibraryFile(const LibraryFile& lib);
 
 }  // namespace mmm::formats

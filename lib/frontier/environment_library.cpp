@@ -673,6 +673,7 @@ EnvironmentLibrary EnvironmentLibrary::fromFile(formats::LibraryFile file, const
   EnvironmentLibrary lib(file.header.owner, file.header.bounded ? std::optional<Box3>(file.header.region) : std::nullopt,
                          std::move(rule));
   lib.versions_ = std::move(file.versions);
+  lib.voxels_ = file.voxels;
   std::sort(file.frontiers.begin(), file.frontiers.end());
   for (auto& rec : file.polytopes) {
     auto e = std::make_unique<Entry>();
@@ -722,6 +723,7 @@ formats::LibraryFile EnvironmentLibrary::toFile() const {
   if (rule_.region) f.header.region = *rule_.region;
   else f.header.region.min = f.header.region.max = Vec3::Zero();
   f.versions = versions_;
+  f.voxels = voxels_;
   for (const auto& [k, i] : index_) f.polytopes.push_back(entries_[i]->record);
   f.frontiers = frontiers();
   f.has_frontiers = true;

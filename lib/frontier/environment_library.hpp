@@ -95,6 +95,10 @@ class EnvironmentLibrary {
   const std::optional<Box3>& region() const { return rule_.region; }
   const FrontierRule& rule() const { return rule_; }
   const formats::VersionVector& versions() const { return versions_; }
+  // The voxel grid of the owner's map (VGRD), kept from file to file for the packets it sends; none
+  // when unknown.
+  const std::optional<formats::VoxelFaces>& voxels() const { return voxels_; }
+  void setVoxels(std::optional<formats::VoxelFaces> v) { voxels_ = std::move(v); }
   std::size_t size() const { return entries_.size(); }
   std::size_t frontierCount() const;
   // Live frontier facets in canonical order.
@@ -143,6 +147,7 @@ class EnvironmentLibrary {
   std::uint32_t owner_ = 0;
   FrontierRule rule_;
   formats::VersionVector versions_;
+  std::optional<formats::VoxelFaces> voxels_;
   std::vector<std::unique_ptr<Entry>> entries_;
   // (robot, sequence) -> entry, ascending by key: the canonical order, walked at every frontiers()
   // and toFile() (a std::map's nodes were a pointer chase per polytope).

@@ -67,10 +67,16 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
   fmt::SfiRecords sfi;
   json polys = json::array();
   json skipped = json::array();
+  // VGRD's, ZPVC's or ZPVX's voxel grid (the map's the rays were cast in), or null.
+  const auto voxelGrid = [](const std::optional<fmt::VoxelFaces>& v) {
+    return v ? json{{"origin", {v->origin.x(), v->origin.y(), v->origin.z()}}, {"resolution", v->resolution}, {"margin", v->margin}}
+             : json(nullptr);
+  };
   if (c.kind == fmt::Kind::polytope) {
     const auto f = fmt::readPolytopeFile(c, name);
     polys.push_back(polytopeJson(f.polytope, full, box, obstacle_rays, name));
     rays += f.polytope.rayCount();
+    j["voxel_grid"] = voxelGrid(f.voxels);
     skipped = f.skipped;
   } else if (c.kind == fmt::Kind::library) {
     const auto f = fmt::readLibraryFile(c, name);
@@ -83,6 +89,7 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
     json vv = json::array();
     for (const auto& e : f.versions) vv.push_back({{"robot", e.robot}, {"next_sequence", e.next_sequence}});
     j["version_vector"] = vv;
+    j["voxel_grid"] = voxelGrid(f.voxels);
     if (f.has_frontiers) {
       frontiers = f.frontiers.size();
       for (const auto& fr : f.frontiers) frontier_area += fr.area;
@@ -143,11 +150,7 @@ json containerJson(const fmt::Container& c, const std::string& name, bool full) 
     j["region"] = f.sender.bounded ? bounds(f.sender.region) : json(nullptr);
     j["version_vector"] = vv(f.head);
     j["base_version_vector"] = vv(f.base);
-    // ZPVC's or ZPVX's voxel grid (the sender's map's), or null for ZPLY and ZPOL.
-    j["voxel_grid"] = f.voxels ? json{{"origin", {f.voxels->origin.x(), f.voxels->origin.y(), f.voxels->origin.z()}},
-                                      {"resolution", f.voxels->resolution},
-                                      {"margin", f.voxels->margin}}
-                               : json(nullptr);
+    j["voxel_grid"] = voxelGrid(f.voxels);  // null for ZPLY and ZPOL
     skipped = f.skipped;
   } else if (c.kind == fmt::Kind::mission) {
     const auto m = plan::readMissionFile(c, name);
@@ -269,7 +272,7 @@ std::string formatText(const json& d) {
         s << indent << "packet from robot " << c["sender"] << " for " << (c["recipient"].is_null() ? std::string("a version vector") : "robot " + c["recipient"].dump())
           << ", region " << box(c["region"]) << ", carries " << c["version_vector"].dump() << " above " << c["base_version_vector"].dump() << '\n';
       if (c.contains("voxel_grid") && c["voxel_grid"].is_object())
-        s << indent << "voxel grid of the sender's map: voxel " << c["voxel_grid"]["resolution"].get<double>() << " m from "
+        s << indent << "voxel grid of the map the rays were cast in: voxel " << c["voxel_grid"]["resolution"].get<double>() << " m from "
           << c["voxel_grid"]["origin"].dump() << ", margin " << c["voxel_grid"]["margin"].get<double>() << " m\n";
       if (c.contains("meeting"))
         s << indent << "rendezvous at super viewpoint " << c["meeting"]["super_viewpoint"] << " " << c["meeting"]["position"].dump() << " at "

@@ -179,6 +179,11 @@ formats::LibraryFile mergeLibraries(const std::vector<NamedLibrary>& libraries, 
     out.sfi = freshSfi(lib, out.frontiers, params);
   }
   out.header.owner = o.owner.value_or(first.file.header.owner);
+  // The voxel grid, like the owner, is the first library's (else the first another names): it only
+  // shapes the packets this library sends.
+  out.voxels = first.file.voxels;
+  for (const auto& l : libraries)
+    if (!out.voxels) out.voxels = l.file.voxels;
   rep.polytopes = out.polytopes.size();
   rep.added = out.polytopes.size() - first.file.polytopes.size();
   rep.frontiers = out.frontiers.size();
@@ -244,6 +249,7 @@ formats::PacketFile makePacket(const formats::LibraryFile& from, const formats::
   p.recipient = recipient;
   p.head = from.versions;
   p.base = peer;
+  p.voxels = from.voxels;  // the sender's map's grid, when its library names one: ZPVC
   for (const auto& q : from.polytopes)
     if (q.sequence >= formats::nextSequence(peer, q.robot)) p.polytopes.push_back(q);
   std::sort(p.polytopes.begin(), p.polytopes.end(),

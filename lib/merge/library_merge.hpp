@@ -85,7 +85,8 @@ bool sameMergedSfi(const frontier::EnvironmentLibrary& a, const formats::SfiReco
                    const formats::SfiRecords& sb);
 
 // What the library `from` sends a peer that holds `peer` (its version vector): every polytope at or
-// above the peer's entry for its robot. `recipient`: the peer's robot id, when known.
+// above the peer's entry for its robot, with the voxel grid `from` names (VGRD; packed as ZPVC), if
+// any. `recipient`: the peer's robot id, when known.
 formats::PacketFile makePacket(const formats::LibraryFile& from, const formats::VersionVector& peer,
                                std::uint32_t recipient = formats::kNoId);
 

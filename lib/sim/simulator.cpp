@@ -132,6 +132,7 @@ class Simulation {
       r.id = std::uint32_t(k + 1);
       r.position = startOf(k);
       r.lib = frontier::EnvironmentLibrary(r.id, region_);
+      r.lib.setVoxels(voxels());
       r.trajectory.push_back({0.0, r.position});
       robots_.push_back(std::move(r));
     }
@@ -277,13 +278,10 @@ class Simulation {
 
   bool mmm() const { return o_.method == "mmm"; }
 
-  // The voxel grid every robot's polytopes were cast in (the world's): packets name it (ZPVC), so
-  // that their ranges are predicted from voxel faces. The same polytopes arrive, in fewer bytes.
+  // The voxel grid every robot's polytopes were cast in (the world's): each library names it (VGRD),
+  // as mmm-star's files do, so that packets carry it (ZPVC) and their ranges are predicted from voxel
+  // faces. The same polytopes arrive, in fewer bytes.
   formats::VoxelFaces voxels() const { return freespace::voxelFacesOf(world_, star_.margin); }
-  formats::PacketFile withVoxels(formats::PacketFile p) const {
-    p.voxels = voxels();
-    return p;
-  }
 
   void refreshSfi(Robot& r, const std::vector<frontier::FrontierFacet>& before) {
     Stopwatch w(timings_.sfi);
@@ -692,7 +690,7 @@ class Simulation {
       // A hello: each side's version vector.
       transmit(formats::encodeVersionVector(host_v), by_type, bytes, "hello");
       transmit(formats::encodeVersionVector(m.lib.versions()), by_type, bytes, "hello");
-      const Bytes pb = formats::writePacketFile(withVoxels(merge::makePacket(fileOf(m), host_v, host.id)));
+      const Bytes pb = formats::writePacketFile(merge::makePacket(fileOf(m), host_v, host.id));
       if (!transmit(pb, by_type, bytes)) continue;
       deliver(pb, host.id, in, "packet from robot " + std::to_string(m.id), by_type, bytes);
     }
@@ -703,7 +701,7 @@ class Simulation {
     const LibraryFile merged = fileOf(host);
     for (std::size_t i = 1; i < g.size(); ++i) {
       Robot& m = robot(g[i]);
-      const Bytes pb = formats::writePacketFile(withVoxels(merge::makePacket(merged, m.lib.versions(), m.id)));
+      const Bytes pb = formats::writePacketFile(merge::makePacket(merged, m.lib.versions(), m.id));
       if (!transmit(pb, by_type, bytes)) continue;
       std::vector<merge::NamedPacket> back;
       deliver(pb, m.id, back, "packet from the host", by_type, bytes);
