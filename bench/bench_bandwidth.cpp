@@ -187,6 +187,7 @@ Totals run(const Scenario& sc, std::size_t frames_per_meeting, std::size_t meeti
       for (std::size_t q = 0; q < kRobots; ++q)
         if (q != r) {
           auto p = merge::makePacket(libs[r], libs[q].versions);
+          p.voxels.reset();
           t.packet_zply += double(formats::writePacketFile(p).size());
           p.voxels = freespace::voxelFacesOf(sc.world.grid, sensing.margin);
           const double whole = double(formats::writePacketFile(p).size());
