@@ -431,7 +431,7 @@ TEST(Packet, VoxelFacesPackTheSamePolytopesInFewerBytes) {
       recs.insert(recs.end(), t.begin(), t.end());
     }
     const double s = sc.grid.resolution();
-    const formats::VoxelFaces right = freespace::voxelFacesOf(sc.grid, test::testOptions().margin);  // as the rays were cast
+    const formats::VoxelFaces right = *freespace::voxelFacesOf(sc.grid, test::testOptions().margin);  // as the rays were cast
     const std::size_t zply = formats::packPolytopes(recs).size();
     std::size_t sizes[4] = {0, 0, 0, 0};
     const formats::VoxelFaces grids[4] = {right, {sc.grid.origin() + Vec3::Constant(0.37 * s), s, 2 * s}, {sc.grid.origin(), 1.5 * s, 3 * s},
@@ -468,7 +468,7 @@ TEST(Packet, CrossingValuesAreEveryVoxelBoundaryTheRayCrosses) {
   const auto& sc = test::scenes().front();
   const auto recs = test::trajectory(sc, 7, 2, 0);
   std::mt19937 rng(5);
-  const formats::VoxelFaces grids[] = {freespace::voxelFacesOf(sc.grid, test::testOptions().margin),
+  const formats::VoxelFaces grids[] = {*freespace::voxelFacesOf(sc.grid, test::testOptions().margin),
                                        {Vec3(-3.71, 2.013, -1.1), 0.013, 0},
                                        {Vec3(1e8, -1e8, 5), 0.5, 10},
                                        {Vec3(0.5, 0.25, -7), 1e-4, 0.3},
@@ -506,6 +506,22 @@ TEST(Packet, CrossingValuesAreEveryVoxelBoundaryTheRayCrosses) {
   }
   std::printf("%zu rays, %zu crossing values, each list as the brute force's\n", rays, values);
   EXPECT_GT(values, 1000u);
+}
+
+// A map whose grid no file can name (voxels below 1e-4 m, or over 5 m with the default margin of
+// two voxels: a margin beyond 10 m) gets none: its files and packets go without it (ZPLY), rather
+// than a writer's error.
+TEST(Packet, GridsNoFileCanNameAreLeftOut) {
+  const map::VoxelGrid coarse(Vec3::Zero(), 6.0, map::Index3(2, 2, 1), map::Occupancy::free);
+  EXPECT_FALSE(freespace::voxelFacesOf(coarse, -1).has_value());
+  ASSERT_TRUE(freespace::voxelFacesOf(coarse, 1.0).has_value());
+  EXPECT_EQ(freespace::voxelFacesOf(coarse, 1.0)->margin, 1.0);
+  const map::VoxelGrid fine(Vec3::Zero(), 5e-5, map::Index3(2, 2, 2), map::Occupancy::free);
+  EXPECT_FALSE(freespace::voxelFacesOf(fine, 0.2).has_value());
+  const map::VoxelGrid usual(Vec3(1, 2, 3), 0.1, map::Index3(2, 2, 2), map::Occupancy::free);
+  ASSERT_TRUE(freespace::voxelFacesOf(usual, -1).has_value());
+  EXPECT_EQ(freespace::voxelFacesOf(usual, -1)->margin, 0.2);
+  EXPECT_EQ(freespace::voxelFacesOf(usual, -1)->origin, Vec3(1, 2, 3));
 }
 
 // A ZPVX grid no reader can predict with is refused, naming the place.
@@ -661,6 +677,16 @@ Bytes inflatedStream(const Bytes& payload, std::size_t at) {
   return raw;
 }
 
+// The LEB128 integer at `at` in an inflated stream; `at` moves past it.
+std::uint64_t lebAt(const Bytes& raw, std::size_t& at) {
+  std::uint64_t v = 0;
+  for (int shift = 0;; shift += 7) {
+    const std::uint8_t b = raw.at(at++);
+    v |= std::uint64_t(b & 0x7f) << shift;
+    if (!(b & 0x80)) return v;
+  }
+}
+
 // An inflated stream of one polytope deflated and framed as packPolytopes frames it, after `prefix`
 // (ZPVX's grid, or nothing).
 Bytes framedStream(const Bytes& stream, const Bytes& prefix = {}) {
@@ -692,16 +718,8 @@ TEST(Packet, ForgedZplySectionsAreRefused) {
   // The inflated stream, and its fields: head, depth, the four section sizes, the sections.
   const Bytes raw = inflatedStream(good, 0);
   std::size_t at = 89;
-  auto leb = [&]() {
-    std::uint64_t v = 0;
-    for (int shift = 0;; shift += 7) {
-      const std::uint8_t b = raw.at(at++);
-      v |= std::uint64_t(b & 0x7f) << shift;
-      if (!(b & 0x80)) return v;
-    }
-  };
   std::uint64_t sizes[4];
-  for (auto& x : sizes) x = leb();
+  for (auto& x : sizes) x = lebAt(raw, at);
   const std::size_t rays = rec.range.size(), bits = (rays + 7) / 8;
   ASSERT_EQ(at + sizes[0] + sizes[1] + bits + sizes[2] + sizes[3], raw.size());
   Bytes section[5];
@@ -760,21 +778,14 @@ TEST(Packet, ForgedZplySectionsAreRefused) {
 TEST(Packet, ForgedZpvxSectionsAreRefused) {
   const auto& sc = test::scenes().front();
   const auto rec = test::trajectory(sc, 3, 1, 0).front();
-  const formats::VoxelFaces grid = freespace::voxelFacesOf(sc.grid, test::testOptions().margin);
+  const formats::VoxelFaces grid = *freespace::voxelFacesOf(sc.grid, test::testOptions().margin);
   const Bytes good = formats::packPolytopes({rec}, grid, formats::kPackedVoxelPolytopesChunk);
   const Bytes prefix(good.begin(), good.begin() + 40);
   const Bytes raw = inflatedStream(good, 40);
   // Head (88), depth, six sizes (flags, parents, four residual groups), flags, parents, bits, groups.
   std::size_t at = 89;
   std::uint64_t sizes[6];
-  for (auto& x : sizes) {
-    x = 0;
-    for (int shift = 0;; shift += 7) {
-      const std::uint8_t b = raw.at(at++);
-      x |= std::uint64_t(b & 0x7f) << shift;
-      if (!(b & 0x80)) break;
-    }
-  }
+  for (auto& x : sizes) x = lebAt(raw, at);
   const std::size_t rays = rec.range.size(), bits = (rays + 7) / 8;
   const std::size_t groups_at = at + sizes[0] + sizes[1] + bits;
   ASSERT_EQ(groups_at + sizes[2] + sizes[3] + sizes[4] + sizes[5], raw.size());
@@ -828,7 +839,7 @@ TEST(Packet, ForgedZpvxSectionsAreRefused) {
 TEST(Packet, ForgedZpvcCodingIsRefused) {
   const auto& sc = test::scenes().front();
   const auto rec = test::trajectory(sc, 3, 1, 0).front();
-  const formats::VoxelFaces grid = freespace::voxelFacesOf(sc.grid, test::testOptions().margin);
+  const formats::VoxelFaces grid = *freespace::voxelFacesOf(sc.grid, test::testOptions().margin);
   const Bytes good = formats::packPolytopes({rec}, grid);
   const Bytes prefix(good.begin(), good.begin() + 40);
   const Bytes raw = inflatedStream(good, 40);
@@ -837,14 +848,7 @@ TEST(Packet, ForgedZpvcCodingIsRefused) {
   ASSERT_NE(modes, 0) << "no group of this polytope is coded as crossings";
   std::size_t at = 90;
   std::uint64_t sizes[6];
-  for (auto& x : sizes) {
-    x = 0;
-    for (int shift = 0;; shift += 7) {
-      const std::uint8_t b = raw.at(at++);
-      x |= std::uint64_t(b & 0x7f) << shift;
-      if (!(b & 0x80)) break;
-    }
-  }
+  for (auto& x : sizes) x = lebAt(raw, at);
   const std::size_t bits = (rec.range.size() + 7) / 8;
   std::size_t group_at[4];
   group_at[0] = at + sizes[0] + sizes[1] + bits;

@@ -537,9 +537,6 @@ void checkSfi(const LibraryFile& lib, const std::string& file, std::uint64_t clu
                                          std::to_string(held[i]));
 }
 
-}  // namespace
-
-namespace {
 // What is wrong with a grid, or nothing (checkVoxelFaces, decodeVoxelFaces).
 std::optional<std::string> voxelFacesFault(const VoxelFaces& v, bool crossings) {
   if (!(v.origin.allFinite() && v.origin.cwiseAbs().maxCoeff() <= 1e9)) return "the origin is not finite or lies beyond 1e9 m";
@@ -576,6 +573,8 @@ VoxelFaces decodeVoxelFaces(ByteReader& in, bool crossings) {
   if (const auto fault = voxelFacesFault(v, crossings)) in.fail(at, "the voxel grid: " + *fault);
   return v;
 }
+
+bool validVoxelFaces(const VoxelFaces& v, bool crossings) { return !voxelFacesFault(v, crossings); }
 
 void checkVoxelFaces(const VoxelFaces& v, const std::string& what, bool crossings) {
   if (const auto fault = voxelFacesFault(v, crossings)) throw Error(ExitCode::software, what + ": " + *fault);

@@ -200,8 +200,6 @@ Bytes encodeClusterOf(const SfiRecords& s);
 Bytes encodeViewpoints(const SfiRecords& s);
 Bytes encodeSuperViewpoints(const SfiRecords& s);
 
-// A whole polytope file or library file, decoded and checked. Unknown chunk types are skipped
-// and listed in `skipped`.
 // The voxel grid of the map a robot's rays were cast in (mmm-star --map): a ray that stopped at a
 // voxel entered it through an axis-aligned face on the grid, so a neighbour's face predicts its
 // range, and its range is one of the few at which the ray crosses a voxel boundary (SPEC.md,
@@ -214,14 +212,18 @@ struct VoxelFaces {
   double margin = 0.2;         // how far short of the voxel mmm-star stopped its rays (--margin), metres: [0, 10]
 };
 inline constexpr std::size_t kVoxelFacesBytes = 40;  // f64 x 3 origin, f64 voxel size, f64 margin
-// The 40 bytes of a grid (as VGRD's payload and ZPVC's prefix), and back from `at` in `in`: a grid no
+// The 40 bytes of a grid (as VGRD's payload and ZPVC's prefix), and back from where `in` stands: a grid no
 // reader can predict with (not finite, origin beyond 1e9 m, voxel size outside (0, 100] m, or below
 // 1e-4 m with `crossings`, margin outside [0, 10] m) is an error naming the place.
 Bytes encodeVoxelFaces(const VoxelFaces& v);
 VoxelFaces decodeVoxelFaces(ByteReader& in, bool crossings);
-// The same check for a grid in memory: throws Error(software) naming `what` (a writer's grid).
+// The same check for a grid in memory: throws Error(software) naming `what` (a writer's grid), or
+// says whether it passes.
 void checkVoxelFaces(const VoxelFaces& v, const std::string& what, bool crossings);
+bool validVoxelFaces(const VoxelFaces& v, bool crossings);
 
+// A whole polytope file or library file, decoded and checked. Unknown chunk types are skipped
+// and listed in `skipped`.
 struct PolytopeFile {
   PolytopeRecord polytope;
   std::optional<VoxelFaces> voxels;  // VGRD: the grid its rays were cast in, when the file names it

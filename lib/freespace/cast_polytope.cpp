@@ -119,8 +119,10 @@ void validateOptions(const StarOptions& o) {
 
 double stopMargin(double margin, const map::VoxelGrid& grid) { return margin < 0 ? 2 * grid.resolution() : margin; }
 
-formats::VoxelFaces voxelFacesOf(const map::VoxelGrid& grid, double margin) {
-  return {grid.origin(), grid.resolution(), stopMargin(margin, grid)};
+std::optional<formats::VoxelFaces> voxelFacesOf(const map::VoxelGrid& grid, double margin) {
+  const formats::VoxelFaces v{grid.origin(), grid.resolution(), stopMargin(margin, grid)};
+  if (!formats::validVoxelFaces(v, true)) return std::nullopt;
+  return v;
 }
 
 formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::string& map_name, const Vec3& position,

@@ -4,6 +4,7 @@
 // the first unknown voxel or the sensor region's boundary (free vertices); neighbouring rays whose
 // end points are far apart are bisected. The result is the compact record of formats/SPEC.md.
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "core/geometry.hpp"
@@ -44,7 +45,9 @@ void validateOptions(const StarOptions& options);
 // the grid's voxels when it is negative.
 double stopMargin(double margin, const map::VoxelGrid& grid);
 // The voxel grid rays cast with `margin` (StarOptions::margin) in `grid` entered voxels on, as a
-// packet names it (ZPVC): the grid's origin and voxel size, and stopMargin(margin, grid).
-formats::VoxelFaces voxelFacesOf(const map::VoxelGrid& grid, double margin);
+// file (VGRD) and a packet (ZPVC) name it: the grid's origin and voxel size, and stopMargin(margin,
+// grid). None for a grid no file can name (voxels below 1e-4 m, a margin beyond 10 m: a map of
+// voxels over 5 m with the default margin), whose packets then go without it.
+std::optional<formats::VoxelFaces> voxelFacesOf(const map::VoxelGrid& grid, double margin);
 
 }  // namespace mmm::freespace

@@ -281,7 +281,7 @@ class Simulation {
   // The voxel grid every robot's polytopes were cast in (the world's): each library names it (VGRD),
   // as mmm-star's files do, so that packets carry it (ZPVC) and their ranges are predicted from voxel
   // faces. The same polytopes arrive, in fewer bytes.
-  formats::VoxelFaces voxels() const { return freespace::voxelFacesOf(world_, star_.margin); }
+  std::optional<formats::VoxelFaces> voxels() const { return freespace::voxelFacesOf(world_, star_.margin); }
 
   void refreshSfi(Robot& r, const std::vector<frontier::FrontierFacet>& before) {
     Stopwatch w(timings_.sfi);
