@@ -13,7 +13,7 @@ namespace mmm::formats {
 
 inline constexpr std::array<std::uint8_t, 8> kMagic = {0x89, 'M', 'M', 'M', '\r', '\n', 0x1a, '\n'};
 inline constexpr std::uint16_t kMajor = 1;
-inline constexpr std::uint16_t kMinor = 6;  // 1.1 added FRNT; 1.2 CLST, FCID, VIEW, SVPT; 1.3 packets (PHDR, VBAS, ZPOL); 1.4 ZPLY; 1.5 ZPVX; 1.6 ZPVC
+inline constexpr std::uint16_t kMinor = 6;  // 1.1 added FRNT; 1.2 CLST, FCID, VIEW, SVPT; 1.3 packets (PHDR, VBAS, ZPOL); 1.4 ZPLY; 1.5 ZPVX; 1.6 ZPVC, VGRD
 inline constexpr std::size_t kHeaderSize = 20;
 inline constexpr std::size_t kChunkOverhead = 12;  // length + type + CRC
 // No chunk may exceed this (also bounds what a reader allocates for one record).
