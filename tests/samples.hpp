@@ -1,6 +1,8 @@
 #pragma once
 // The records behind the golden files in formats/samples/. test_samples regenerates the files from
 // these and compares bytes; MMM_WRITE_SAMPLES=1 rewrites them (after a deliberate format change).
+#include <algorithm>
+
 #include "formats/container.hpp"
 #include "formats/packet.hpp"
 #include "formats/records.hpp"
@@ -98,6 +100,15 @@ inline std::vector<std::pair<std::string, Bytes>> goldenSamples() {
     // The same, packed with the voxel grid of the map its rays were cast in (ZPVC).
     p.voxels = sampleVoxels();
     out.emplace_back("packet-voxels.mmm", formats::writePacketFile(p));
+    // Its polytope with every range on a voxel boundary of that grid, as mmm-star's stopped rays are:
+    // the groups go as crossing symbols (a seed for the packet fuzzer's crossing decoder).
+    formats::PolytopeRecord& q = p.polytopes.front();
+    for (std::uint32_t i = 0; i < q.range.size(); ++i) {
+      const auto values = formats::crossingValues(q, *p.voxels, i);
+      const auto at = std::lower_bound(values.begin(), values.end(), std::int64_t(q.range[i]));
+      if (at != values.end()) q.range[i] = std::uint16_t(*at);
+    }
+    out.emplace_back("packet-crossings.mmm", formats::writePacketFile(p));
   }
   {
     // A mission for two robots: robot 1 visits one super viewpoint on its way, robot 2 goes straight.
