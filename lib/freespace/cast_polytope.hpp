@@ -8,7 +8,6 @@
 #include <string>
 
 #include "core/geometry.hpp"
-#include "formats/packet.hpp"
 #include "formats/records.hpp"
 #include "freespace/star_options.hpp"
 #include "map/voxel_grid.hpp"
