@@ -38,9 +38,10 @@ std::uint32_t u32At(ByteSpan b, std::size_t at) {
 // and cap itself for a free ray (its full length). Every range castPolytope gives a stopped ray is
 // one of them, so the index of a range among them, counted from the one nearest its prediction, is
 // a smaller number than its distance in quanta: at 1 cm quanta in 10 cm voxels, about a sixth.
-// atLeast / atMost walk them in order without listing them: per axis, the first crossing at or
-// past a value comes from inverting t, then a step or two either way (t and the floor of the units
-// are monotone in c in floating point, so the steps settle on the exact answer).
+// atLeast / atMost find the value at or past a given one and walk() goes through them in order,
+// without listing them: per axis, the first crossing at or past a value comes from inverting t, then
+// a step or two either way (t and the floor of the units are monotone in c in floating point, so the
+// steps settle on the exact answer).
 class Crossings {
  public:
   Crossings(const PolytopeRecord& rec, const VoxelFaces& grid, const Vec3& u, std::int64_t cap, bool with_cap)
@@ -414,10 +415,11 @@ class RangePredictor {
 std::uint32_t crossingSymbol(const Crossings& c, std::int64_t r, std::int64_t p, bool p_known) {
   if (r == p && p_known) return 0;  // most rays: a free ray's full length, or a face predicted right
   const std::uint32_t escape = 2 * zigzag(r - p) + 1;
-  const auto at = c.atLeast(r);
-  if (!at || *at != r) return escape;
-  if (r == p) return 0;  // r is a value, so the nearest to p
-  const std::int64_t from = *c.nearest(p, p_known);  // r is a value: there are values
+  // The walk from the value nearest p finds r, or passes it (r is no value) or the bound: then the
+  // escape.
+  const auto nearest = c.nearest(p, p_known);
+  if (!nearest) return escape;
+  const std::int64_t from = *nearest;
   if (r == from) return 0;
   const bool up = r > from;
   std::int64_t k = 0;
@@ -480,9 +482,11 @@ ParentCodes encodeParents(const PolytopeRecord& p, std::size_t first = 0) {
   return out;
 }
 
-// The size deflateRaw would give, from one stream kept per thread (reset, not made again: a fresh
-// stream's allocation and tables cost more than a small buffer's deflate).
-std::size_t deflatedSize(const Bytes& in) {
+// Raw deflate (level 9) from one stream kept per thread, reset rather than made again (a fresh
+// stream's allocation and tables cost more than a small buffer's deflate, and ZPVC deflates every
+// residual group twice to choose its coding); the result is a view of the thread's buffer, valid
+// until the next call.
+ByteSpan deflateView(const Bytes& in) {
   struct Stream {
     z_stream z{};
     Stream() {
@@ -499,22 +503,12 @@ std::size_t deflatedSize(const Bytes& in) {
   s.z.next_out = out.data();
   s.z.avail_out = uInt(out.size());
   if (deflate(&s.z, Z_FINISH) != Z_STREAM_END) throw Error(ExitCode::software, "zlib: deflate did not finish");
-  return s.z.total_out;
+  return ByteSpan(out.data(), s.z.total_out);
 }
-
+std::size_t deflatedSize(const Bytes& in) { return deflateView(in).size(); }
 Bytes deflateRaw(const Bytes& in) {
-  z_stream z{};
-  if (deflateInit2(&z, 9, Z_DEFLATED, -15, 9, Z_DEFAULT_STRATEGY) != Z_OK) throw Error(ExitCode::software, "zlib: deflateInit2 failed");
-  Bytes out(deflateBound(&z, uLong(in.size())));
-  z.next_in = const_cast<Bytef*>(in.data());
-  z.avail_in = uInt(in.size());
-  z.next_out = out.data();
-  z.avail_out = uInt(out.size());
-  const int rc = deflate(&z, Z_FINISH);
-  out.resize(z.total_out);
-  deflateEnd(&z);
-  if (rc != Z_STREAM_END) throw Error(ExitCode::software, "zlib: deflate did not finish");
-  return out;
+  const ByteSpan z = deflateView(in);
+  return Bytes(z.begin(), z.end());
 }
 
 // Inflates exactly `size` bytes, growing the output as bytes arrive (never by the declared size alone).
