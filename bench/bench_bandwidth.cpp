@@ -190,11 +190,9 @@ Totals run(const Scenario& sc, std::size_t frames_per_meeting, std::size_t meeti
           p.voxels.reset();
           t.packet_zply += double(formats::writePacketFile(p).size());
           p.voxels = freespace::voxelFacesOf(sc.world.grid, sensing.margin);
-          const double whole = double(formats::writePacketFile(p).size());
-          t.packet += whole;
-          // The same file with 1.5's chunk in place of ZPVC's (the framing is the same).
-          t.packet_zpvx += whole - double(formats::packPolytopes(p.polytopes, p.voxels).size()) +
-                           double(formats::packPolytopes(p.polytopes, p.voxels, formats::kPackedVoxelPolytopesChunk).size());
+          t.packet += double(formats::writePacketFile(p).size());
+          p.layout = formats::kPackedVoxelPolytopesChunk;  // the same packet as 1.5 wrote it
+          t.packet_zpvx += double(formats::writePacketFile(p).size());
         }
     formats::LibraryFile all;
     for (const auto& l : libs) {
