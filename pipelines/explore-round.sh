@@ -19,7 +19,7 @@ export MMM_BIN=${MMM_BIN:-$here/../build/release/tools}
 rm -rf "$out"
 mkdir -p "$out/missions" "$out/meetings"
 mapfile -t events < <(grep -v '^#' "$rec/events.txt")
-region= range=10 passes=20 extra=10 strategy=furthest min_area=0.5 discount=100
+region= range=10 passes=20 extra=10 strategy=furthest min_area=0.5 discount=100 urgency=100
 lib() { echo "$out/library-$1.mmm"; }
 libs_of() { local ids=$1 l=(); IFS=, read -ra l <<< "$ids"; for k in "${l[@]}"; do lib "$k"; done; }
 checked=0 differ=0
@@ -32,21 +32,21 @@ for ((i = 0; i < ${#events[@]}; i++)); do
   case $kind in
     region) region=$a; IFS=, read -r _ _ band_lo _ _ band_hi <<< "$a" ;;  # mmm-sim scans the region's band
     options)
-      read -r _ _ range _ passes _ extra _ strategy _ min_area _ discount <<< "${events[$i]}"
-      min_area=${min_area:-0} discount=${discount:-0} ;;  # (a record from before --min-area, --discount: none)
+      read -r _ _ range _ passes _ extra _ strategy _ min_area _ discount _ urgency <<< "${events[$i]}"
+      min_area=${min_area:-0} discount=${discount:-0} urgency=${urgency:-0} ;;  # (a record from before --min-area, --discount, --urgency: none)
     scan)  # scan ROBOT SEQUENCE STAMP POSE, then usually its plan: plan ROBOT NOW POSE MISSION
       step=(--library "$(lib "$a")" --map "$world" --robot "$a" --pose "$d" --sequence "$b" --stamp "$c" --region "$region" --range "$range"
         --band "$band_lo,$band_hi")
       read -r nk na nb nc nd _ <<< "${events[$((i + 1))]:-none}"
       if [ "$nk" = plan ] && [ "$na" = "$a" ] && [ "$nc" = "$d" ]; then
         step+=(--mission "$out/missions/$nd.mmm" --now "$nb" --route "$out/route-$a.mmm" --passes "$passes" --min-area "$min_area"
-          --discount "$discount")
+          --discount "$discount" --urgency "$urgency")
         i=$((i + 1))
       fi
       "$here/robot-step.sh" "${step[@]}" ;;
     plan)  # a plan after a meeting or an exchange: plan ROBOT NOW POSE MISSION
       "$here/robot-step.sh" --no-scan --library "$(lib "$a")" --robot "$a" --mission "$out/missions/$d.mmm" --now "$b" \
-        --plan-pose "$c" --route "$out/route-$a.mmm" --passes "$passes" --min-area "$min_area" --discount "$discount" ;;
+        --plan-pose "$c" --route "$out/route-$a.mmm" --passes "$passes" --min-area "$min_area" --discount "$discount" --urgency "$urgency" ;;
     exchange)  # exchange TIME ROBOTS, and when it opens a meeting: meeting N TIME PARTICIPANTS
       mapfile -t group < <(libs_of "$b")
       read -r nk na nb nc _ <<< "${events[$((i + 1))]:-none}"

@@ -6,17 +6,17 @@
 #
 # Usage: pipelines/robot-step.sh --library LIB --map MAP --robot K --pose X,Y,Z
 #          [--sequence N] [--stamp T] [--region X0,Y0,Z0,X1,Y1,Z1] [--range R] [--band ZMIN,ZMAX]
-#          [--mission MISSION --now T --route ROUTE [--plan-pose X,Y,Z]] [--passes N] [--min-area A] [--discount S] [--no-scan]
+#          [--mission MISSION --now T --route ROUTE [--plan-pose X,Y,Z]] [--passes N] [--min-area A] [--discount S] [--urgency S] [--no-scan]
 # --region: the exploration region of a library made by this first scan. --band: mmm-star's height
 # band (mmm-sim scans the region's). --route names the route
 # file: read as the warm start when it exists, then replaced. --passes makes the plan deterministic
-# (mmm-sim plans that way); without it the planner runs for its time budget. --min-area, --discount: mmm-plan's
+# (mmm-sim plans that way); without it the planner runs for its time budget. --min-area, --discount, --urgency: mmm-plan's
 # (mmm-sim's, the same defaults). --no-scan: plan only.
 # Tools are taken from $MMM_BIN (default: build/release/tools), else from PATH.
 set -euo pipefail
 bin=${MMM_BIN:-$(dirname "$0")/../build/release/tools}
 [ -x "$bin/mmm-star" ] && PATH="$bin:$PATH"
-lib= map= robot= pose= seq=0 stamp=0 region= range=10 band= mission= now= route= passes= min_area= discount= scan=1 plan_pose=
+lib= map= robot= pose= seq=0 stamp=0 region= range=10 band= mission= now= route= passes= min_area= discount= urgency= scan=1 plan_pose=
 while [ $# -gt 0 ]; do
   case $1 in
     --library) lib=$2; shift 2 ;;
@@ -35,6 +35,7 @@ while [ $# -gt 0 ]; do
     --passes) passes=$2; shift 2 ;;
     --min-area) min_area=$2; shift 2 ;;
     --discount) discount=$2; shift 2 ;;
+    --urgency) urgency=$2; shift 2 ;;
     --no-scan) scan=0; shift ;;
     -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
     *) echo "robot-step.sh: unknown argument $1 (see --help)" >&2; exit 64 ;;
@@ -59,6 +60,7 @@ if [ -n "$mission" ]; then
   [ -n "$passes" ] && args+=(--passes "$passes")
   [ -n "$min_area" ] && args+=(--min-area "$min_area")
   [ -n "$discount" ] && args+=(--discount "$discount")
+  [ -n "$urgency" ] && args+=(--urgency "$urgency")
   mmm-plan lonely "$lib" "${args[@]}" -o "$route.new"
   mv "$route.new" "$route"
 fi

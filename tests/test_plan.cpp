@@ -320,6 +320,123 @@ TEST(LonelyPlanner, ATiedRouteDoesNotReplaceTheWarmStart) {
   }
 }
 
+// The score of `visit` by the instance's urgency, summed independently of the planner: each visit's
+// value times exp(-arrival / urgency).
+double urgencyScore(const plan::LonelyInstance& inst, const std::vector<std::uint32_t>& visit, double* time = nullptr) {
+  double t = 0, score = 0;
+  std::size_t at = 0;
+  for (auto v : visit) {
+    t += inst.at(at, v + 2);
+    score += inst.value[v] * std::exp(-t / inst.urgency);
+    at = v + 2;
+  }
+  if (time) *time = t + inst.at(at, 1);
+  return score;
+}
+
+// The hole of `medium`, 2 robots, seed 11: the robot (0 m) was sent to a hole 20 m toward the
+// rendezvous (100 m), and found new frontiers 30 m the other way. The quickest order leaves the hole
+// for the way back; by urgency it comes first, unless the deadline allows only the quickest order.
+TEST(LonelyPlanner, UrgencyVisitsWhatIsNearFirstWithinTheDeadline) {
+  plan::LonelyInstance inst;
+  inst.nodes = 2;  // terminals: robot 0 (x = 0), meeting 1 (x = 100), hole 2 (x = 20), west 3 (x = -30)
+  const double x[4] = {0, 100, 20, -30};
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 4; ++b) inst.time.push_back(std::abs(x[a] - x[b]));
+  inst.value = {1, 1};
+  inst.budget = 250;
+  for (std::size_t limit : {std::size_t(12), std::size_t(0)}) {
+    SCOPED_TRACE(limit);
+    plan::SolveOptions o;
+    o.exact_limit = limit;
+    o.pass_limit = 20;
+    inst.urgency = 0;
+    const auto quick = plan::planLonely(inst, {}, o);
+    EXPECT_EQ(quick.visit, (std::vector<std::uint32_t>{1, 0}));  // west, then the hole on the way
+    EXPECT_DOUBLE_EQ(quick.time, 160);
+    EXPECT_DOUBLE_EQ(quick.score, 2);
+    inst.urgency = 100;
+    const auto urgent = plan::planLonely(inst, {}, o);
+    EXPECT_EQ(urgent.visit, (std::vector<std::uint32_t>{0, 1}));  // the hole first: e^-0.2 + e^-0.7 > e^-0.3 + e^-0.8
+    EXPECT_DOUBLE_EQ(urgent.time, 200);
+    EXPECT_NEAR(urgent.score, std::exp(-0.2) + std::exp(-0.7), 1e-12);
+    EXPECT_DOUBLE_EQ(urgent.value, quick.value);
+    // Kept as the warm start, and not replaced by the quicker order.
+    EXPECT_EQ(plan::planLonely(inst, {0, 1}, o).visit, (std::vector<std::uint32_t>{0, 1}));
+    EXPECT_EQ(plan::planLonely(inst, {1, 0}, o).visit, (std::vector<std::uint32_t>{0, 1}));
+    // 190 s: only the quickest order makes the meeting with both.
+    inst.budget = 190;
+    const auto tight = plan::planLonely(inst, {}, o);
+    EXPECT_EQ(tight.visit, (std::vector<std::uint32_t>{1, 0}));
+    EXPECT_LE(tight.time, 190);
+    inst.budget = 250;
+  }
+}
+
+// Random instances with an urgency: the planner chooses the same worth as without one (the urgency
+// orders, it does not choose), keeps the deadline, scores at least what the quickest order's answer
+// scores (and what the warm start does, unless the answer is worth more), and leaves no or-opt or 2-opt move that would raise
+// the score within the deadline (checked by trying every one).
+TEST(LonelyPlanner, UrgencyOrdersRandomRoutesToALocalOptimumWithinTheDeadline) {
+  std::mt19937_64 rng(23);
+  std::size_t reordered = 0, checked = 0;
+  for (int n = 0; n < 400; ++n) {
+    const std::size_t nodes = 2 + rng() % 20;
+    auto inst = randomLonely(rng, nodes);
+    std::vector<std::uint32_t> warm;
+    for (std::uint32_t v = 0; v < nodes; ++v)
+      if (rng() % 3 == 0 && inst.value[v] > 0) warm.push_back(v);
+    std::shuffle(warm.begin(), warm.end(), rng);
+    plan::SolveOptions o;
+    o.pass_limit = 1000;  // the ordering runs to its end
+    if (n % 2) o.exact_limit = 0;
+    SCOPED_TRACE("instance " + std::to_string(n));
+    inst.urgency = 0;
+    const auto quick = plan::planLonely(inst, warm, o);
+    inst.urgency = 5.0 + double(rng() % 100);
+    const auto r = plan::planLonely(inst, warm, o);
+    if (r.late) continue;
+    ++checked;
+    EXPECT_NEAR(r.value, quick.value, 1e-9);
+    double t = 0;
+    EXPECT_NEAR(r.score, urgencyScore(inst, r.visit, &t), 1e-12);
+    EXPECT_DOUBLE_EQ(r.time, t);
+    EXPECT_LE(r.time, inst.budget);
+    EXPECT_GE(r.score, urgencyScore(inst, quick.visit) - 1e-9);
+    // A warm start that makes the deadline is replaced only by a route worth more, or as much and
+    // scoring higher (a route worth more may score less: its extra visits delay the others).
+    double warm_time = 0, warm_value = 0;
+    const double warm_score = urgencyScore(inst, warm, &warm_time);
+    for (auto v : warm) warm_value += inst.value[v];
+    if (warm_time <= inst.budget) {
+      EXPECT_TRUE(r.value > warm_value + 1e-9 || r.score >= warm_score - 1e-9) << r.value << " " << warm_value << " " << r.score << " " << warm_score;
+    }
+    if (r.visit != quick.visit) ++reordered;
+    const std::size_t m = r.visit.size();
+    for (std::size_t i = 0; i < m; ++i)
+      for (std::size_t j = 0; j < m; ++j) {
+        if (i == j) continue;
+        auto v = r.visit;
+        const auto x = v[i];
+        v.erase(v.begin() + std::ptrdiff_t(i));
+        v.insert(v.begin() + std::ptrdiff_t(j), x);
+        double vt = 0;
+        const double s = urgencyScore(inst, v, &vt);
+        EXPECT_FALSE(vt <= inst.budget && s > r.score + 1e-9) << "moving " << i << " to " << j << " scores " << s << " > " << r.score;
+      }
+    for (std::size_t i = 0; i + 1 < m; ++i)
+      for (std::size_t j = i + 1; j < m; ++j) {
+        auto v = r.visit;
+        std::reverse(v.begin() + std::ptrdiff_t(i), v.begin() + std::ptrdiff_t(j + 1));
+        double vt = 0;
+        const double s = urgencyScore(inst, v, &vt);
+        EXPECT_FALSE(vt <= inst.budget && s > r.score + 1e-9) << "reversing " << i << ".." << j << " scores " << s << " > " << r.score;
+      }
+  }
+  EXPECT_GT(checked, 300u);
+  EXPECT_GT(reordered, 50u) << "the urgency never changed an order: the test misses the rule";
+}
+
 TEST(LonelyPlanner, NoPathToTheMeetingIsAnError) {
   plan::LonelyInstance inst;
   inst.nodes = 0;

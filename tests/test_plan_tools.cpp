@@ -232,6 +232,48 @@ TEST(MmmPlan, LonelyValuesAreDiscountedByTravelTime) {
   EXPECT_FALSE(std::filesystem::exists(d / "x.mmm"));
 }
 
+// --urgency orders the visits worth the most soonest: the same super viewpoints as the quickest
+// order (--urgency 0), within the deadline, and a higher sum of value x exp(-arrival / urgency),
+// summed here from the route file's visits (--penalty 0: the other robot's super viewpoints count too, for
+// more visits to order).
+TEST(MmmPlan, LonelyUrgencyOrdersTheSameVisitsWorthTheMostSoonest) {
+  const auto& f = fixture();
+  test::TempDir d;
+  const std::string mission = d / "m.mmm";
+  ASSERT_EQ(run(toolPath("mmm-plan") + " meeting " + f.host + " --robots " + f.robots + " -o " + mission).code, 0);
+  const std::string lib = f.round + "/library.mmm";
+  auto plan = [&](double urgency) {
+    const std::string route = d / ("r" + std::to_string(int(urgency)) + ".mmm");
+    const auto r = run(toolPath("mmm-plan") + " lonely " + lib + " --robot 1 --mission " + mission + " --now 12 --min-area 0 --penalty 0 --passes 20 --urgency " +
+                       std::to_string(urgency) + " -o " + route);
+    EXPECT_EQ(r.code, 0) << r.err;
+    return info(route)["route"];
+  };
+  auto score = [](const json& a, double urgency) {
+    double s = 0;
+    for (const auto& v : a["visits"]) s += v["value"].get<double>() * std::exp(-(v["arrival"].get<double>() - 12) / urgency);
+    return s;
+  };
+  auto ids = [](const json& a) {
+    std::vector<std::uint32_t> out;
+    for (const auto& v : a["visits"]) out.push_back(v["super_viewpoint"].get<std::uint32_t>());
+    return out;
+  };
+  const json quick = plan(0), urgent = plan(30);
+  ASSERT_GT(quick["visits"].size(), 2u);
+  auto a = ids(quick), b = ids(urgent);
+  EXPECT_NE(a, b) << "the same order either way: the test misses the rule";
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  EXPECT_EQ(a, b);
+  EXPECT_NEAR(urgent["value"].get<double>(), quick["value"].get<double>(), 1e-6);
+  EXPECT_LE(urgent["time"].get<double>(), urgent["deadline"].get<double>() - 12 + 1e-6);
+  EXPECT_GT(score(urgent, 30), score(quick, 30) + 1e-9);
+  const auto bad = run(toolPath("mmm-plan") + " lonely " + lib + " --robot 1 --mission " + mission + " --urgency nan -o " + (d / "x.mmm"));
+  EXPECT_EQ(bad.code, 64) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(d / "x.mmm"));
+}
+
 TEST(MmmPlan, MatrixModeAnswersAsJson) {
   test::TempDir d;
   const std::string meeting = d / "meeting.json", lonely = d / "lonely.json";

@@ -20,7 +20,7 @@ using test::toolPath;
 TEST(MmmSim, RunJsonAndTheRecordOfARound) {
   test::TempDir dir;
   const std::string world = dir / "w.bt", rec = dir / "rec";
-  ASSERT_EQ(run(toolPath("mmm-world") + " --size 28x28x3 --obstacles 8 --seed 3 -o " + world).code, 0);
+  ASSERT_EQ(run(toolPath("mmm-world") + " --size 30x30x3 --obstacles 8 --seed 3 -o " + world).code, 0);  // two meetings before all is seen
   const auto r = run(toolPath("mmm-sim") + " --world " + world + " --robots 2 --sense-every 3 --target 1 --stop-after-meetings 2 --record " +
                      rec + " --json " + (dir / "run.json"));
   ASSERT_EQ(r.code, 0) << r.err;

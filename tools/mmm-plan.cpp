@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
   cli.fallthrough();
   std::string library, robots_file, strategy = "furthest", output, mission_file, previous_file, instance_file, position_text;
   double budget_ms = -1, makespan_weight = 0, extra_time = 0, now = 0, penalty = 1.0, min_area = mmm::plan::kDefaultMinFrontierArea,
-         discount = mmm::plan::kDefaultLonelyDiscount;
+         discount = mmm::plan::kDefaultLonelyDiscount, urgency = mmm::plan::kDefaultLonelyUrgency;
   std::uint32_t robot = 0;
   std::size_t passes = 0;
   auto* meeting = cli.add_subcommand("meeting", "The host's mission from a merged library: rendezvous, its time T_c, a route per robot");
@@ -56,6 +56,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   lonely->add_option("--discount", discount,
                      "A super viewpoint's value is discounted by exp(-T / DISCOUNT), T the robot's travel time to it, s (0: no discount)")
+      ->capture_default_str();
+  lonely->add_option("--urgency", urgency,
+                     "The visits go in the order worth the most soonest, value x exp(-A / URGENCY), A the arrival time along the route, s (0: the quickest order)")
       ->capture_default_str();
   lonely->add_option("-o,--output", output, "Output route file (- for stdout)")->required();
   auto* matrix = cli.add_subcommand("matrix", "The same solvers on a cost matrix (instance.json, formats/PLANNING.md); the answer as JSON");
@@ -91,6 +94,7 @@ int main(int argc, char** argv) {
         if (!std::isfinite(penalty) || penalty < 0 || penalty > 1e6) throw mmm::UsageError("--penalty must be in [0, 1e6]");
         if (!std::isfinite(min_area) || min_area < 0 || min_area > 1e6) throw mmm::UsageError("--min-area must be in [0, 1e6] m^2");
         if (!std::isfinite(discount) || discount < 0 || discount > 1e7) throw mmm::UsageError("--discount must be in [0, 1e7] s");
+        if (!std::isfinite(urgency) || urgency < 0 || urgency > 1e7) throw mmm::UsageError("--urgency must be in [0, 1e7] s");
       },
       [&] {
         mmm::plan::SolveOptions solve;
@@ -107,7 +111,7 @@ int main(int argc, char** argv) {
             const auto r = mmm::plan::planLonely(problem.lone, problem.warm, solve);
             nlohmann::json visits = nlohmann::json::array();
             for (auto v : r.visit) visits.push_back(problem.node_ids[v]);
-            answer = {{"problem", "lonely"}, {"visits", visits}, {"time", r.time}, {"value", r.value}, {"late", r.late}, {"exact", r.exact}};
+            answer = {{"problem", "lonely"}, {"visits", visits}, {"time", r.time}, {"value", r.value}, {"score", r.score}, {"late", r.late}, {"exact", r.exact}};
             tool.setCount("visits", r.visit.size());
           } else {
             if (cli.get_subcommand("matrix")->count("--makespan-weight")) problem.meeting.makespan_weight = makespan_weight;
@@ -177,6 +181,7 @@ int main(int argc, char** argv) {
           req.penalty = penalty;
           req.min_area = min_area;
           req.discount = discount;
+          req.urgency = urgency;
           req.mission_name = mmm::isStdio(mission_file) ? "<stdin>" : mission_file;
           req.solve = solve;
           if (!position_text.empty()) {

@@ -66,6 +66,9 @@ int main(int argc, char** argv) {
   cli.add_option("--discount", o.discount,
                  "MMM's lonely routes: a super viewpoint's value is discounted by exp(-T / DISCOUNT), T the robot's travel time to it, s (0: none; mmm-plan lonely --discount)")
       ->capture_default_str();
+  cli.add_option("--urgency", o.urgency,
+                 "MMM's lonely routes: the visits go in the order worth the most soonest, value x exp(-A / URGENCY), A the arrival time along the route, s (0: the quickest order; mmm-plan lonely --urgency)")
+      ->capture_default_str();
   cli.add_flag("--check-libraries", o.check_libraries,
                "At the end, write each robot's library, read it back and compute its frontiers afresh (library_valid in run.json; costs a library build per robot)");
   cli.add_option("--passes", o.passes, "Local-search passes of every plan (mmm-plan --passes)")->capture_default_str();

@@ -102,7 +102,7 @@ std::vector<RobotState> robotsFrom(const json& j, const std::string& file) {
 
 MatrixProblem matrixProblemFrom(const json& j, const std::string& file) {
   if (!j.is_object()) throw DataError(file, "expected a JSON object");
-  static const std::vector<std::string> known = {"problem", "robots", "nodes", "lengths", "makespan_weight", "speed", "budget", "warm_start"};
+  static const std::vector<std::string> known = {"problem", "robots", "nodes", "lengths", "makespan_weight", "speed", "budget", "warm_start", "urgency"};
   for (const auto& [key, value] : j.items())
     if (std::find(known.begin(), known.end(), key) == known.end()) throw DataError(file, "unknown field \"" + key + "\"");
   MatrixProblem p;
@@ -159,6 +159,7 @@ MatrixProblem matrixProblemFrom(const json& j, const std::string& file) {
     if (!j.contains("budget")) throw DataError(file, "budget: missing (seconds until the meeting)");
     p.lone.nodes = nodes;
     p.lone.budget = number(j["budget"], "budget", -1e12, 1e12);
+    p.lone.urgency = j.contains("urgency") ? number(j["urgency"], "urgency", 0, 1e7) : 0.0;
     p.lone.value = value;
     p.lone.time.resize(T * T);
     for (std::size_t i = 0; i < T * T; ++i) p.lone.time[i] = len[i] / speed;
@@ -398,6 +399,7 @@ RouteFile planLonelyRoute(const frontier::EnvironmentLibrary& lib, const formats
   // crosses the map, instead of leaving slivers behind that later each cost a trip back.
   if (request.discount > 0)
     for (std::size_t v = 0; v < svps.size(); ++v) inst.value[v] *= std::exp(-inst.at(0, v + 2) / request.discount);
+  inst.urgency = request.urgency;
   std::vector<std::uint32_t> warm;
   if (previous)
     for (const auto& v : previous->visits) {

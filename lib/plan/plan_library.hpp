@@ -34,6 +34,10 @@ inline constexpr double kDefaultMinFrontierArea = 0.5;  // m^2
 // Lonely routes: a super viewpoint's value is discounted by exp(-T / this), T the robot's travel time
 // to it (s); 0 = no discount (formats/PLANNING.md, "Lonely routes").
 inline constexpr double kDefaultLonelyDiscount = 100;
+// Lonely routes: the visits go in the order worth the most soonest, value x exp(-arrival / this),
+// arrival the robot's time along the route to the visit (s); 0 = the quickest order
+// (formats/PLANNING.md, "Lonely routes").
+inline constexpr double kDefaultLonelyUrgency = 100;
 
 struct MeetingRequest {
   MeetingStrategy strategy = MeetingStrategy::furthest;
@@ -85,6 +89,7 @@ struct LonelyRequest {
   double looked_radius = 0.5;    // metres: see worthVisiting
   double min_area = kDefaultMinFrontierArea;  // m^2: see largeEnough
   double discount = kDefaultLonelyDiscount;   // s: see kDefaultLonelyDiscount
+  double urgency = kDefaultLonelyUrgency;     // s: see kDefaultLonelyUrgency
   // Paths between super viewpoints are searched this far (metres); farther pairs go by way of the
   // robot or the meeting position (PoseGraph::lengths): real paths, upper bounds, far faster on big libraries.
   double search_radius = 30.0;

@@ -787,15 +787,72 @@ void evaluate(const LonelyInstance& inst, LonelyRoute& route) {
   std::size_t at = 0;
   route.time = 0;
   route.value = 0;
+  route.score = 0;
   for (auto v : route.visit) {
     route.time += inst.at(at, v + 2);
     route.value += inst.value[v];
+    route.score += inst.urgency > 0 ? inst.value[v] * std::exp(-route.time / inst.urgency) : inst.value[v];
     at = v + 2;
   }
   route.time += inst.at(at, 1);
 }
 
 namespace {
+
+// The score and time of the route whose k-th of `size` nodes is node(k), summed as evaluate() sums
+// them (urgency > 0).
+template <class Node>
+std::pair<double, double> scoreAndTimeOf(const LonelyInstance& inst, std::size_t size, Node&& node) {
+  std::size_t at = 0;
+  double t = 0, score = 0;
+  for (std::size_t k = 0; k < size; ++k) {
+    const std::size_t v = node(k);
+    t += inst.at(at, v + 2);
+    score += inst.value[v] * std::exp(-t / inst.urgency);
+    at = v + 2;
+  }
+  return {score, t + inst.at(at, 1)};
+}
+
+// The same visits in the order worth the most soonest (urgency > 0): an or-opt move (one visit to
+// another place) or a 2-opt move (a stretch reversed) is taken when it raises the score and keeps the
+// deadline, until none does or the passes run out. The solvers choose what fits by the deadline and
+// string it in the quickest order, which leaves what lies near the robot for the way back when the
+// rendezvous lies beyond it: a robot sent to clear a hole 30 s away went a minute the other way
+// first and came back for it 200 s later, the last 1% of the map (`medium`, 2 robots, seed 11).
+void orderByUrgency(const LonelyInstance& inst, std::vector<std::uint32_t>& visit, const SolveOptions& o) {
+  if (!(inst.urgency > 0) || visit.size() < 2) return;
+  SearchBudget budget(o);
+  const std::size_t n = visit.size();
+  double best = scoreAndTimeOf(inst, n, [&](std::size_t k) { return visit[k]; }).first;
+  for (bool better = true; better && budget.another();) {
+    better = false;
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = 0; j < n; ++j) {
+        if (i == j) continue;
+        // Position i's visit moved to position j.
+        const auto [s, t] = scoreAndTimeOf(inst, n, [&](std::size_t k) {
+          if (k == j) return visit[i];
+          const std::size_t r = k < j ? k : k - 1;  // position in the route without i
+          return visit[r < i ? r : r + 1];
+        });
+        if (t <= inst.budget && s > best + 1e-9) {
+          const auto moved = visit[i];
+          visit.erase(visit.begin() + std::ptrdiff_t(i));
+          visit.insert(visit.begin() + std::ptrdiff_t(j), moved);
+          best = s, better = true;
+        }
+      }
+    for (std::size_t i = 0; i + 1 < n; ++i)
+      for (std::size_t j = i + 1; j < n; ++j) {
+        const auto [s, t] = scoreAndTimeOf(inst, n, [&](std::size_t k) { return k < i || k > j ? visit[k] : visit[i + j - k]; });
+        if (t <= inst.budget && s > best + 1e-9) {
+          std::reverse(visit.begin() + std::ptrdiff_t(i), visit.begin() + std::ptrdiff_t(j + 1));
+          best = s, better = true;
+        }
+      }
+  }
+}
 
 double routeTime(const LonelyInstance& inst, const std::vector<std::uint32_t>& visit) {
   std::size_t at = 0;
@@ -1053,13 +1110,19 @@ LonelyRoute planLonely(const LonelyInstance& inst, const std::vector<std::uint32
   } else {
     improveLonely(inst, cand, out.visit, o, out.iterations);
   }
+  orderByUrgency(inst, out.visit, o);
+  orderByUrgency(inst, warm_route.visit, o);
+  evaluate(inst, warm_route);
   evaluate(inst, out);
-  // The warm start stays unless the answer is better: worth more, or worth as much and quicker.
+  // The warm start stays unless the answer is better: worth more, or worth as much and scoring
+  // higher by the urgency (without one: quicker).
   // Routes that only reorder the same visits often tie exactly (legs between far super viewpoints
   // are priced by way of the robot, so trips out and back from it sum the same in any order), and
   // a tie broken another way at each replan turned a robot back and forth between two scans. (The
   // exact answer and the search are never worth less; that half is a guard.)
-  const bool better = out.value > warm_route.value + 1e-9 || (out.value >= warm_route.value - 1e-9 && out.time < warm_route.time - 1e-9);
+  const bool tied = out.value >= warm_route.value - 1e-9;
+  const bool better = out.value > warm_route.value + 1e-9 ||
+                      (tied && (inst.urgency > 0 ? out.score > warm_route.score + 1e-9 : out.time < warm_route.time - 1e-9));
   if (!better) {
     warm_route.exact = out.exact;
     warm_route.iterations = out.iterations;

@@ -77,6 +77,9 @@ struct LonelyInstance {
   std::vector<double> time;
   std::vector<double> value;  // per node: its prize (frontier area) less its penalty; <= 0 is never worth a detour
   double budget = 0;          // seconds until the meeting (its time minus now)
+  // Seconds; above 0, the visits go in the order worth the most soonest: the largest sum of value x
+  // exp(-arrival / urgency), arrival the seconds from now along the route (0: the quickest order).
+  double urgency = 0;
   double at(std::size_t a, std::size_t b) const { return time[a * (nodes + 2) + b]; }
 };
 
@@ -84,6 +87,7 @@ struct LonelyRoute {
   std::vector<std::uint32_t> visit;  // nodes in order, between the robot and the meeting
   double time = 0;                   // robot -> visits -> meeting, seconds
   double value = 0;                  // sum of the visited nodes' values
+  double score = 0;                  // sum of value x exp(-arrival / urgency); urgency 0: the value
   bool late = false;                 // even the direct way misses the deadline (then visit is empty)
   bool exact = false;
   std::size_t iterations = 0;
@@ -93,9 +97,11 @@ struct LonelyRoute {
 void evaluate(const LonelyInstance& inst, LonelyRoute& route);
 // Best route by the deadline. `warm`: the previous route (nodes that no longer exist, are worth
 // nothing now or are unreachable are dropped; while it is too long, the node whose removal saves the
-// most time per unit of value goes). The result is the repaired warm start unless better (worth
-// more, or as much and quicker: a tie keeps the robot's way), never late when the direct way is on
-// time, and never visits a node without a path or worth nothing.
+// most time per unit of value goes). With an urgency, the chosen visits are then ordered by it
+// (or-opt and 2-opt moves that raise the score within the deadline). The result is the repaired warm
+// start unless better (worth more, or as much and scoring higher by the urgency, or without one
+// quicker: a tie keeps the robot's way), never late when the direct way is on time, and never visits
+// a node without a path or worth nothing.
 LonelyRoute planLonely(const LonelyInstance& inst, const std::vector<std::uint32_t>& warm = {}, const SolveOptions& o = {});
 
 }  // namespace mmm::plan

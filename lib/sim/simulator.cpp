@@ -145,7 +145,7 @@ class Simulation {
               << "region " << exact(region_->min) << "," << exact(region_->max) << "\n"
               << "options sensor_range " << exact(o.star.range) << " passes " << o.passes << " extra_time " << exact(o.extra_time)
               << " strategy " << (o.strategy == plan::MeetingStrategy::nearest ? "nearest" : o.strategy == plan::MeetingStrategy::shortest ? "shortest" : "furthest")
-              << " min_area " << exact(o.min_area) << " discount " << exact(o.discount) << "\n";
+              << " min_area " << exact(o.min_area) << " discount " << exact(o.discount) << " urgency " << exact(o.urgency) << "\n";
     }
   }
 
@@ -212,7 +212,7 @@ class Simulation {
                                 {o_.dt, 1e-3, 10.0, "--dt"}, {o_.sense_every, 0.1, 100.0, "--sense-every"},
                                 {o_.extra_time, 0.0, 1e5, "--extra-time"}, {o_.meeting_timeout, 0.0, 1e5, "--meeting-timeout"},
                                 {o_.target, 0.01, 2.0, "--target"}, {o_.min_area, 0.0, 1e6, "--min-area"},
-                                {o_.discount, 0.0, 1e7, "--discount"}})
+                                {o_.discount, 0.0, 1e7, "--discount"}, {o_.urgency, 0.0, 1e7, "--urgency"}})
       if (!std::isfinite(v) || v < lo || v > hi) bad(std::string(n) + " must be in [" + exact(lo) + ", " + exact(hi) + "]");
     if (!o_.start.allFinite()) bad("--start must be finite");
     for (const auto& f : o_.failures)
@@ -339,6 +339,7 @@ class Simulation {
     req.solve.pass_limit = o_.passes;
     req.min_area = o_.min_area;
     req.discount = o_.discount;
+    req.urgency = o_.urgency;
     req.graphs = &r.graphs;
     req.mission_name = "mission " + std::to_string(m.id);
     if (events_.is_open()) events_ << "plan " << r.id << " " << exact(t) << " " << exact(r.position) << " " << m.id << "\n";
@@ -1259,7 +1260,7 @@ class Simulation {
                       {"time_limit", o_.time_limit},   {"packet_loss", o_.packet_loss},  {"dt", o_.dt},
                       {"sense_every", o_.sense_every}, {"extra_time", o_.extra_time},    {"meeting_timeout", o_.meeting_timeout},
                       {"target", o_.target},           {"passes", o_.passes},            {"min_area", o_.min_area},
-                      {"discount", o_.discount}};
+                      {"discount", o_.discount},       {"urgency", o_.urgency}};
     json fails = json::array();
     for (const auto& f : o_.failures) fails.push_back({{"robot", f.robot}, {"time", f.time}});
     out["options"]["failures"] = fails;

@@ -79,6 +79,7 @@ struct SimOptions {
   // larger one is left (plan::largeEnough; mmm-plan --min-area).
   double min_area = plan::kDefaultMinFrontierArea;
   double discount = plan::kDefaultLonelyDiscount;  // s, MMM's lonely routes (mmm-plan lonely --discount)
+  double urgency = plan::kDefaultLonelyUrgency;    // s, MMM's lonely routes (mmm-plan lonely --urgency)
   freespace::StarOptions star;  // the sensor (star.range is the sensor range)
   double coverage_cell = 0.5, clearance = 0.3;  // the coverage reference (sim/coverage.hpp)
   std::string record_dir;       // when set: libraries at each meeting, missions, scans, trajectories
