@@ -324,6 +324,11 @@ class Simulation {
       chooseTargets({r.id}, t);
       return;
     }
+    // The route held: the rest of its polyline runs through free space the library still holds (it
+    // only grows), whatever the new plan finds.
+    const double held_rest = restOfRoute(r);
+    const std::size_t held_next = r.next;
+    std::optional<plan::RouteFile> held = std::move(r.route);
     r.route.reset();
     r.next = 1;
     r.arrived.reset();
@@ -349,6 +354,17 @@ class Simulation {
                                       "robot " + std::to_string(r.id) + "'s library");
     } catch (const DataError& e) {
       plan_errors_.push_back({{"time", t}, {"robot", r.id}, {"error", e.what()}});
+      return;
+    }
+    // A plan that finds the robot late while the rest of the route held would still make the meeting:
+    // the held route stays. The pose graph joins a robot only to the polytopes that contain it, and
+    // the way on from a point between a super viewpoint and the next origin went by that super
+    // viewpoint: once its frontier is cleared, the graph's way from there can be longer than the rest
+    // of the polyline (pillar.pcd, 2 robots: 21 s against 13, 3 s late).
+    if (r.route->late && held && held->deadline == r.route->deadline && held_next < held->polyline.size() &&
+        t + held_rest / o_.speed <= r.route->deadline) {
+      r.route = std::move(held);
+      r.next = held_next;
       return;
     }
     r.previous = r.route;
