@@ -7,7 +7,10 @@
 // budget; for Furthest (the paper's choice) the gap to a 10 s run of our own search (CBC does not
 // finish these sizes in 10 minutes; the small instances below are the exact case). Then small
 // instances (up to 3 robots, 10 super viewpoints), solved exactly: the time.
-// Usage: bench_plan [--instances N] [--reference-ms MS] [--budget-ms MS (the planner's, 50)] [--case 0|1|2 (one case, no small instances)]
+// --lonely: instead, lonely routes (20, 40 and 60 super viewpoints on the same floors, the robot and
+// the meeting at random cells, 200-800 s more than the direct time to the meeting, 20 passes as
+// mmm-sim plans), solved with --urgency 0 and 100 s side by side: the solve time and the route's score.
+// Usage: bench_plan [--instances N] [--reference-ms MS] [--budget-ms MS (the planner's, 50)] [--case 0|1|2 (one case, no small instances)] [--lonely]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -119,19 +122,64 @@ double median(std::vector<double> v) {
 }
 double maxOf(const std::vector<double>& v) { return v.empty() ? 0 : *std::max_element(v.begin(), v.end()); }
 
+// A lonely instance on `f`: the robot, the meeting and `nodes` super viewpoints at random reachable
+// cells, values of 0.5-10 m^2, a budget of the direct time and 200-800 s (1 m/s; mmm-sim's missions
+// leave robots minutes, and routes of 10-40 visits).
+plan::LonelyInstance makeLonely(const Floor& f, std::mt19937_64& rng, std::size_t nodes) {
+  const auto m = makeInstance(f, rng, 2, nodes);  // terminals: robot, meeting, then the nodes
+  plan::LonelyInstance inst;
+  inst.nodes = nodes;
+  inst.time = m.length;
+  for (std::size_t v = 0; v < nodes; ++v) inst.value.push_back(0.5 + double(rng() % 96) / 10);
+  inst.budget = inst.at(0, 1) + 200 + double(rng() % 601);
+  return inst;
+}
+
+int lonelyBench(const std::vector<Floor>& floors, int instances) {
+  std::printf("| super viewpoints | visits (median) | solve median, urgency 0 (ms) | urgency 100 s (ms) | ratio | max, urgency 100 s (ms) | score, urgency 100 over 0 (median) | route time, 100 over 0 (median) |\n|---|---|---|---|---|---|---|---|\n");
+  for (std::size_t nodes : {20, 40, 60}) {
+    std::mt19937_64 rng(nodes);
+    std::vector<double> ms[2], score_ratio, time_ratio, visits;
+    for (int n = 0; n < instances; ++n) {
+      auto inst = makeLonely(floors[std::size_t(n) % floors.size()], rng, nodes);
+      plan::SolveOptions o;
+      o.pass_limit = 20;
+      plan::LonelyRoute r[2];
+      for (int u = 0; u < 2; ++u) {  // side by side, the quickest order first
+        inst.urgency = u ? 100 : 0;
+        const auto t0 = Clock::now();
+        r[u] = plan::planLonely(inst, {}, o);
+        ms[u].push_back(msSince(t0));
+      }
+      plan::LonelyRoute quick = r[0];
+      inst.urgency = 100;
+      plan::evaluate(inst, quick);  // the quickest order's score by the urgency
+      if (quick.score > 0) score_ratio.push_back(r[1].score / quick.score);
+      if (r[0].time > 0) time_ratio.push_back(r[1].time / r[0].time);
+      visits.push_back(double(r[1].visit.size()));
+    }
+    std::printf("| %zu | %.0f | %.2f | %.2f | %.2f | %.2f | %.3f | %.3f |\n", nodes, median(visits), median(ms[0]), median(ms[1]), median(ms[1]) / median(ms[0]), maxOf(ms[1]),
+                median(score_ratio), median(time_ratio));
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int instances = 20, only_case = -1;
   double reference_ms = 10000, budget_ms = 50;
+  bool lonely = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--instances" && i + 1 < argc) instances = std::atoi(argv[++i]);
     else if (a == "--reference-ms" && i + 1 < argc) reference_ms = std::atof(argv[++i]);
     else if (a == "--budget-ms" && i + 1 < argc) budget_ms = std::atof(argv[++i]);
     else if (a == "--case" && i + 1 < argc) only_case = std::atoi(argv[++i]);
+    else if (a == "--lonely") lonely = true;
     else {
-      std::fprintf(stderr, "usage: bench_plan [--instances N] [--reference-ms MS] [--budget-ms MS] [--case 0|1|2]\n");
+      std::fprintf(stderr, "usage: bench_plan [--instances N] [--reference-ms MS] [--budget-ms MS] [--case 0|1|2] [--lonely]\n");
       return 64;
     }
   }
@@ -142,6 +190,7 @@ int main(int argc, char** argv) {
   const char* names[] = {"furthest", "nearest", "shortest"};
   std::vector<Floor> floors;  // five worlds, the instances spread over them
   for (std::uint64_t seed = 1; seed <= 5; ++seed) floors.push_back(makeFloor(seed));
+  if (lonely) return lonelyBench(floors, instances);
   std::printf("| case | strategy | J median (s) | J mean (s) | solve median (ms) | solve max (ms) | Furthest's gap to the %.0f s run: median, max |\n",
               reference_ms / 1000);
   std::fprintf(stderr, "bench_plan: the planner's budget %.0f ms\n", budget_ms);
