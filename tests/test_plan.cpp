@@ -361,7 +361,7 @@ TEST(LonelyPlanner, UrgencyVisitsWhatIsNearFirstWithinTheDeadline) {
     EXPECT_DOUBLE_EQ(urgent.time, 200);
     EXPECT_NEAR(urgent.score, std::exp(-0.2) + std::exp(-0.7), 1e-12);
     EXPECT_DOUBLE_EQ(urgent.value, quick.value);
-    // Kept as the warm start, and not replaced by the quicker order.
+    // From either warm start the hole comes first: the urgent order is kept, the quicker one replaced.
     EXPECT_EQ(plan::planLonely(inst, {0, 1}, o).visit, (std::vector<std::uint32_t>{0, 1}));
     EXPECT_EQ(plan::planLonely(inst, {1, 0}, o).visit, (std::vector<std::uint32_t>{0, 1}));
     // 190 s: only the quickest order makes the meeting with both.
