@@ -1111,9 +1111,12 @@ LonelyRoute planLonely(const LonelyInstance& inst, const std::vector<std::uint32
     improveLonely(inst, cand, out.visit, o, out.iterations);
   }
   orderByUrgency(inst, out.visit, o);
-  orderByUrgency(inst, warm_route.visit, o);
-  evaluate(inst, warm_route);
   evaluate(inst, out);
+  // The warm start's own order by urgency matters only when the answer is worth no more than it.
+  if (inst.urgency > 0 && !(out.value > warm_route.value + 1e-9)) {
+    orderByUrgency(inst, warm_route.visit, o);
+    evaluate(inst, warm_route);
+  }
   // The warm start stays unless the answer is better: worth more, or worth as much and scoring
   // higher by the urgency (without one: quicker).
   // Routes that only reorder the same visits often tie exactly (legs between far super viewpoints
