@@ -472,6 +472,118 @@ struct GraphScene {
   }
 };
 
+// A route held (plan::LonelyRequest::hold): a plan from a point on the robot's route that comes back
+// late keeps the rest of that route when the rest still makes the meeting. Two polytopes along a
+// clear run: A (3 m range) holds B's origin 2 m on, B (0.5 m) does not reach back. The route from A's
+// origin to the meeting at B's goes straight; from a point 1 m along it, inside A alone, the pose
+// graph's way goes back by A's origin: 3 m against the 1 m left. No super viewpoints: a route is the
+// way to the meeting.
+TEST(LonelyPlanner, ALateRouteKeepsTheRestOfTheRouteHeldWhenThatMakesTheMeeting) {
+  const GraphScene scene(7);
+  const auto& w = scene.w;
+  Vec3 x = w.start;
+  bool found = false;
+  for (int k = 0; k < 400 && !found; ++k) {
+    const Vec3 c = w.start + Vec3(0.37 * (k % 20), 0.41 * (k / 20), 0);
+    bool clear = true;
+    for (double t = -1; t <= 3.6 && clear; t += 0.05)
+      for (double y = -0.7; y <= 0.7 && clear; y += 0.35) clear = w.grid.state(c + Vec3(t, y, 0)) == map::Occupancy::free;
+    if (clear) x = c, found = true;
+  }
+  ASSERT_TRUE(found) << "no clear run in the world";
+  auto cast = [&](const Vec3& at, double range, std::uint32_t seq) {
+    freespace::StarOptions o = scene.o;
+    o.range = range;
+    return freespace::castPolytope(w.grid, "world", at, 0, o, {1, seq, 0.0});
+  };
+  frontier::EnvironmentLibrary lib(1);
+  lib.add(cast(x, 3.0, 0));
+  lib.add(cast(x + Vec3(2, 0, 0), 0.5, 1));
+  const Vec3 p = x + Vec3(1, 0, 0);
+  ASSERT_TRUE(lib.polytopeContains(0, x + Vec3(2, 0, 0)) && lib.polytopeContains(0, p) && !lib.polytopeContains(1, p));
+  const formats::SfiRecords sfi;
+  plan::MissionFile mission;
+  mission.meeting_position = x + Vec3(2, 0, 0);
+  mission.meeting_time = 1e6;
+  mission.routes.push_back({1, 1.0, 0, {}, {}});
+  auto plan = [&](const Vec3& from, double now, const plan::RouteFile* previous, bool hold = true, plan::PlanReport* rep = nullptr) {
+    plan::LonelyRequest req;
+    req.robot = 1;
+    req.position = from;
+    req.now = now;
+    req.hold = hold;
+    return plan::planLonelyRoute(lib, sfi, mission, req, previous, "lib", rep);
+  };
+  const double own = plan(p, 0, nullptr).time, rest = 1.0, now = 1.0;  // the robot drove 1 m at 1 m/s
+  ASSERT_NEAR(own, 3.0, 1e-9) << "the pose graph's way from p does not go back by A's origin";
+  ASSERT_NEAR(plan(x, 0, nullptr).time, 2.0, 1e-9);
+  // Planned for a meeting between the two: from A's origin on time; from p, where the robot is by then, late.
+  mission.meeting_time = now + (rest + own) / 2;
+  plan::RouteFile held = plan(x, 0, nullptr);
+  ASSERT_FALSE(held.late);
+  ASSERT_EQ(held.polyline.back(), x + Vec3(2, 0, 0));
+  EXPECT_TRUE(plan(p, now, nullptr).late) << "without the route held the plan is late";
+  // The route's points: the segment p lies on, and the visits on them (one passed, one ahead).
+  const auto& pl = held.polyline;
+  std::size_t seg = pl.size();
+  for (std::size_t k = 0; k + 1 < pl.size(); ++k)
+    if ((pl[k] - x).norm() < 1e-9 && (pl[k + 1] - pl[k]).norm() > 1) seg = k;
+  ASSERT_LT(seg, pl.size());
+  held.visits = {{7, pl[seg], 0.0, 2.0}, {8, pl[seg + 1], 2.0, 3.0}};
+  held.value = 5;
+  plan::PlanReport rep;
+  const plan::RouteFile kept = plan(p, now, &held, true, &rep);
+  EXPECT_TRUE(rep.held);
+  EXPECT_FALSE(kept.late);
+  std::vector<Vec3> want = {p};  // (a point repeated once)
+  for (std::size_t k = seg + 1; k < pl.size(); ++k)
+    if (pl[k] != want.back()) want.push_back(pl[k]);
+  EXPECT_EQ(kept.polyline, want);
+  EXPECT_NEAR(kept.time, rest, 1e-9);
+  EXPECT_LE(now + kept.time, mission.meeting_time);
+  EXPECT_EQ(kept.now, now);
+  EXPECT_EQ(kept.position, p);
+  ASSERT_EQ(kept.visits.size(), 1u);
+  EXPECT_EQ(kept.visits[0].super_viewpoint, 8u);
+  EXPECT_NEAR(kept.visits[0].arrival, now + 1, 1e-9);
+  EXPECT_EQ(kept.value, 3.0);
+  // 0.1 m off the route (within kOnRouteTolerance), free in the library: by way of the route.
+  const auto off = plan(p + Vec3(0, 0.1, 0), now, &held, true, &rep);
+  EXPECT_TRUE(rep.held);
+  ASSERT_GE(off.polyline.size(), 3u);
+  EXPECT_LT((off.polyline[1] - p).norm(), 1e-9);
+  EXPECT_NEAR(off.time, rest + 0.1, 1e-9);
+  // Not kept: the rest too long by then; a robot that cannot drive on; a route for another meeting
+  // time; a robot 0.5 m off the route.
+  EXPECT_TRUE(plan(p, mission.meeting_time - rest + 0.01, &held, true, &rep).late);
+  EXPECT_FALSE(rep.held);
+  EXPECT_TRUE(plan(p, now, &held, false, &rep).late);
+  EXPECT_FALSE(rep.held);
+  plan::RouteFile other = held;
+  other.deadline += 1;
+  EXPECT_TRUE(plan(p, now, &other, true, &rep).late);
+  EXPECT_FALSE(rep.held);
+  ASSERT_TRUE(lib.contains(p + Vec3(0, 0.5, 0)));
+  EXPECT_TRUE(plan(p + Vec3(0, 0.5, 0), now, &held, true, &rep).late);
+  EXPECT_FALSE(rep.held);
+  // A route that passes p three times (out, back, out again): where the robot stands is found by how
+  // far it drove, so the rest is the last pass's once it drove the first two, and the first pass's
+  // (too long to make the meeting) before.
+  plan::RouteFile loop = held;
+  loop.visits.clear();
+  loop.polyline.assign(pl.begin(), pl.begin() + std::ptrdiff_t(seg + 2));
+  loop.polyline.push_back(pl[seg]);
+  loop.polyline.insert(loop.polyline.end(), pl.begin() + std::ptrdiff_t(seg + 1), pl.end());
+  loop.now = -4;  // planned when the robot was 4 m farther back along it
+  const auto third = plan(p, now, &loop, true, &rep);
+  EXPECT_TRUE(rep.held);
+  EXPECT_NEAR(third.time, rest, 1e-9);
+  EXPECT_EQ(third.polyline, want);
+  loop.now = 0;
+  EXPECT_TRUE(plan(p, now, &loop, true, &rep).late);
+  EXPECT_FALSE(rep.held);
+}
+
 // Super viewpoints worth visiting (plan::worthVisiting), against brute force over random SFI on a
 // real library: a seed farther than the radius from every polytope origin stays as it is; a seed
 // looked from is stood in for by its member viewpoint not looked from whose cluster has the most

@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
   lonely->add_option("library", library, "The robot's library, with super viewpoints (- for stdin)")->required();
   lonely->add_option("--robot", robot, "The robot's id (it must have a route in the mission)")->required();
   lonely->add_option("--mission", mission_file, "The mission file of the last meeting")->required();
-  lonely->add_option("--previous", previous_file, "The robot's previous route file: the warm start");
+  lonely->add_option("--previous", previous_file, "The robot's previous route file: the warm start, and the route held when a plan comes back late");
   lonely->add_option("--position", position_text, "The robot's position (default: the origin of its latest polytope in the library)")
       ->type_name("X,Y,Z");
   lonely->add_option("--penalty", penalty, "A super viewpoint on another robot's route is worth (1 - PENALTY) x its frontier area")
@@ -193,7 +193,8 @@ int main(int argc, char** argv) {
           if (r.late)
             tool.warn("robot " + std::to_string(robot) + " cannot reach the meeting by its time (" + std::to_string(mission.meeting_time) +
                       " s): it goes straight there, arriving at " + std::to_string(now + r.time) + " s");
-          tool.summary()["route"] = {{"time", r.time}, {"value", r.value}, {"late", r.late}, {"arrival", now + r.time}, {"deadline", r.deadline}};
+          tool.summary()["route"] = {{"time", r.time}, {"value", r.value}, {"late", r.late}, {"arrival", now + r.time}, {"deadline", r.deadline},
+                                     {"held", rep.held}};
           tool.setCount("visits", r.visits.size());
         }
         tool.setTiming("pose_graph_and_matrix", rep.matrix_ms);

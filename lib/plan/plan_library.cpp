@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
@@ -48,6 +49,59 @@ std::vector<Vec3> polylineOf(const PosePaths& paths, const std::vector<std::size
 void requireInside(const PoseGraph& graph, const Vec3& p, std::uint32_t robot, const std::string& name) {
   if (graph.containing(p).empty())
     throw DataError(name, "robot " + std::to_string(robot) + " at " + where(p) + " lies in no polytope of the library: outside its known free space");
+}
+
+// The rest of the route `held` from `position`, or nothing when the robot does not stand on it. The
+// robot has driven it since held.now at `speed`: of the points of the polyline within
+// kOnRouteTolerance of the position, the one whose distance along the route is nearest what it drove
+// is where it stands (a way out to a dead end and back passes the same place twice). A position off
+// the polyline must see that point through the library's free space.
+std::optional<RouteFile> restOfRoute(const frontier::EnvironmentLibrary& lib, const RouteFile& held, const Vec3& position, double now,
+                                     double speed) {
+  const auto& pl = held.polyline;
+  if (pl.empty() || !(speed > 0)) return std::nullopt;
+  const double driven = std::max(0.0, now - held.now) * speed;
+  std::vector<double> along(pl.size(), 0.0);  // per point of the polyline: its distance along the route
+  for (std::size_t k = 1; k < pl.size(); ++k) along[k] = along[k - 1] + (pl[k] - pl[k - 1]).norm();
+  std::size_t seg = pl.size();  // the robot stands on the segment pl[seg] -> pl[seg + 1], at `at`
+  Vec3 at = pl[0];
+  double at_along = 0, best = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < pl.size(); ++k) {
+    const Vec3 d = k + 1 < pl.size() ? Vec3(pl[k + 1] - pl[k]) : Vec3::Zero();
+    const double len2 = d.squaredNorm();
+    const double u = len2 > 0 ? std::clamp((position - pl[k]).dot(d) / len2, 0.0, 1.0) : 0.0;
+    const Vec3 q = pl[k] + u * d;
+    if ((q - position).norm() > kOnRouteTolerance) continue;
+    const double s = along[k] + u * std::sqrt(len2), gap = std::abs(s - driven);
+    if (gap < best) best = gap, seg = k, at = q, at_along = s;
+  }
+  if (seg == pl.size()) return std::nullopt;
+  const double step = (at - position).norm();
+  for (double s = 0.05; s < step; s += 0.05)
+    if (!lib.contains(position + (at - position) * (s / step))) return std::nullopt;
+  RouteFile out = held;
+  out.late = false;
+  out.now = now;
+  out.position = position;
+  out.polyline = {position};
+  if (step > 0) out.polyline.push_back(at);
+  for (std::size_t k = seg + 1; k < pl.size(); ++k)
+    if (pl[k] != out.polyline.back()) out.polyline.push_back(pl[k]);
+  out.time = (step + along.back() - at_along) / speed;
+  // The visits not yet reached: each lies on a point of the polyline, in order.
+  out.visits.clear();
+  out.value = 0;
+  std::size_t k = 0;
+  for (const auto& v : held.visits) {
+    while (k < pl.size() && (pl[k] - v.position).norm() > 1e-9) ++k;
+    if (k == pl.size()) break;  // not on the polyline (not a route mmm planned): the rest is driven without it
+    if (k > seg) {
+      out.visits.push_back(v);
+      out.visits.back().arrival = now + (step + along[k] - at_along) / speed;
+      out.value += v.value;
+    }
+  }
+  return out;
 }
 
 // Shortest paths between `points` through the pose graph, with what the report counts.
@@ -437,6 +491,14 @@ RouteFile planLonelyRoute(const frontier::EnvironmentLibrary& lib, const formats
   }
   stops.push_back(1);
   out.polyline = polylineOf(paths, stops);
+  if (out.late && previous && request.hold && previous->robot == request.robot && previous->deadline == mission.meeting_time &&
+      previous->meeting == mission.meeting_position) {
+    auto rest = restOfRoute(lib, *previous, position, request.now, own->speed);
+    if (rest && request.now + rest->time <= mission.meeting_time) {
+      out = std::move(*rest);
+      rep.held = true;
+    }
+  }
   if (report) *report = rep;
   return out;
 }

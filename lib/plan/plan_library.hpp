@@ -52,6 +52,7 @@ struct MeetingRequest {
 struct PlanReport {
   std::size_t pose_nodes = 0, pose_edges = 0, super_viewpoints = 0, unreachable = 0, iterations = 0;
   bool exact = false;
+  bool held = false;  // lonely: the plan came back late and the route held was kept (LonelyRequest::hold)
   double matrix_ms = 0, solve_ms = 0;
 };
 
@@ -98,11 +99,22 @@ struct LonelyRequest {
   // The caller's pose graph of this library, kept between plans (the simulator keeps one a robot):
   // updated, not rebuilt. None: built afresh. The route is the same either way.
   PoseGraphCache* graphs = nullptr;
+  // Whether the robot can drive on along `previous` (false: it was blocked on it). When the plan comes
+  // back late, the rest of `previous` from the robot's position is kept if it still makes the meeting
+  // (formats/PLANNING.md, "A route held").
+  bool hold = true;
 };
+
+// How far (metres) a robot may stand from its route's polyline and still be on it, for a route held.
+inline constexpr double kOnRouteTolerance = 0.25;
 
 // A robot's own route to the mission's rendezvous by its time, visiting the super viewpoints of its
 // library worth the most. `previous`: the last route, the warm start (its visits matched to the
-// library's super viewpoints by position). Late (straight to the meeting) when the deadline cannot be met.
+// library's super viewpoints by position). Late (straight to the meeting) when the deadline cannot be
+// met, unless the robot stands on `previous`, planned for the same meeting, and the rest of it still
+// makes the meeting: then that rest (report->held). The pose graph joins the robot only to the
+// polytopes that contain it, so its way on can be longer than the polyline it is driving, which runs
+// through free space the library still holds (it only grows).
 RouteFile planLonelyRoute(const frontier::EnvironmentLibrary& lib, const formats::SfiRecords& sfi, const MissionFile& mission,
                           const LonelyRequest& request, const RouteFile* previous, const std::string& name, PlanReport* report = nullptr);
 

@@ -324,11 +324,9 @@ class Simulation {
       chooseTargets({r.id}, t);
       return;
     }
-    // The route held: the rest of its polyline runs through free space the library still holds (it
-    // only grows), whatever the new plan finds.
-    const double held_rest = restOfRoute(r);
-    const std::size_t held_next = r.next;
-    std::optional<plan::RouteFile> held = std::move(r.route);
+    // The route held (r.previous, planned with it) is driven on when the plan comes back late and its
+    // rest still makes the meeting (plan::LonelyRequest::hold), unless it was blocked here.
+    const bool held = r.route.has_value();
     r.route.reset();
     r.next = 1;
     r.arrived.reset();
@@ -346,28 +344,20 @@ class Simulation {
     req.discount = o_.discount;
     req.urgency = o_.urgency;
     req.graphs = &r.graphs;
+    req.hold = held && !blocked;  // a route that ran into the ground truth here is not driven on
     req.mission_name = "mission " + std::to_string(m.id);
     if (events_.is_open()) events_ << "plan " << r.id << " " << exact(t) << " " << exact(r.position) << " " << m.id << "\n";
+    plan::PlanReport rep;
     try {
       Stopwatch w(timings_.lonely);
       r.route = plan::planLonelyRoute(r.lib, r.sfi, mf, req, r.previous ? &*r.previous : nullptr,
-                                      "robot " + std::to_string(r.id) + "'s library");
+                                      "robot " + std::to_string(r.id) + "'s library", &rep);
     } catch (const DataError& e) {
       plan_errors_.push_back({{"time", t}, {"robot", r.id}, {"error", e.what()}});
       return;
     }
-    // A plan that finds the robot late while the rest of the route held would still make the meeting:
-    // the held route stays. The pose graph joins a robot only to the polytopes that contain it, and
-    // the way on from a point between a super viewpoint and the next origin went by that super
-    // viewpoint: once its frontier is cleared, the graph's way from there can be longer than the rest
-    // of the polyline (pillar.pcd, 2 robots: 21 s against 13, 3 s late).
-    if (r.route->late && held && held->deadline == r.route->deadline && held_next < held->polyline.size() &&
-        t + held_rest / o_.speed <= r.route->deadline) {
-      r.route = std::move(held);
-      r.next = held_next;
-      return;
-    }
-    r.previous = r.route;
+    // A route held stays the warm start as it was planned: the robot has driven it since its time.
+    if (!rep.held) r.previous = r.route;
     if (r.next >= r.route->polyline.size()) r.arrived = t;  // already at the rendezvous
   }
 
