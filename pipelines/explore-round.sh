@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # One whole exploration round for two robots (or more) with the binaries alone: it replays what
 # mmm-sim recorded (the scans each robot made, where and when, the meetings, the plans) through
-# robot-step.sh and meeting.sh, and checks that every library and mission it makes has the same
-# bytes as the simulator's in-process round.
+# robot-step.sh and meeting.sh, and checks that every library, mission and lonely route it makes has
+# the same bytes as the simulator's in-process round (routes: records with routes/, since 2026-12-25).
 #
 # Usage: pipelines/explore-round.sh WORLD RECORD_DIR OUT_DIR
 # RECORD_DIR comes from
@@ -22,10 +22,16 @@ mapfile -t events < <(grep -v '^#' "$rec/events.txt")
 region= range=10 passes=20 extra=10 strategy=furthest min_area=0.5 discount=100 urgency=100
 lib() { echo "$out/library-$1.mmm"; }
 libs_of() { local ids=$1 l=(); IFS=, read -ra l <<< "$ids"; for k in "${l[@]}"; do lib "$k"; done; }
-checked=0 differ=0
+checked=0 differ=0 plans=0
 check() {  # ours theirs
   checked=$((checked + 1))
   if ! cmp -s "$1" "$2"; then echo "explore-round.sh: $1 differs from $2" >&2; differ=$((differ + 1)); fi
+}
+check_route() {  # ROBOT: the route its plan just made, against the record's (the plans numbered from 0)
+  local n
+  n=$(printf %05d "$plans")
+  plans=$((plans + 1))
+  if [ -d "$rec/routes" ]; then check "$out/route-$1.mmm" "$rec/routes/$n-robot-$1.mmm"; fi
 }
 for ((i = 0; i < ${#events[@]}; i++)); do
   read -r kind a b c d _ <<< "${events[$i]}"
@@ -37,16 +43,24 @@ for ((i = 0; i < ${#events[@]}; i++)); do
     scan)  # scan ROBOT SEQUENCE STAMP POSE, then usually its plan: plan ROBOT NOW POSE MISSION
       step=(--library "$(lib "$a")" --map "$world" --robot "$a" --pose "$d" --sequence "$b" --stamp "$c" --region "$region" --range "$range"
         --band "$band_lo,$band_hi")
-      read -r nk na nb nc nd _ <<< "${events[$((i + 1))]:-none}"
+      read -r nk na nb nc nd ne _ <<< "${events[$((i + 1))]:-none}"
+      planned=0
       if [ "$nk" = plan ] && [ "$na" = "$a" ] && [ "$nc" = "$d" ]; then
         step+=(--mission "$out/missions/$nd.mmm" --now "$nb" --route "$out/route-$a.mmm" --passes "$passes" --min-area "$min_area"
           --discount "$discount" --urgency "$urgency")
-        i=$((i + 1))
+        [ "$ne" = blocked ] && step+=(--no-hold)
+        i=$((i + 1)) planned=1
       fi
-      "$here/robot-step.sh" "${step[@]}" ;;
-    plan)  # a plan after a meeting or an exchange: plan ROBOT NOW POSE MISSION
+      "$here/robot-step.sh" "${step[@]}"
+      [ "$planned" = 0 ] || check_route "$a" ;;
+    plan)  # a plan after a meeting or an exchange: plan ROBOT NOW POSE MISSION [blocked]
+      read -r _ _ _ _ _ e _ <<< "${events[$i]}"
+      hold=()
+      [ "$e" = blocked ] && hold=(--no-hold)
       "$here/robot-step.sh" --no-scan --library "$(lib "$a")" --robot "$a" --mission "$out/missions/$d.mmm" --now "$b" \
-        --plan-pose "$c" --route "$out/route-$a.mmm" --passes "$passes" --min-area "$min_area" --discount "$discount" --urgency "$urgency" ;;
+        --plan-pose "$c" --route "$out/route-$a.mmm" --passes "$passes" --min-area "$min_area" --discount "$discount" --urgency "$urgency" \
+        "${hold[@]}"
+      check_route "$a" ;;
     exchange)  # exchange TIME ROBOTS, and when it opens a meeting: meeting N TIME PARTICIPANTS
       mapfile -t group < <(libs_of "$b")
       read -r nk na nb nc _ <<< "${events[$((i + 1))]:-none}"
@@ -77,5 +91,5 @@ for ((i = 0; i < ${#events[@]}; i++)); do
     done
   fi
 done
-echo "explore-round.sh: ${#events[@]} events replayed; $((checked - differ)) of $checked libraries and missions have the simulator's bytes" >&2
+echo "explore-round.sh: ${#events[@]} events replayed; $((checked - differ)) of $checked libraries, missions and routes have the simulator's bytes" >&2
 [ "$differ" = 0 ]

@@ -36,26 +36,43 @@ TEST(MmmSim, RunJsonAndTheRecordOfARound) {
     const auto info = run(toolPath("mmm-info") + " " + rec + "/meetings/" + f);
     EXPECT_EQ(info.code, 0) << f << ": " << info.err;
   }
-  // The replay with the binaries alone: the same bytes for both libraries and the mission at both meetings.
+  // The replay with the binaries alone: the same bytes for both libraries and the mission at both
+  // meetings, and for every lonely route planned (routes/, one a plan event).
   const auto replay = run("MMM_BIN=" + std::string(MMM_TOOLS_DIR) + " bash " + std::string(MMM_SOURCE_DIR) + "/pipelines/explore-round.sh " +
                           world + " " + rec + " " + (dir / "replay"));
   EXPECT_EQ(replay.code, 0) << replay.err;
-  EXPECT_NE(replay.err.find("6 of 6 libraries and missions have the simulator's bytes"), std::string::npos) << replay.err;
-  // The comparison can fail: a library altered in the record is reported (on the first meeting alone, for time).
+  const auto plans = std::count_if(test::fs::directory_iterator(test::fs::path(rec) / "routes"), test::fs::directory_iterator(),
+                                   [](const test::fs::directory_entry&) { return true; });
+  EXPECT_GT(plans, 4);
+  std::string events = test::slurp(rec + "/events.txt");
+  std::size_t plan_events = 0;
+  for (std::size_t at = events.find("\nplan "); at != std::string::npos; at = events.find("\nplan ", at + 1)) ++plan_events;
+  EXPECT_EQ(std::size_t(plans), plan_events);
+  const std::string all = std::to_string(6 + plans);
+  EXPECT_NE(replay.err.find(all + " of " + all + " libraries, missions and routes have the simulator's bytes"), std::string::npos) << replay.err;
+  // The comparison can fail: a library and a route altered in the record are reported (on the first
+  // meeting and the first plan after it alone, for time).
   const std::string rec2 = dir / "rec2";
   test::fs::copy(rec, rec2, test::fs::copy_options::recursive);
-  std::string events = test::slurp(rec + "/events.txt");
-  events = events.substr(0, events.find("\nplan ") + 1);  // up to the first meeting
+  const std::size_t first_plan = events.find("\nplan ");
+  ASSERT_NE(first_plan, std::string::npos);
+  events = events.substr(0, events.find('\n', first_plan + 1) + 1);  // up to the first meeting and the plan after it
   test::spit(rec2 + "/events.txt", ByteSpan(reinterpret_cast<const std::uint8_t*>(events.data()), events.size()));
-  const std::string lib1 = rec2 + "/meetings/001-robot-1.mmm";
-  auto bytes = test::slurpBytes(lib1);
-  bytes[bytes.size() / 2] ^= 1;
-  test::spit(lib1, bytes);
+  std::string route1;
+  for (const auto& e : test::fs::directory_iterator(test::fs::path(rec2) / "routes"))
+    if (e.path().filename().string().rfind("00000-", 0) == 0) route1 = e.path().string();
+  ASSERT_FALSE(route1.empty());
+  for (const std::string& f : {rec2 + "/meetings/001-robot-1.mmm", route1}) {
+    auto bytes = test::slurpBytes(f);
+    bytes[bytes.size() / 2] ^= 1;
+    test::spit(f, bytes);
+  }
   const auto bad = run("MMM_BIN=" + std::string(MMM_TOOLS_DIR) + " bash " + std::string(MMM_SOURCE_DIR) + "/pipelines/explore-round.sh " +
                        world + " " + rec2 + " " + (dir / "replay2"));
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("001-robot-1.mmm differs"), std::string::npos) << bad.err;
-  EXPECT_NE(bad.err.find("2 of 3 libraries and missions"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("differs from " + route1), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("2 of 4 libraries, missions and routes"), std::string::npos) << bad.err;
 }
 
 // Three robots in the small world: robots 2 and 3 meet by accident at 6.5 s and robot 3 is released

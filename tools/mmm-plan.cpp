@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
          discount = mmm::plan::kDefaultLonelyDiscount, urgency = mmm::plan::kDefaultLonelyUrgency;
   std::uint32_t robot = 0;
   std::size_t passes = 0;
+  bool no_hold = false;
   auto* meeting = cli.add_subcommand("meeting", "The host's mission from a merged library: rendezvous, its time T_c, a route per robot");
   meeting->add_option("library", library, "The merged library, with super viewpoints (- for stdin)")->required();
   meeting->add_option("--robots", robots_file, "robots.json: ids, positions, speeds, last missions (formats/PLANNING.md)")->required();
@@ -52,6 +53,7 @@ int main(int argc, char** argv) {
   lonely->add_option("--previous", previous_file, "The robot's previous route file: the warm start, and the route held when a plan comes back late");
   lonely->add_option("--position", position_text, "The robot's position (default: the origin of its latest polytope in the library)")
       ->type_name("X,Y,Z");
+  lonely->add_flag("--no-hold", no_hold, "The robot cannot drive on along --previous (it was blocked on it): a late plan stays late");
   lonely->add_option("--penalty", penalty, "A super viewpoint on another robot's route is worth (1 - PENALTY) x its frontier area")
       ->capture_default_str();
   lonely->add_option("--discount", discount,
@@ -182,6 +184,7 @@ int main(int argc, char** argv) {
           req.min_area = min_area;
           req.discount = discount;
           req.urgency = urgency;
+          req.hold = !no_hold;
           req.mission_name = mmm::isStdio(mission_file) ? "<stdin>" : mission_file;
           req.solve = solve;
           if (!position_text.empty()) {

@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
   cli.add_option("--reorder", o.reorder, "Probability that a copy of a packet is overtaken and arrives at its receiver's next exchange, [0, 0.9]")
       ->capture_default_str();
   cli.add_option("--json", json_path, "Write run.json (metrics, meetings, trajectories) to PATH (- for stdout)");
-  cli.add_option("--record", o.record_dir, "Keep each robot's library and the mission at each meeting, the robots.json the host used, and events.txt");
+  cli.add_option("--record", o.record_dir, "Keep each robot's library and the mission at each meeting, the robots.json the host used, every lonely route, and events.txt");
   cli.add_option("--dt", o.dt, "Time step, s")->capture_default_str();
   cli.add_option("--sense-every", o.sense_every, "Metres travelled between scans")->capture_default_str();
   cli.add_option("--extra-time", o.extra_time, "T_e of each mission, s")->capture_default_str();

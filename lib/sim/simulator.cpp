@@ -138,6 +138,7 @@ class Simulation {
     }
     if (!o.record_dir.empty()) {
       std::filesystem::create_directories(std::filesystem::path(o.record_dir) / "meetings");
+      std::filesystem::create_directories(std::filesystem::path(o.record_dir) / "routes");
       events_.open(std::filesystem::path(o.record_dir) / "events.txt");
       if (!events_) throw Error(ExitCode::cant_create, o.record_dir + ": cannot write events.txt");
       events_ << "# mmm-sim record: world " << name_ << ", " << o.robots << " robots, seed " << o.seed << "\n"
@@ -324,9 +325,6 @@ class Simulation {
       chooseTargets({r.id}, t);
       return;
     }
-    // The route held (r.previous, planned with it) is driven on when the plan comes back late and its
-    // rest still makes the meeting (plan::LonelyRequest::hold), unless it was blocked here.
-    const bool held = r.route.has_value();
     r.route.reset();
     r.next = 1;
     r.arrived.reset();
@@ -344,20 +342,29 @@ class Simulation {
     req.discount = o_.discount;
     req.urgency = o_.urgency;
     req.graphs = &r.graphs;
-    req.hold = held && !blocked;  // a route that ran into the ground truth here is not driven on
+    // The route held (r.previous) is driven on when the plan comes back late and its rest still makes
+    // the meeting (plan::LonelyRequest::hold), unless it ran into the ground truth here.
+    req.hold = !blocked;
     req.mission_name = "mission " + std::to_string(m.id);
-    if (events_.is_open()) events_ << "plan " << r.id << " " << exact(t) << " " << exact(r.position) << " " << m.id << "\n";
-    plan::PlanReport rep;
+    const std::size_t plan_index = plans_recorded_;
+    if (events_.is_open()) {
+      ++plans_recorded_;
+      events_ << "plan " << r.id << " " << exact(t) << " " << exact(r.position) << " " << m.id << (blocked ? " blocked" : "") << "\n";
+    }
     try {
       Stopwatch w(timings_.lonely);
       r.route = plan::planLonelyRoute(r.lib, r.sfi, mf, req, r.previous ? &*r.previous : nullptr,
-                                      "robot " + std::to_string(r.id) + "'s library", &rep);
+                                      "robot " + std::to_string(r.id) + "'s library");
     } catch (const DataError& e) {
       plan_errors_.push_back({{"time", t}, {"robot", r.id}, {"error", e.what()}});
       return;
     }
-    // A route held stays the warm start as it was planned: the robot has driven it since its time.
-    if (!rep.held) r.previous = r.route;
+    r.previous = r.route;  // the warm start, as robot-step.sh keeps its route file
+    if (!o_.record_dir.empty()) {
+      char stem[48];
+      std::snprintf(stem, sizeof stem, "%05zu-robot-%u.mmm", plan_index, r.id);
+      writeOutput((std::filesystem::path(o_.record_dir) / "routes" / stem).string(), plan::writeRouteFile(*r.route));
+    }
     if (r.next >= r.route->polyline.size()) r.arrived = t;  // already at the rendezvous
   }
 
@@ -1353,6 +1360,7 @@ class Simulation {
   bool convoy_ = false;  // rooker: see watchProgress
   double progress_at_ = 0, progress_time_ = 0, convoy_from_ = 0;
   std::ofstream events_;
+  std::size_t plans_recorded_ = 0;  // plan events so far: the record's routes/NNNNN-robot-K.mmm, 0 first
 
  public:
   SimTimings timings_;
