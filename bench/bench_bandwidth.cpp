@@ -19,11 +19,18 @@
 // Scenarios: seeded 50 x 50 x 3 m worlds (2,500 m^2) over obstacle densities and sensor ranges, and
 // the maps in ../shared/data. Prints a Markdown table; --csv and --svg write the data and a plot.
 //
-// Usage: bench_bandwidth [--quick] [--csv FILE] [--svg FILE]
+// --select F measures issue 6's other lever, which mmm does not use yet: a robot keeps (and sends) a
+// frame's polytope only when at least F of its volume (1,000 samples) lies outside the polytopes it
+// holds; every frame still counts for the GMM and the .bt. Each scenario then reports on stderr how
+// many polytopes were kept and how much of every frame's polytope (300 samples each) the kept ones
+// hold at the end.
+//
+// Usage: bench_bandwidth [--quick] [--select F] [--csv FILE] [--svg FILE]
 #include <octomap/OcTree.h>
 #include <zlib.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -36,6 +43,7 @@
 #include "exploration.hpp"
 #include "formats/packet.hpp"
 #include "formats/records.hpp"
+#include "frontier/environment_library.hpp"
 #include "map/map_io.hpp"
 #include "merge/library_merge.hpp"
 #include "world/world.hpp"
@@ -141,7 +149,7 @@ std::size_t zlibRanges(const std::vector<formats::PolytopeRecord>& polys) {
   return n;
 }
 
-Totals run(const Scenario& sc, std::size_t frames_per_meeting, std::size_t meetings) {
+Totals run(const Scenario& sc, std::size_t frames_per_meeting, std::size_t meetings, double select) {
   freespace::StarOptions sensing = sc.sensing;
   sensing.range = sc.range;
   std::vector<std::vector<freespace::StarConvexPolytope>> robots;
@@ -150,6 +158,11 @@ Totals run(const Scenario& sc, std::size_t frames_per_meeting, std::size_t meeti
     robots.push_back(bench::greedyExploration(sc.world, r, frames, 11 + r, r == 0 ? 6 : 0, sensing));
   Totals t;
   std::vector<formats::LibraryFile> libs(kRobots);
+  // --select: what each robot holds, for the share of a frame's polytope that is new.
+  std::vector<frontier::EnvironmentLibrary> known;
+  for (std::uint32_t r = 0; r < kRobots; ++r) known.emplace_back(r);
+  std::size_t skipped = 0, kept_n = 0;
+  std::mt19937_64 prng(5);
   for (std::size_t m = 0; m < meetings; ++m) {
     // Each robot's frames since the last meeting.
     std::vector<formats::VersionVector> before;
@@ -159,13 +172,24 @@ Totals run(const Scenario& sc, std::size_t frames_per_meeting, std::size_t meeti
       std::vector<Vec3> poses;
       std::size_t facets = 0;
       for (std::size_t k = m * frames_per_meeting; k < std::min(robots[r].size(), (m + 1) * frames_per_meeting); ++k) {
-        fresh.push_back(robots[r][k].record);
         poses.push_back(robots[r][k].origin);
+        if (select >= 0 && known[r].size() > 0) {
+          std::size_t outside = 0;
+          const auto xs = robots[r][k].sampleInside(prng, 1000);
+          for (const auto& x : xs) outside += !known[r].contains(x);
+          if (double(outside) / double(xs.size()) < select) {
+            ++skipped;
+            continue;
+          }
+        }
+        ++kept_n;
+        if (select >= 0) known[r].add(robots[r][k].record);
+        fresh.push_back(robots[r][k].record);
         facets += robots[r][k].facets.size();
         libs[r].polytopes.push_back(robots[r][k].record);
         libs[r].versions = formats::maxVersions(libs[r].versions, {{std::uint32_t(r), robots[r][k].record.sequence + 1}});
       }
-      t.frames += fresh.size();
+      t.frames += poses.size();
       t.polytopes += fresh.size();
       for (const auto& p : fresh) {
         t.rays += p.rayCount();
@@ -204,7 +228,25 @@ Totals run(const Scenario& sc, std::size_t frames_per_meeting, std::size_t meeti
       }
     }
     for (auto& l : libs) l = all;
+    if (select >= 0)
+      for (std::size_t r = 0; r < kRobots; ++r)
+        for (const auto& p : all.polytopes)
+          if (p.robot != r) {
+            bool have = false;
+            for (std::size_t i = 0; i < known[r].size(); ++i)
+              have = have || (known[r].record(i).robot == p.robot && known[r].record(i).sequence == p.sequence);
+            if (!have) known[r].add(p);
+          }
     ++t.meetings;
+  }
+  if (select >= 0) {
+    // How much of the skipped frames' free space the kept polytopes hold.
+    std::size_t in = 0, all_n = 0;
+    for (std::size_t r = 0; r < kRobots; ++r)
+      for (const auto& p : robots[r])
+        for (const auto& x : p.sampleInside(prng, 300)) ++all_n, in += known[0].contains(x);
+    std::fprintf(stderr, "bench_bandwidth: %s, %.0f m, --select %.2f: %zu polytopes kept, %zu not; the kept hold %.2f%% of every frame's polytope\n",
+                 sc.name.c_str(), sc.range, select, kept_n, skipped, 100.0 * double(in) / double(all_n));
   }
   return t;
 }
@@ -317,14 +359,22 @@ void writeSvg(const std::string& path, const std::vector<Row>& rows) {
 
 int main(int argc, char** argv) {
   bool quick = false;
+  double select = -1;  // no selection
   std::string csv, svg;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--quick") quick = true;
     else if (a == "--csv" && i + 1 < argc) csv = argv[++i];
+    else if (a == "--select" && i + 1 < argc) {
+      select = std::atof(argv[++i]);
+      if (!(select >= 0 && select <= 1)) {
+        std::fprintf(stderr, "bench_bandwidth: --select takes a share in [0, 1]\n");
+        return 64;
+      }
+    }
     else if (a == "--svg" && i + 1 < argc) svg = argv[++i];
     else {
-      std::fprintf(stderr, "usage: bench_bandwidth [--quick] [--csv FILE] [--svg FILE]\n");
+      std::fprintf(stderr, "usage: bench_bandwidth [--quick] [--select F] [--csv FILE] [--svg FILE]\n");
       return 64;
     }
   }
@@ -377,7 +427,7 @@ int main(int argc, char** argv) {
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& sc : scenarios) {
     const auto t0 = std::chrono::steady_clock::now();
-    const Totals t = run(sc, per_meeting, meetings);
+    const Totals t = run(sc, per_meeting, meetings, select);
     const double m = double(t.meetings);
     const std::string name = sc.lever.empty() ? sc.name : sc.name + " (" + sc.lever + ")";
     std::printf("| %s | %.0f m | %.1f%% | %zu | %.0f | %.0f | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %.1f | %.1f | %.1f | %.0f |\n", name.c_str(), sc.range,
