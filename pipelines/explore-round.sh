@@ -8,11 +8,12 @@
 # RECORD_DIR comes from
 #   mmm-sim --world WORLD --robots 2 --stop-after-meetings 2 --record RECORD_DIR
 # (the first meeting at the start, lonely exploration, the second meeting). Exit status 1 when a
-# file differs. Tools are taken from $MMM_BIN (default: build/release/tools), else from PATH.
+# file differs, 64 for a bad command line. Tools are taken from $MMM_BIN (default:
+# build/release/tools), else from PATH.
 set -euo pipefail
-world=${1:?usage: explore-round.sh WORLD RECORD_DIR OUT_DIR}
-rec=${2:?usage: explore-round.sh WORLD RECORD_DIR OUT_DIR}
-out=${3:?usage: explore-round.sh WORLD RECORD_DIR OUT_DIR}
+case ${1:-} in -h|--help) sed -n '2,12p' "$0"; exit 0 ;; esac
+[ $# -eq 3 ] || { echo "usage: explore-round.sh WORLD RECORD_DIR OUT_DIR (see --help)" >&2; exit 64; }
+world=$1 rec=$2 out=$3
 here=$(dirname "$0")
 export MMM_BIN=${MMM_BIN:-$here/../build/release/tools}
 [ -x "$MMM_BIN/mmm-star" ] && PATH="$MMM_BIN:$PATH"

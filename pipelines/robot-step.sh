@@ -39,7 +39,7 @@ while [ $# -gt 0 ]; do
     --urgency) urgency=$2; shift 2 ;;
     --no-scan) scan=0; shift ;;
     --no-hold) hold=0; shift ;;
-    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
     *) echo "robot-step.sh: unknown argument $1 (see --help)" >&2; exit 64 ;;
   esac
 done
