@@ -30,9 +30,9 @@
 #include <zlib.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -183,7 +183,7 @@ Totals run(const Scenario& sc, std::size_t frames_per_meeting, std::size_t meeti
           }
         }
         ++kept_n;
-        if (select >= 0) known[r].add(robots[r][k].record);
+        if (select >= 0) known[r].add(robots[r][k]);  // the polytope as built, not rebuilt from its record
         fresh.push_back(robots[r][k].record);
         facets += robots[r][k].facets.size();
         libs[r].polytopes.push_back(robots[r][k].record);
@@ -228,19 +228,13 @@ Totals run(const Scenario& sc, std::size_t frames_per_meeting, std::size_t meeti
       }
     }
     for (auto& l : libs) l = all;
-    if (select >= 0)
-      for (std::size_t r = 0; r < kRobots; ++r)
-        for (const auto& p : all.polytopes)
-          if (p.robot != r) {
-            bool have = false;
-            for (std::size_t i = 0; i < known[r].size(); ++i)
-              have = have || (known[r].record(i).robot == p.robot && known[r].record(i).sequence == p.sequence);
-            if (!have) known[r].add(p);
-          }
+    if (select >= 0)  // the peer's kept polytopes (add ignores those already held)
+      for (auto& k : known)
+        for (const auto& p : all.polytopes) k.add(p);
     ++t.meetings;
   }
   if (select >= 0) {
-    // How much of the skipped frames' free space the kept polytopes hold.
+    // How much of every frame's polytope the kept polytopes hold (both robots hold them all by now).
     std::size_t in = 0, all_n = 0;
     for (std::size_t r = 0; r < kRobots; ++r)
       for (const auto& p : robots[r])

@@ -41,8 +41,7 @@ TEST(MmmSim, RunJsonAndTheRecordOfARound) {
   const auto replay = run("MMM_BIN=" + std::string(MMM_TOOLS_DIR) + " bash " + std::string(MMM_SOURCE_DIR) + "/pipelines/explore-round.sh " +
                           world + " " + rec + " " + (dir / "replay"));
   EXPECT_EQ(replay.code, 0) << replay.err;
-  const auto plans = std::count_if(test::fs::directory_iterator(test::fs::path(rec) / "routes"), test::fs::directory_iterator(),
-                                   [](const test::fs::directory_entry&) { return true; });
+  const auto plans = std::distance(test::fs::directory_iterator(test::fs::path(rec) / "routes"), test::fs::directory_iterator());
   EXPECT_GT(plans, 4);
   std::string events = test::slurp(rec + "/events.txt");
   std::size_t plan_events = 0;
