@@ -360,9 +360,11 @@ int main(int argc, char** argv) {
     if (a == "--quick") quick = true;
     else if (a == "--csv" && i + 1 < argc) csv = argv[++i];
     else if (a == "--select" && i + 1 < argc) {
-      select = std::atof(argv[++i]);
-      if (!(select >= 0 && select <= 1)) {
-        std::fprintf(stderr, "bench_bandwidth: --select takes a share in [0, 1]\n");
+      char* end = nullptr;
+      const char* text = argv[++i];
+      select = std::strtod(text, &end);
+      if (end == text || *end != '\0' || !(select >= 0 && select <= 1)) {
+        std::fprintf(stderr, "bench_bandwidth: --select %s: a share in [0, 1]\n", text);
         return 64;
       }
     }
