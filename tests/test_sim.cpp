@@ -361,30 +361,45 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
   o.target = 1.0;    // (so that the run is not done before the second rendezvous)
   o.min_area = 0;    // (every super viewpoint planned: with the default, robot 1 meets robot 2 early, standing)
   // The first meeting (at the start) plans mission 1: rendezvous R at time T. Robot 2 is held where
-  // it is at 10 s until some time E; the later E, the later it comes. Each E ends in a meeting
+  // it is at time H until some time E; the later E, the later it comes. Each E ends in a meeting
   // before T, or robot 1 waits for it past T, or gives it up at T + timeout. The rule is checked in
   // every run; the E's are spread so that both of the last two happen (where they fall moves with
-  // every change to the polytopes, so they are not fixed).
+  // every change to the polytopes, so they are not fixed). H is the first of a few times at which
+  // robot 2, held past the timeout, is not met on robot 1's way before T (where robot 1 passes
+  // moves with the polytopes too).
   const json on_time = mmm::sim::simulate(w.grid, "w", o);
   ASSERT_GE(on_time["meetings"].size(), 2u);
   const json& plan = on_time["meetings"][0]["next"];
   ASSERT_EQ(plan["mission"], 1);
   const double T = plan["time"].get<double>();
   const Vec3 R = at(plan["rendezvous"]);
-  ASSERT_GT((positionAt(on_time, 2, 10) - R).norm(), o.comm_range + 1) << "robot 2 is held too close to its rendezvous";
+  // Mission 1 as robot 1 saw it (robot 2, coming after it gave up, gives robot 1 up in turn).
+  auto missionOne = [](const json& run) {
+    for (const auto& x : run["meetings"])
+      if (x.value("mission", 0) == 1 && x["participants"][0] == 1) return &x;
+    return static_cast<const json*>(nullptr);
+  };
+  double H = -1;
+  for (double h : {10.0, 20.0, 5.0, 15.0, 30.0}) {
+    o.delays = {{2, h, T + 30 - h}};
+    const json held = mmm::sim::simulate(w.grid, "w", o);
+    const json* m = missionOne(held);
+    if ((positionAt(on_time, 2, h) - R).norm() > o.comm_range + 1 && m && (*m)["kind"] == "timeout") {
+      H = h;
+      break;
+    }
+  }
+  ASSERT_GE(H, 0) << "robot 2 held at any of the times tried is met before T, or near its rendezvous";
   std::vector<double> ends = {T + 30};
   if (mmm::test::testScale() >= 1) ends = {T - 30, T - 20, T - 10, T - 5, T, T + 5, T + 30};  // (the sanitizer pass: the timeout alone)
   bool waited = false, given_up = false;
   for (double end : ends) {
-    o.delays = {{2, 10, end - 10}};
+    o.delays = {{2, H, end - H}};
     const json run = mmm::sim::simulate(w.grid, "w", o);
     const std::string what = "held until " + std::to_string(end) + " s (T = " + std::to_string(T) + " s)";
     SCOPED_TRACE(what);
     EXPECT_TRUE(run["finished"].get<bool>()) << run["end"];
-    // Mission 1 as robot 1 saw it (robot 2, coming after it gave up, gives robot 1 up in turn).
-    const json* m = nullptr;
-    for (const auto& x : run["meetings"])
-      if (!m && x.value("mission", 0) == 1 && x["participants"][0] == 1) m = &x;
+    const json* m = missionOne(run);
     ASSERT_NE(m, nullptr) << "mission 1 never met";
     EXPECT_EQ((*m)["mission_time"].get<double>(), T);
     if ((*m)["participants"].size() == 2 && (*m)["time"].get<double>() > T) {
