@@ -8,10 +8,14 @@
 // its index); a sample that is not free counts as "deep" when no free voxel lies within one voxel of it.
 //
 // Run: build/release/bench/star_safety MAP [--poses N] [--z LO,HI] [--samples N] [--seed N]
-//        [--safety-rounds N] [--refine-depth N]
+//        [--safety-rounds N] [--refine-depth N] [--explain K]
+// --explain K also lists, for the K-th pose kept (from 0), every sample that is not free and the
+// facet above it (what the last sessions' notes on short polytopes were made from).
 // Prints one line per polytope that falls short (more than 0.1% not free, or any deep sample) and
 // the totals; writes no file. Exit status 0; 64 for a bad command line, or the map reader's code
 // (65 malformed, 66 cannot open), with the message on stderr.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <random>
 #include <string>
@@ -35,10 +39,39 @@ int wholeNumber(const std::string& text, const std::string& option, int lo, int 
   return int(v);
 }
 
+// --explain: each sample of the polytope that is not free, with the facet it lies under (the
+// facet its ray from the origin crosses): its corners' ray indices, obstacle flags and ranges, the
+// angles between the corners' rays, and how far under the facet the sample lies.
+void explainSamples(const map::VoxelGrid& grid, const freespace::StarConvexPolytope& poly, std::uint64_t seed, std::size_t samples) {
+  std::mt19937_64 rng(seed);
+  const std::size_t origin = poly.record.range.size();
+  auto degrees = [](const Vec3& a, const Vec3& b) { return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180 / 3.14159265358979323846; };
+  for (const auto& x : poly.sampleInside(rng, samples)) {
+    if (grid.state(x) == map::Occupancy::free) continue;
+    const Vec3 d = (x - poly.origin).normalized();
+    std::printf("  sample %.3f m out, %s%s", (x - poly.origin).norm(), map::occupancyName(grid.state(x)),
+                test::withinOneVoxelOfFree(grid, x) ? "" : ", deeper than a voxel");
+    for (const auto& f : poly.facets) {
+      if (f[0] == origin || f[1] == origin || f[2] == origin) continue;
+      const Vec3 a = poly.vertices[f[0]] - poly.origin, b = poly.vertices[f[1]] - poly.origin, c = poly.vertices[f[2]] - poly.origin;
+      const double s1 = a.cross(b).dot(d), s2 = b.cross(c).dot(d), s3 = c.cross(a).dot(d);
+      if (!((s1 >= 0 && s2 >= 0 && s3 >= 0) || (s1 <= 0 && s2 <= 0 && s3 <= 0))) continue;
+      const Vec3 n = (b - a).cross(c - a);
+      const double t = a.dot(n) / d.dot(n);
+      if (!(t > 0)) continue;
+      std::printf(": %.3f m under facet %zu,%zu,%zu (obstacle %d%d%d, ranges %.3f %.3f %.3f m, %.1f %.1f %.1f degrees apart)",
+                  t - (x - poly.origin).norm(), std::size_t(f[0]), std::size_t(f[1]), std::size_t(f[2]), int(poly.obstacle[f[0]]),
+                  int(poly.obstacle[f[1]]), int(poly.obstacle[f[2]]), a.norm(), b.norm(), c.norm(), degrees(a, b), degrees(b, c), degrees(c, a));
+      break;
+    }
+    std::printf("\n");
+  }
+}
+
 int run(int argc, char** argv) {
   if (argc < 2 || std::string(argv[1]).rfind("--", 0) == 0)
-    throw UsageError("usage: star_safety MAP [--poses N] [--z LO,HI] [--samples N] [--seed N] [--safety-rounds N] [--refine-depth N]");
-  int poses = 100, samples = 100000, seed = 7;
+    throw UsageError("usage: star_safety MAP [--poses N] [--z LO,HI] [--samples N] [--seed N] [--safety-rounds N] [--refine-depth N] [--explain K]");
+  int poses = 100, samples = 100000, seed = 7, explain = -1;
   double zlo = 0.3, zhi = 1.5;
   freespace::StarOptions o;
   for (int a = 2; a < argc; a += 2) {
@@ -48,6 +81,7 @@ int run(int argc, char** argv) {
     if (k == "--poses") poses = wholeNumber(v, k, 1, 100000);
     else if (k == "--samples") samples = wholeNumber(v, k, 1, 10000000);
     else if (k == "--seed") seed = wholeNumber(v, k, 0, 1 << 30);
+    else if (k == "--explain") explain = wholeNumber(v, k, 0, 100000);
     else if (k == "--safety-rounds") o.safety_rounds = wholeNumber(v, k, 0, 1000);
     else if (k == "--refine-depth") o.refine_depth = wholeNumber(v, k, 0, 12);
     else if (k == "--z") {
@@ -72,6 +106,7 @@ int run(int argc, char** argv) {
     std::mt19937_64 srng(99 + kept);
     const auto [bad, d] = test::sampleSafety(grid, poly.sampleInside(srng, std::size_t(samples)));
     const bool over = double(bad) > 1e-3 * samples;
+    if (int(kept) == explain) explainSamples(grid, poly, 99 + kept, std::size_t(samples));
     if (over || d > 0)
       std::printf("pose %zu (%.17g, %.17g, %.17g): %zu not free, %zu deeper than a voxel, of %d\n", kept, p.x(), p.y(), p.z(), bad, d,
                   samples);

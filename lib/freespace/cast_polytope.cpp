@@ -487,10 +487,10 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       // facet; and walking them all cost 16% on the open world, against 3% for this look.
       const bool all_free = !stopped[f[0]] && !stopped[f[1]] && !stopped[f[2]];
       // One voxel along the facet's normal, inward: where a facet over free rays is looked at.
-      const Vec3 inward = all_free ? Vec3(n * (-res / n.norm())) : Vec3::Zero();
+      const Vec3 inward = all_free || wide ? Vec3(n * (-res / n.norm())) : Vec3::Zero();
       int count = 0;
-      auto probe = [&](const Vec3& point) {
-        if (all_free) {
+      auto probe = [&](const Vec3& point, bool look) {
+        if (look) {
           ++looks;
           if (freeAt(point + inward)) return;
         }
@@ -505,13 +505,13 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         ++count;
         ++facet_walks;
       };
-      if (!wide) probe((pa + pb + pc) / 3);
+      if (!wide) probe((pa + pb + pc) / 3, all_free);
       if (!wide && !all_free) {
         const int obstacles = int(obstacle[f[0]]) + int(obstacle[f[1]]) + int(obstacle[f[2]]);
         const auto [lo, hi] = std::minmax({dist[f[0]], dist[f[1]], dist[f[2]]});
         if ((obstacles == 1 || obstacles == 2) && hi - lo > 2 * res) {
           const Vec3 centre = (pa + pb + pc) / 3;
-          for (const Vec3* corner : {&pa, &pb, &pc}) probe(centre + kCornerShare * (*corner - centre));
+          for (const Vec3* corner : {&pa, &pb, &pc}) probe(centre + kCornerShare * (*corner - centre), false);
         }
         return count;
       }
@@ -537,14 +537,22 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       along = std::clamp(along, 1, kMaxRows);
       rows = std::clamp(rows, 1, kMaxRows);
       if (!wide && along == 1 && rows == 1) return count;  // the centre was enough
-      for (int r = 0; r < rows; ++r) {
-        const double t = (r + 0.25) / rows;
-        const Vec3 a0 = A + t * (C - A), b0 = B + t * (C - B);
-        const int m = std::max(1, int(std::ceil((1 - t) * along)));
-        // Looked at first when the facet's rays ran free (a narrow facet has rows only then), else
-        // walked at every point.
-        for (int k = 0; k < m; ++k) probe(a0 + ((k + 0.5) / m) * (b0 - a0));
-      }
+      auto lattice = [&](int along, int rows, bool look) {
+        for (int r = 0; r < rows; ++r) {
+          const double t = (r + 0.25) / rows;
+          const Vec3 a0 = A + t * (C - A), b0 = B + t * (C - B);
+          const int m = std::max(1, int(std::ceil((1 - t) * along)));
+          for (int k = 0; k < m; ++k) probe(a0 + ((k + 0.5) / m) * (b0 - a0), look);
+        }
+      };
+      // Looked at first when the facet's rays ran free (a narrow facet has rows only then), else
+      // walked at every point.
+      lattice(along, rows, all_free);
+      // A wide facet with a stopped ray is also looked at one voxel inside, as a facet over free rays
+      // is: a bump of an obstacle between its rows, 28 cm apart at 2.7 m, held a sample deeper than
+      // a voxel (fr_078_tidyup.bt, seed 7, pose 72, once the corner walks above had moved its rays).
+      if (wide && !all_free)
+        lattice(std::clamp(int(std::ceil(e.norm() / look_step)), 1, kMaxRows), std::clamp(int(std::ceil((C - foot).norm() / look_step)), 1, kMaxRows), true);
       return count;
     };
     // The probes are cast together with the ranges as the round found them; a facet whose ranges
