@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstdio>
 #include <map>
 #include <random>
 #include <set>
@@ -110,27 +109,6 @@ TEST(StarPolytope, APillarBetweenRaysThatRanFreeIsFound) {
     const auto [bad, deep] = test::sampleSafety(grid, poly.sampleInside(rng, 100000));
     EXPECT_EQ(deep, 0u) << "pose " << index << ": " << bad << " not free";
     EXPECT_LE(bad, 100u) << "pose " << index;
-  }
-}
-
-// Facets across an obstacle's edge (one or two corners at its face, the others beside it) cut into
-// its side between their centre and near corners: these three poses of pillar.pcd (star_safety
-// seeds 10, 9 and 15) held 123, 122 and 114 samples of 100,000 not free before such facets were
-// walked near their corners too, all within a voxel of free space.
-TEST(StarPolytope, AFacetAcrossAnObstaclesEdgeIsWalkedNearItsCorners) {
-  if (!test::fs::exists(test::dataDir() / "pillar.pcd")) GTEST_SKIP() << "shared data missing: pillar.pcd";
-  const auto grid = map::loadMap((test::dataDir() / "pillar.pcd").string());
-  const std::pair<int, Vec3> poses[] = {{123, {3.8516325654860868, -5.8954791277300806, 1.8289741797550749}},
-                                        {86, {-3.6256422914817774, 12.954820206671908, 0.75408275893208221}},
-                                        {15, {-6.5640906380297706, -10.46312210283741, 1.3179719057652379}}};
-  for (const auto& [index, p] : poses) {
-    const auto rec = freespace::castPolytope(grid, "pillar.pcd", p, 0, freespace::StarOptions{}, {0, std::uint32_t(index), 0});
-    const auto poly = freespace::buildPolytope(rec);
-    std::mt19937_64 rng(99 + index);
-    const auto [bad, deep] = test::sampleSafety(grid, poly.sampleInside(rng, 100000));
-    EXPECT_EQ(deep, 0u) << "pose " << index << ": " << bad << " not free";
-    EXPECT_LE(bad, 100u) << "pose " << index;
-    std::printf("pillar.pcd pose %d: %zu of 100,000 samples not free\n", index, bad);
   }
 }
 

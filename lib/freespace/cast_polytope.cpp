@@ -456,12 +456,6 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     //   stood between three rays free to their full 10 m, 0.73 m apart, and poked 0.5 m into the
     //   polytope between its probes (`mmm-world --preset medium --seed 5`: 11 samples deeper than a
     //   voxel in 2 of 400 random poses).
-    // - A narrow facet that spans a depth step at an obstacle's edge (one or two of its corners
-    //   obstacle ends, its corners' ranges more than two voxels apart) is also walked 40% of the way
-    //   from its centre to each corner: such a facet runs from rays stopped at an obstacle's face to
-    //   rays that passed beside it, and cuts through the obstacle's side between its centre and its
-    //   near corners (pillar.pcd: 0.26-0.32 m under the facet, 101-131 samples of 100,000 not free
-    //   in 9 polytopes of 1,200; 2 of them after these walks, at 3% more time on fr_078_tidyup.bt).
     // Each row covers the band of the facet from it to the next row toward the corner across (its
     // points' shadows fall on the row, the longest edge's two angles being acute), so rows start a
     // quarter of a band from the longest edge: a row through the middle of a needle missed the
@@ -471,7 +465,6 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
     constexpr double kWideStep = 6.0 * kPi / 180.0;
     constexpr int kMaxRows = 16;
     const double look_step = 2 * res;
-    constexpr double kCornerShare = 0.4;
     auto facetProbe = [&](const std::array<std::uint32_t, 3>& f, std::vector<map::RayQuery>& out_query,
                           std::vector<double>& out_start, std::vector<double>& out_surface) {
       const Vec3 pa = dirs[f[0]] * dist[f[0]], pb = dirs[f[1]] * dist[f[1]], pc = dirs[f[2]] * dist[f[2]];
@@ -487,10 +480,10 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       // facet; and walking them all cost 16% on the open world, against 3% for this look.
       const bool all_free = !stopped[f[0]] && !stopped[f[1]] && !stopped[f[2]];
       // One voxel along the facet's normal, inward: where a facet over free rays is looked at.
-      const Vec3 inward = all_free || wide ? Vec3(n * (-res / n.norm())) : Vec3::Zero();
+      const Vec3 inward = all_free ? Vec3(n * (-res / n.norm())) : Vec3::Zero();
       int count = 0;
-      auto probe = [&](const Vec3& point, bool look) {
-        if (look) {
+      auto probe = [&](const Vec3& point) {
+        if (all_free) {
           ++looks;
           if (freeAt(point + inward)) return;
         }
@@ -505,16 +498,8 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
         ++count;
         ++facet_walks;
       };
-      if (!wide) probe((pa + pb + pc) / 3, all_free);
-      if (!wide && !all_free) {
-        const int obstacles = int(obstacle[f[0]]) + int(obstacle[f[1]]) + int(obstacle[f[2]]);
-        const auto [lo, hi] = std::minmax({dist[f[0]], dist[f[1]], dist[f[2]]});
-        if ((obstacles == 1 || obstacles == 2) && hi - lo > 2 * res) {
-          const Vec3 centre = (pa + pb + pc) / 3;
-          for (const Vec3* corner : {&pa, &pb, &pc}) probe(centre + kCornerShare * (*corner - centre), false);
-        }
-        return count;
-      }
+      if (!wide) probe((pa + pb + pc) / 3);
+      if (!wide && !all_free) return count;
       // A-B the longest edge (by angle), C the corner across it; row r at t_r = (r + 1/4) / rows of
       // the way from A-B to C, its points evenly along it.
       const double ab = std::acos(std::clamp(cab, -1.0, 1.0)), bc = std::acos(std::clamp(cbc, -1.0, 1.0)),
@@ -537,22 +522,14 @@ formats::PolytopeRecord castPolytope(const map::VoxelGrid& grid, const std::stri
       along = std::clamp(along, 1, kMaxRows);
       rows = std::clamp(rows, 1, kMaxRows);
       if (!wide && along == 1 && rows == 1) return count;  // the centre was enough
-      auto lattice = [&](int along, int rows, bool look) {
-        for (int r = 0; r < rows; ++r) {
-          const double t = (r + 0.25) / rows;
-          const Vec3 a0 = A + t * (C - A), b0 = B + t * (C - B);
-          const int m = std::max(1, int(std::ceil((1 - t) * along)));
-          for (int k = 0; k < m; ++k) probe(a0 + ((k + 0.5) / m) * (b0 - a0), look);
-        }
-      };
-      // Looked at first when the facet's rays ran free (a narrow facet has rows only then), else
-      // walked at every point.
-      lattice(along, rows, all_free);
-      // A wide facet with a stopped ray is also looked at one voxel inside, as a facet over free rays
-      // is: a bump of an obstacle between its rows, 28 cm apart at 2.7 m, held a sample deeper than
-      // a voxel (fr_078_tidyup.bt, seed 7, pose 72, once the corner walks above had moved its rays).
-      if (wide && !all_free)
-        lattice(std::clamp(int(std::ceil(e.norm() / look_step)), 1, kMaxRows), std::clamp(int(std::ceil((C - foot).norm() / look_step)), 1, kMaxRows), true);
+      for (int r = 0; r < rows; ++r) {
+        const double t = (r + 0.25) / rows;
+        const Vec3 a0 = A + t * (C - A), b0 = B + t * (C - B);
+        const int m = std::max(1, int(std::ceil((1 - t) * along)));
+        // Looked at first when the facet's rays ran free (a narrow facet has rows only then), else
+        // walked at every point.
+        for (int k = 0; k < m; ++k) probe(a0 + ((k + 0.5) / m) * (b0 - a0));
+      }
       return count;
     };
     // The probes are cast together with the ranges as the round found them; a facet whose ranges
