@@ -19,11 +19,13 @@
 #include <cstdio>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "core/error.hpp"
 #include "core/parse.hpp"
 #include "freespace/cast_polytope.hpp"
 #include "freespace/star_convex_polytope.hpp"
+#include "frontier/mesh_table.hpp"
 #include "map/map_io.hpp"
 #include "safety_check.hpp"
 
@@ -39,29 +41,24 @@ int wholeNumber(const std::string& text, const std::string& option, int lo, int 
   return int(v);
 }
 
-// --explain: each sample of the polytope that is not free, with the facet it lies under (the
-// facet its ray from the origin crosses): its corners' ray indices, obstacle flags and ranges, the
-// angles between the corners' rays, and how far under the facet the sample lies.
-void explainSamples(const map::VoxelGrid& grid, const freespace::StarConvexPolytope& poly, std::uint64_t seed, std::size_t samples) {
-  std::mt19937_64 rng(seed);
-  const std::size_t origin = poly.record.range.size();
+// --explain: each of `samples` (inside `poly`) that is not free, with the facet it lies under (the
+// one whose tetrahedron with the origin holds it, frontier::insideTetrahedron): its corners' ray
+// indices, obstacle flags and ranges, the angles between the corners' rays, and how far under the
+// facet the sample lies along its ray from the origin.
+void explainSamples(const map::VoxelGrid& grid, const freespace::StarConvexPolytope& poly, const std::vector<Vec3>& samples) {
   auto degrees = [](const Vec3& a, const Vec3& b) { return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180 / 3.14159265358979323846; };
-  for (const auto& x : poly.sampleInside(rng, samples)) {
+  for (const auto& x : samples) {
     if (grid.state(x) == map::Occupancy::free) continue;
-    const Vec3 d = (x - poly.origin).normalized();
-    std::printf("  sample %.3f m out, %s%s", (x - poly.origin).norm(), map::occupancyName(grid.state(x)),
-                test::withinOneVoxelOfFree(grid, x) ? "" : ", deeper than a voxel");
+    const Vec3 d = x - poly.origin;
+    std::printf("  sample %.3f m out, %s%s", d.norm(), map::occupancyName(grid.state(x)), test::withinOneVoxelOfFree(grid, x) ? "" : ", deeper than a voxel");
     for (const auto& f : poly.facets) {
-      if (f[0] == origin || f[1] == origin || f[2] == origin) continue;
       const Vec3 a = poly.vertices[f[0]] - poly.origin, b = poly.vertices[f[1]] - poly.origin, c = poly.vertices[f[2]] - poly.origin;
-      const double s1 = a.cross(b).dot(d), s2 = b.cross(c).dot(d), s3 = c.cross(a).dot(d);
-      if (!((s1 >= 0 && s2 >= 0 && s3 >= 0) || (s1 <= 0 && s2 <= 0 && s3 <= 0))) continue;
+      if (!frontier::hasVolume(a, b, c) || !frontier::insideTetrahedron(a, b, c, d)) continue;
       const Vec3 n = (b - a).cross(c - a);
-      const double t = a.dot(n) / d.dot(n);
-      if (!(t > 0)) continue;
-      std::printf(": %.3f m under facet %zu,%zu,%zu (obstacle %d%d%d, ranges %.3f %.3f %.3f m, %.1f %.1f %.1f degrees apart)",
-                  t - (x - poly.origin).norm(), std::size_t(f[0]), std::size_t(f[1]), std::size_t(f[2]), int(poly.obstacle[f[0]]),
-                  int(poly.obstacle[f[1]]), int(poly.obstacle[f[2]]), a.norm(), b.norm(), c.norm(), degrees(a, b), degrees(b, c), degrees(c, a));
+      const double facet = a.dot(n) / d.normalized().dot(n);  // the facet's distance along the sample's ray
+      std::printf(": %.3f m under facet %zu,%zu,%zu (obstacle %d%d%d, ranges %.3f %.3f %.3f m, %.1f %.1f %.1f degrees apart)", facet - d.norm(),
+                  std::size_t(f[0]), std::size_t(f[1]), std::size_t(f[2]), int(poly.obstacle[f[0]]), int(poly.obstacle[f[1]]),
+                  int(poly.obstacle[f[2]]), a.norm(), b.norm(), c.norm(), degrees(a, b), degrees(b, c), degrees(c, a));
       break;
     }
     std::printf("\n");
@@ -104,9 +101,10 @@ int run(int argc, char** argv) {
     const auto rec = freespace::castPolytope(grid, argv[1], p, 0, o, {0, std::uint32_t(kept), 0});
     const auto poly = freespace::buildPolytope(rec);
     std::mt19937_64 srng(99 + kept);
-    const auto [bad, d] = test::sampleSafety(grid, poly.sampleInside(srng, std::size_t(samples)));
+    const auto xs = poly.sampleInside(srng, std::size_t(samples));
+    const auto [bad, d] = test::sampleSafety(grid, xs);
     const bool over = double(bad) > 1e-3 * samples;
-    if (int(kept) == explain) explainSamples(grid, poly, 99 + kept, std::size_t(samples));
+    if (int(kept) == explain) explainSamples(grid, poly, xs);
     if (over || d > 0)
       std::printf("pose %zu (%.17g, %.17g, %.17g): %zu not free, %zu deeper than a voxel, of %d\n", kept, p.x(), p.y(), p.z(), bad, d,
                   samples);

@@ -380,12 +380,15 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
     return static_cast<const json*>(nullptr);
   };
   double H = -1;
+  json held_past;  // H's run held until T + 30, the last of `ends` below
   for (double h : {10.0, 20.0, 5.0, 15.0, 30.0}) {
+    if ((positionAt(on_time, 2, h) - R).norm() <= o.comm_range + 1) continue;
     o.delays = {{2, h, T + 30 - h}};
-    const json held = mmm::sim::simulate(w.grid, "w", o);
+    json held = mmm::sim::simulate(w.grid, "w", o);
     const json* m = missionOne(held);
-    if ((positionAt(on_time, 2, h) - R).norm() > o.comm_range + 1 && m && (*m)["kind"] == "timeout") {
+    if (m && (*m)["kind"] == "timeout") {
       H = h;
+      held_past = std::move(held);
       break;
     }
   }
@@ -395,7 +398,7 @@ TEST(Simulator, ARobotLateToItsMeetingIsWaitedForOrGivenUp) {
   bool waited = false, given_up = false;
   for (double end : ends) {
     o.delays = {{2, H, end - H}};
-    const json run = mmm::sim::simulate(w.grid, "w", o);
+    const json run = end == T + 30 ? held_past : mmm::sim::simulate(w.grid, "w", o);
     const std::string what = "held until " + std::to_string(end) + " s (T = " + std::to_string(T) + " s)";
     SCOPED_TRACE(what);
     EXPECT_TRUE(run["finished"].get<bool>()) << run["end"];
