@@ -48,7 +48,7 @@ for ((i = 0; i < ${#events[@]}; i++)); do
       planned=0
       if [ "$nk" = plan ] && [ "$na" = "$a" ] && [ "$nc" = "$d" ]; then
         step+=(--mission "$out/missions/$nd.mmm" --now "$nb" --route "$out/route-$a.mmm" --passes "$passes" --min-area "$min_area"
-          --discount "$discount" --urgency "$urgency")
+          --discount "$discount" --urgency "$urgency" --blocked "$out/blocked-$a.txt")
         [ "$ne" = blocked ] && step+=(--no-hold)
         i=$((i + 1)) planned=1
       fi
@@ -60,8 +60,10 @@ for ((i = 0; i < ${#events[@]}; i++)); do
       [ "$e" = blocked ] && hold=(--no-hold)
       "$here/robot-step.sh" --no-scan --library "$(lib "$a")" --robot "$a" --mission "$out/missions/$d.mmm" --now "$b" \
         --plan-pose "$c" --route "$out/route-$a.mmm" --passes "$passes" --min-area "$min_area" --discount "$discount" --urgency "$urgency" \
-        "${hold[@]}"
+        --blocked "$out/blocked-$a.txt" "${hold[@]}"
       check_route "$a" ;;
+    blocked)  # blocked ROBOT AT TOWARD: the ground truth stopped the robot on that leg; its plans take it no more
+      echo "$b $c" >> "$out/blocked-$a.txt" ;;
     exchange)  # exchange TIME ROBOTS, and when it opens a meeting: meeting N TIME PARTICIPANTS
       mapfile -t group < <(libs_of "$b")
       read -r nk na nb nc _ <<< "${events[$((i + 1))]:-none}"

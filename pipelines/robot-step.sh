@@ -6,18 +6,19 @@
 #
 # Usage: pipelines/robot-step.sh --library LIB --map MAP --robot K --pose X,Y,Z
 #          [--sequence N] [--stamp T] [--region X0,Y0,Z0,X1,Y1,Z1] [--range R] [--band ZMIN,ZMAX]
-#          [--mission MISSION --now T --route ROUTE [--plan-pose X,Y,Z] [--no-hold]] [--passes N] [--min-area A] [--discount S] [--urgency S] [--no-scan]
+#          [--mission MISSION --now T --route ROUTE [--plan-pose X,Y,Z] [--no-hold] [--blocked LEGS]] [--passes N] [--min-area A] [--discount S] [--urgency S] [--no-scan]
 # --region: the exploration region of a library made by this first scan. --band: mmm-star's height
 # band (mmm-sim scans the region's). --route names the route
 # file: read as the warm start (and the route held, when the plan comes back late) when it exists,
-# then replaced; --no-hold: the robot was blocked on it. --passes makes the plan deterministic
+# then replaced; --no-hold: the robot was blocked on it; --blocked: the legs it found blocked so far
+# (mmm-plan lonely --blocked; used when the file exists). --passes makes the plan deterministic
 # (mmm-sim plans that way); without it the planner runs for its time budget. --min-area, --discount, --urgency: mmm-plan's
 # (mmm-sim's, the same defaults). --no-scan: plan only.
 # Tools are taken from $MMM_BIN (default: build/release/tools), else from PATH.
 set -euo pipefail
 bin=${MMM_BIN:-$(dirname "$0")/../build/release/tools}
 [ -x "$bin/mmm-star" ] && PATH="$bin:$PATH"
-lib= map= robot= pose= seq=0 stamp=0 region= range=10 band= mission= now= route= passes= min_area= discount= urgency= scan=1 plan_pose= hold=1
+lib= map= robot= pose= seq=0 stamp=0 region= range=10 band= mission= now= route= passes= min_area= discount= urgency= scan=1 plan_pose= hold=1 blocked=
 while [ $# -gt 0 ]; do
   case $1 in
     --library) lib=$2; shift 2 ;;
@@ -39,7 +40,8 @@ while [ $# -gt 0 ]; do
     --urgency) urgency=$2; shift 2 ;;
     --no-scan) scan=0; shift ;;
     --no-hold) hold=0; shift ;;
-    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    --blocked) blocked=$2; shift 2 ;;
+    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
     *) echo "robot-step.sh: unknown argument $1 (see --help)" >&2; exit 64 ;;
   esac
 done
@@ -64,6 +66,7 @@ if [ -n "$mission" ]; then
   [ -n "$discount" ] && args+=(--discount "$discount")
   [ -n "$urgency" ] && args+=(--urgency "$urgency")
   [ "$hold" = 1 ] || args+=(--no-hold)
+  [ -n "$blocked" ] && [ -e "$blocked" ] && args+=(--blocked "$blocked")
   mmm-plan lonely "$lib" "${args[@]}" -o "$route.new"
   mv "$route.new" "$route"
 fi

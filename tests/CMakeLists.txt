@@ -61,7 +61,7 @@ add_test(NAME Pipelines.EveryStageGivesTheSameBytesTwice
                  ${CMAKE_CURRENT_BINARY_DIR}/determinism)
 set_tests_properties(Pipelines.EveryStageGivesTheSameBytesTwice PROPERTIES LABELS pipeline FIXTURES_REQUIRED round)
 add_executable(test_plan_tools test_plan_tools.cpp)
-target_link_libraries(test_plan_tools PRIVATE GTest::gtest_main mmm_map nlohmann_json::nlohmann_json)
+target_link_libraries(test_plan_tools PRIVATE GTest::gtest_main mmm_map mmm_plan nlohmann_json::nlohmann_json)
 target_include_directories(test_plan_tools PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(test_plan_tools PRIVATE MMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MMM_TOOLS_DIR="$<TARGET_FILE_DIR:mmm-info>"
                                                    MMM_ROUND_DIR="${MMM_ROUND_DIR}")

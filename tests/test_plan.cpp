@@ -750,6 +750,76 @@ TEST(PoseGraph, ReusedGraphEqualsAFreshBuildAndBruteForce) {
   same(cache.update(lib), plan::PoseGraph(lib), "library replaced in place");
 }
 
+// Legs a robot found blocked (plan::BlockedLeg) cut the pose graph: its edges are the uncut graph's
+// less exactly those running along a leg (plan::runsAlong, asked of every edge), in the same order;
+// no polyline between any two points runs along one, the robot standing on a leg included; and the
+// graph a PoseGraphCache keeps as the library grows and legs are added (rebuilt when they change) is
+// the fresh cut build's, edge for edge, length for length, polyline for polyline.
+TEST(PoseGraph, BlockedLegsCutExactlyTheEdgesAndJoinsAlongThem) {
+  const GraphScene scene(6);
+  const auto& w = scene.w;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  frontier::EnvironmentLibrary lib(1);
+  plan::PoseGraphCache cache;
+  std::vector<plan::BlockedLeg> legs;
+  Vec3 at = w.start;
+  std::vector<Vec3> points = {w.start};
+  while (points.size() < 12) {
+    const Vec3 p(30 * u(rng), 20 * u(rng), w.start.z());
+    if (w.grid.state(p) == map::Occupancy::free) points.push_back(p);
+  }
+  const int scans = test::scaled(30, 12);
+  std::size_t cut_edges = 0, cut_paths = 0;
+  for (int k = 0; k < scans; ++k) {
+    at = scene.nextPose(at, lib, rng);
+    lib.add(freespace::castPolytope(w.grid, "world", at, 0, scene.o, {1, std::uint32_t(k), double(k)}));
+    const plan::PoseGraph whole(lib);
+    // Every third scan, a leg along an edge of a polytope, the last one or one the cache's graph has
+    // kept edges of (a third of the way, toward its neighbour).
+    const std::size_t from = k % 6 == 2 ? lib.size() - 1 : rng() % lib.size();
+    if (k % 3 == 2 && !whole.neighbours(from).empty()) {
+      const auto& nb = whole.neighbours(from);
+      const Vec3 a = lib.record(from).origin, b = lib.record(nb[rng() % nb.size()].first).origin;
+      legs.push_back({a + (b - a) / 3, b});
+      points.push_back(legs.back().at);  // (a robot standing on the leg)
+    }
+    const plan::PoseGraph& kept = cache.update(lib, legs);
+    const plan::PoseGraph fresh(lib, nullptr, legs);
+    ASSERT_EQ(kept.polytopes(), fresh.polytopes());
+    for (std::size_t i = 0; i < lib.size(); ++i) {
+      ASSERT_EQ(kept.neighbours(i), fresh.neighbours(i)) << "scan " << k << ", polytope " << i;
+      std::vector<std::pair<std::uint32_t, double>> want;
+      for (const auto& e : whole.neighbours(i)) {
+        bool cut = false;
+        for (const auto& l : legs) cut = cut || plan::runsAlong(lib.record(i).origin, lib.record(e.first).origin, l);
+        if (!cut) want.push_back(e);
+        cut_edges += cut && k + 1 == scans;
+      }
+      ASSERT_EQ(fresh.neighbours(i), want) << "scan " << k << ", polytope " << i;
+    }
+    plan::PosePaths pk, pf, pw;
+    const auto lk = kept.lengths(points, &pk, 2, 4.0), lf = fresh.lengths(points, &pf, 2, 4.0);
+    ASSERT_EQ(lk, lf) << "scan " << k;
+    whole.lengths(points, &pw);
+    for (std::size_t a = 0; a < points.size(); ++a)
+      for (std::size_t b = 0; b < points.size(); ++b) {
+        const auto line = pf.polyline(a, b);
+        ASSERT_EQ(pk.polyline(a, b), line) << "scan " << k << ", " << a << " -> " << b;
+        for (std::size_t s = 0; s + 1 < line.size(); ++s)
+          for (const auto& l : legs) ASSERT_FALSE(plan::runsAlong(line[s], line[s + 1], l)) << "scan " << k << ", " << a << " -> " << b;
+        if (k + 1 == scans) {
+          const auto uncut = pw.polyline(a, b);
+          for (std::size_t s = 0; s + 1 < uncut.size(); ++s)
+            for (const auto& l : legs) cut_paths += plan::runsAlong(uncut[s], uncut[s + 1], l);
+        }
+      }
+  }
+  EXPECT_GE(legs.size(), 3u);
+  EXPECT_GE(cut_edges, legs.size()) << "the legs cut too few edges: nothing tested";
+  EXPECT_GT(cut_paths, 0u) << "no uncut path ran along a leg: nothing tested";
+}
+
 // A kept search is repaired for the polytopes added since rather than searched again; the repair must
 // give the fresh search's distances and predecessors bit for bit, ties included. Origins and points
 // on a 1 m lattice make ties everywhere (1 + 1 = 2, a direct edge of 2 against two of 1; distances

@@ -14,6 +14,8 @@
 
 #include "map/map_io.hpp"
 #include "map/voxel_grid.hpp"
+#include "plan/mission.hpp"
+#include "plan/pose_graph.hpp"
 #include "support.hpp"
 
 namespace mmm {
@@ -321,6 +323,72 @@ TEST(MmmPlan, MatrixModeAnswersAsJson) {
     EXPECT_EQ(r.code, 65) << bad << ": " << r.err;
     EXPECT_NE(r.err.find("bad.json"), std::string::npos) << r.err;
   }
+}
+
+// A robot stopped by the ground truth on a leg of its route plans again from where it stood with that
+// leg in --blocked: no segment of the new route runs along it (plan::runsAlong), while the same
+// plan without --blocked takes it again (what made a robot stop there every step: the simulator's
+// Simulator.AnMmmRobotBlockedOnItsRouteDoesNotTakeThatLegAgain). A bad legs file is a data error
+// naming its line, and writes nothing.
+TEST(MmmPlan, LonelyRoutesTakeNoBlockedLeg) {
+  const auto& f = fixture();
+  test::TempDir d;
+  const std::string mission = d / "m.mmm", route = d / "r.mmm", lib = f.round + "/library.mmm", legs = d / "legs.txt";
+  ASSERT_EQ(run(toolPath("mmm-plan") + " meeting " + f.host + " --robots " + f.robots + " -o " + mission).code, 0);
+  const auto lonely = [&](const std::string& at, const std::string& more) {
+    return run(toolPath("mmm-plan") + " lonely " + lib + " --robot 1 --mission " + mission + " --now 12 --passes 20 --position " + at + " " + more +
+               " -o " + route);
+  };
+  auto text = [](const Vec3& p) {
+    std::ostringstream o;
+    o.precision(17);
+    o << p.x() << "," << p.y() << "," << p.z();
+    return o.str();
+  };
+  auto r = lonely("25,26.5,1", "");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto first = plan::loadRouteFile(route).polyline;
+  ASSERT_GE(first.size(), 3u);
+  auto along = [](const std::vector<Vec3>& line, const plan::BlockedLeg& leg) {
+    for (std::size_t k = 0; k + 1 < line.size(); ++k)
+      if (plan::runsAlong(line[k], line[k + 1], leg)) return true;
+    return false;
+  };
+  std::size_t tried = 0, replanned = 0;
+  // Each leg of the first route in turn: the robot stopped a third of the way along it.
+  for (std::size_t k = 0; k + 1 < first.size(); ++k) {
+    SCOPED_TRACE("leg " + std::to_string(k));
+    const plan::BlockedLeg leg{first[k] + (first[k + 1] - first[k]) / 3, first[k + 1]};
+    r = lonely(text(leg.at), "");
+    ASSERT_EQ(r.code, 0) << r.err;
+    if (!along(plan::loadRouteFile(route).polyline, leg)) continue;  // (the plan from there goes another way anyway)
+    ++tried;
+    std::ofstream(legs) << "# where it stood, where it headed\n" << text(leg.at) << " " << text(leg.toward) << "\n";
+    r = lonely(text(leg.at), "--blocked " + legs);
+    if (r.code == 65) {
+      EXPECT_NE(r.err.find("no path"), std::string::npos) << r.err;  // (the leg was the only way)
+      continue;
+    }
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto line = plan::loadRouteFile(route).polyline;
+    EXPECT_FALSE(along(line, leg));
+    EXPECT_EQ(line.front(), leg.at);
+    ++replanned;
+  }
+  EXPECT_GT(replanned, 0u) << "no plan from a leg took it again (or found another way): nothing tested";
+  // Bad legs files: data errors naming the line; nothing written.
+  std::filesystem::remove(route);
+  for (const std::string& bad : {std::string("1,2,3\n"), std::string("\n1,2,3 4,5\n"), std::string("nan,0,0 1,2,3\n"),
+                                 std::string("1,2,3 1,2,3\n"), std::string("1,2,3 4,5,6 7,8,9\n"), std::string("1,2,x 4,5,6\n")}) {
+    std::ofstream(legs) << bad;
+    r = lonely("25,26.5,1", "--blocked " + legs);
+    EXPECT_EQ(r.code, 65) << bad << ": " << r.err;
+    EXPECT_NE(r.err.find("legs.txt: line "), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(route));
+  }
+  r = lonely("25,26.5,1", "--blocked " + (d / "missing.txt"));
+  EXPECT_EQ(r.code, 66) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(route));
 }
 
 TEST(MmmPlan, BadInputExitsWithItsCodeAndWritesNothing) {

@@ -718,6 +718,28 @@ TEST(Baselines, ARobotBlockedTwiceWhereItStandsGivesItsTargetUp) {
   }
 }
 
+// An MMM robot stopped by the ground truth on a leg of its route never plans that leg again (its
+// pose graph cuts it: plan::BlockedLeg). Its library holds the leg free, so the way planned again from
+// where it stands was the same, and the robot was stopped there every step to the time limit, scanning
+// each time. With the polytopes of ARobotBlockedTwiceWhereItStandsGivesItsTargetUp, these runs were
+// blocked 1,546, 409 and 2,686 times, and the first and last did not finish in 900 s (60% and 92%);
+// with the cut, 11, 2 and 1 times, and all three finish.
+TEST(Simulator, AnMmmRobotBlockedOnItsRouteDoesNotTakeThatLegAgain) {
+  for (const auto& [seed, robots] : {std::pair<std::uint64_t, std::size_t>{1, 1}, {3, 1}, {3, 2}}) {
+    SCOPED_TRACE("seed " + std::to_string(seed) + ", " + std::to_string(robots) + " robots");
+    const json run = presetRun("small", seed, robots, "mmm", 900, [](mmm::sim::SimOptions& o) {
+      o.star.margin = 0;
+      o.star.safety_rounds = 0;
+      o.star.rays_h = 16;
+      o.star.rays_v = 3;
+      o.star.refine_depth = 0;
+    });
+    EXPECT_TRUE(run["finished"].get<bool>()) << run["end"] << " at coverage " << run["coverage"];
+    EXPECT_GT(run["blocked_moves"].get<std::uint64_t>(), 0u);  // (the runs do show what the cut is for)
+    EXPECT_LT(run["blocked_moves"].get<std::uint64_t>(), 50u);
+  }
+}
+
 // A baseline robot finds the way to its target again after every scan; a new way is taken only when
 // shorter than the rest of the one held. Before that rule, from 447 s of this run on, the way from
 // each of two scans 2 m apart passed by the other's origin, and the robot drove back and forth

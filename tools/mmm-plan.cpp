@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   auto& cli = tool.cli();
   cli.require_subcommand(1);
   cli.fallthrough();
-  std::string library, robots_file, strategy = "furthest", output, mission_file, previous_file, instance_file, position_text;
+  std::string library, robots_file, strategy = "furthest", output, mission_file, previous_file, instance_file, position_text, blocked_file;
   double budget_ms = -1, makespan_weight = 0, extra_time = 0, now = 0, penalty = 1.0, min_area = mmm::plan::kDefaultMinFrontierArea,
          discount = mmm::plan::kDefaultLonelyDiscount, urgency = mmm::plan::kDefaultLonelyUrgency;
   std::uint32_t robot = 0;
@@ -54,6 +54,8 @@ int main(int argc, char** argv) {
   lonely->add_option("--position", position_text, "The robot's position (default: the origin of its latest polytope in the library)")
       ->type_name("X,Y,Z");
   lonely->add_flag("--no-hold", no_hold, "The robot cannot drive on along --previous (it was blocked on it): a late plan stays late");
+  lonely->add_option("--blocked", blocked_file,
+                     "Legs the robot found blocked, one a line 'AX,AY,AZ BX,BY,BZ' (where it stood, where it headed): the route takes none of them (formats/PLANNING.md)");
   lonely->add_option("--penalty", penalty, "A super viewpoint on another robot's route is worth (1 - PENALTY) x its frontier area")
       ->capture_default_str();
   lonely->add_option("--discount", discount,
@@ -185,6 +187,11 @@ int main(int argc, char** argv) {
           req.discount = discount;
           req.urgency = urgency;
           req.hold = !no_hold;
+          if (!blocked_file.empty()) {
+            req.blocked = mmm::plan::parseBlockedLegs(text(blocked_file), mmm::isStdio(blocked_file) ? "<stdin>" : blocked_file);
+            tool.addInput(blocked_file);
+            tool.setCount("blocked_legs", req.blocked.size());
+          }
           req.mission_name = mmm::isStdio(mission_file) ? "<stdin>" : mission_file;
           req.solve = solve;
           if (!position_text.empty()) {

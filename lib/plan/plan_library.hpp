@@ -10,10 +10,10 @@
 #include "core/geometry.hpp"
 #include "formats/records.hpp"
 #include "plan/mission.hpp"
+#include "plan/pose_graph.hpp"
 #include "plan/routing.hpp"
 
 namespace mmm::frontier { class EnvironmentLibrary; }
-namespace mmm::plan { class PoseGraphCache; }
 
 namespace mmm::plan {
 
@@ -103,7 +103,16 @@ struct LonelyRequest {
   // back late, the rest of `previous` from the robot's position is kept if it still makes the meeting
   // (formats/PLANNING.md, "A route held").
   bool hold = true;
+  // The legs of its routes the robot found blocked so far (BlockedLeg): the pose graph neither joins
+  // points nor polytopes along them. Kept for good: the obstacle that stopped the robot stays.
+  std::vector<BlockedLeg> blocked;
 };
+
+// The legs a robot found blocked, as `mmm-plan lonely --blocked` reads them (formats/PLANNING.md,
+// "Blocked legs"): one a line, `AX,AY,AZ BX,BY,BZ` (where the robot stood, the point it headed for),
+// finite and distinct; blank lines and lines starting with '#' are skipped. Throws DataError naming
+// `name` and the line.
+std::vector<BlockedLeg> parseBlockedLegs(const std::string& text, const std::string& name);
 
 // How far (metres) a robot may stand from its route's polyline and still be on it, for a route held.
 inline constexpr double kOnRouteTolerance = 0.25;

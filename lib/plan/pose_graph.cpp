@@ -73,7 +73,22 @@ inline bool step(std::vector<double>& dist, std::vector<std::int64_t>& prev, std
 
 }  // namespace
 
+bool runsAlong(const Vec3& a, const Vec3& b, const BlockedLeg& leg) {
+  const Vec3 d = b - a;
+  const double dd = d.squaredNorm();
+  auto near = [&](const Vec3& p) {
+    const double s = dd > 0 ? std::clamp((p - a).dot(d) / dd, 0.0, 1.0) : 0.0;
+    return (a + s * d - p).norm() <= kBlockedTolerance;
+  };
+  return near(leg.at) && near(leg.toward);
+}
+
+bool PoseGraph::cut(const Vec3& a, const Vec3& b) const {
+  return std::any_of(blocked_.begin(), blocked_.end(), [&](const BlockedLeg& l) { return runsAlong(a, b, l); });
+}
+
 PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib) : PoseGraph(lib, nullptr) {}
+PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* previous) : PoseGraph(lib, previous, {}) {}
 PoseGraph::~PoseGraph() = default;
 
 void PoseGraph::addNode(const formats::PolytopeRecord& r) {
@@ -90,10 +105,12 @@ bool PoseGraph::joined(std::size_t lo, std::size_t hi, double& d) const {
   // origin suffice), and tracing such a tree never ends. With every edge longer than the rounding
   // of any sum, a predecessor is always strictly nearer.
   d = std::max((origins_[lo] - origins_[hi]).norm(), kShortestEdge);
-  return (d <= radius_[lo] && lib_.polytopeContains(lo, origins_[hi])) || (d <= radius_[hi] && lib_.polytopeContains(hi, origins_[lo]));
+  return ((d <= radius_[lo] && lib_.polytopeContains(lo, origins_[hi])) || (d <= radius_[hi] && lib_.polytopeContains(hi, origins_[lo]))) &&
+         (blocked_.empty() || !cut(origins_[lo], origins_[hi]));
 }
 
-PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* previous) : lib_(lib) {
+PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* previous, std::vector<BlockedLeg> blocked)
+    : lib_(lib), blocked_(std::move(blocked)) {
   const std::size_t n = lib.size();
   origins_.reserve(n);
   radius_.reserve(n);
@@ -116,7 +133,8 @@ PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* p
     for (std::size_t i = 0; i < n; ++i) {
       if (old[i] < 0) continue;
       for (const auto& [k, d] : previous->adjacent_[std::size_t(old[i])])
-        if (now[k] >= 0) adjacent_[i].push_back({std::uint32_t(now[k]), d});
+        if (now[k] >= 0 && (blocked_.empty() || !cut(origins_[i], origins_[std::size_t(now[k])])))
+          adjacent_[i].push_back({std::uint32_t(now[k]), d});
     }
   }
   // The pairs with a new polytope: each new one against every old one and the new ones after it,
@@ -161,9 +179,9 @@ bool PoseGraph::extend(const frontier::EnvironmentLibrary& lib) {
   return true;
 }
 
-const PoseGraph& PoseGraphCache::update(const frontier::EnvironmentLibrary& lib) {
-  if (!graph_ || !graph_->extend(lib)) {
-    graph_ = std::make_unique<PoseGraph>(lib, graph_.get());
+const PoseGraph& PoseGraphCache::update(const frontier::EnvironmentLibrary& lib, const std::vector<BlockedLeg>& blocked) {
+  if (!graph_ || graph_->blocked_ != blocked || !graph_->extend(lib)) {
+    graph_ = std::make_unique<PoseGraph>(lib, graph_.get(), blocked);
     graph_->kept_ = std::make_unique<PoseGraph::Kept>();
   }
   return *graph_;
@@ -178,14 +196,14 @@ std::size_t PoseGraph::edges() const {
   return e / 2;
 }
 
-PoseGraph::Attach PoseGraph::hitsAt(const Vec3& p, std::size_t from) const {
+PoseGraph::Attach PoseGraph::hitsAt(const Vec3& p, std::size_t from, bool all) const {
   Attach hits;
   // (The library's k-d tree gives a superset of the polytopes within reach; the test below is the
   // exact one, so the answer is the one a scan of every polytope gives.)
   for (const std::size_t i : lib_.polytopesNear(p, 1e-6)) {
     if (i < from || i >= origins_.size()) continue;  // (asked before; added to the library after this graph was built)
     const double d = (p - origins_[i]).norm();
-    if (d <= radius_[i] + 1e-9 && lib_.polytopeContains(i, p)) hits.push_back({d, i});
+    if (d <= radius_[i] + 1e-9 && lib_.polytopeContains(i, p) && (all || blocked_.empty() || !cut(p, origins_[i]))) hits.push_back({d, i});
   }
   std::sort(hits.begin(), hits.end());
   return hits;
@@ -193,7 +211,7 @@ PoseGraph::Attach PoseGraph::hitsAt(const Vec3& p, std::size_t from) const {
 
 std::vector<std::size_t> PoseGraph::containing(const Vec3& p) const {
   std::vector<std::size_t> out;
-  for (const auto& h : hitsAt(p, 0)) out.push_back(h.second);
+  for (const auto& h : hitsAt(p, 0, true)) out.push_back(h.second);
   return out;
 }
 

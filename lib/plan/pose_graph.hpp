@@ -25,6 +25,22 @@ struct PosePath {
 
 class PoseGraph;
 
+// A leg of its route on which the ground truth stopped a robot: standing at `at`, it could not move
+// on toward `toward`, the route's next point. The library says the segment is free (a polytope may
+// hold an obstacle within a voxel of its rays: the safety bound), so a graph that still joins the
+// two gives the same way again, and the robot is stopped again where it stands, every step
+// (DESIGN.md section 4, "Motion cost"; formats/PLANNING.md, "Blocked legs").
+struct BlockedLeg {
+  Vec3 at = Vec3::Zero(), toward = Vec3::Zero();
+  bool operator==(const BlockedLeg&) const = default;
+};
+
+// Whether the segment [a, b] runs along `leg`: both of the leg's points lie within
+// kBlockedTolerance of it (in either direction). A pose graph leaves out every edge, and every join of
+// a point to a polytope's origin, that does.
+bool runsAlong(const Vec3& a, const Vec3& b, const BlockedLeg& leg);
+inline constexpr double kBlockedTolerance = 1e-3;  // metres
+
 // What PoseGraph::lengths() keeps so that the polyline of any pair can be traced afterwards: per pair,
 // the polytope through which the search from its first point entered its second, or the hub it
 // detours by. A route uses a few of the n^2 pairs, so each is traced on demand (a search again from
@@ -61,8 +77,12 @@ class PoseGraph {
   // sequence, and checked by origin and reach). Only the pairs with a polytope new since are tested,
   // so a robot replanning after each scan pays for its new polytope, not for the whole library again.
   PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* previous);
+  // The graph without the edges and joins that run along any of `blocked` (runsAlong): what a robot
+  // that found those legs blocked plans on. `previous` as above (its edges are reused and cut too).
+  PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* previous, std::vector<BlockedLeg> blocked);
 
-  // The polytopes containing `p` (indices in the library's order), nearest origin first.
+  // The polytopes containing `p` (indices in the library's order), nearest origin first (whether or
+  // not a blocked leg cuts the point's join to them).
   std::vector<std::size_t> containing(const Vec3& p) const;
   // Shortest paths between every pair of `points`: lengths[a * n + b] and, when `paths` is given,
   // what traces the polyline of each pair (b -> a is the reverse of a -> b). A point inside no
@@ -89,6 +109,7 @@ class PoseGraph {
   std::size_t searchesReused() const;
   std::size_t searchesRepaired() const;
   std::size_t edges() const;
+  const std::vector<BlockedLeg>& blocked() const { return blocked_; }
   // Polytope i's neighbours (library indices, ascending) and the distances to their origins.
   const std::vector<std::pair<std::uint32_t, double>>& neighbours(std::size_t i) const { return adjacent_[i]; }
 
@@ -110,8 +131,11 @@ class PoseGraph {
   std::vector<Vec3> trace(const Vec3& from, const Vec3& to, std::int64_t via, const std::vector<std::int64_t>& prev) const;
   friend class PosePaths;
 
-  // The polytopes containing p with their origins' distances, sorted (containing()'s order).
-  Attach hitsAt(const Vec3& p, std::size_t from) const;
+  // The polytopes containing p with their origins' distances, sorted (containing()'s order), less
+  // those whose join to p a blocked leg cuts unless `all`.
+  Attach hitsAt(const Vec3& p, std::size_t from, bool all = false) const;
+  // Whether a blocked leg runs along [a, b].
+  bool cut(const Vec3& a, const Vec3& b) const;
   // containing(p) for lengths(): remembered per point when searches are kept, and then only the
   // polytopes added since are asked.
   Attach attached(const Vec3& p) const;
@@ -143,6 +167,7 @@ class PoseGraph {
   friend class PoseGraphCache;
 
   const frontier::EnvironmentLibrary& lib_;
+  std::vector<BlockedLeg> blocked_;
   std::vector<Vec3> origins_;
   std::vector<double> radius_;
   std::vector<std::uint64_t> keys_;  // robot << 32 | sequence
@@ -154,10 +179,12 @@ class PoseGraph {
 // with a new polytope. The graph it keeps also remembers, between plans, which polytopes hold each
 // point and the bounded searches from the points (lengths() with hubs), reusing each while it is
 // still what a fresh search gives: the same answers, at the cost of the memory they take (those
-// of points not asked in the last plan are forgotten). Not thread-safe.
+// of points not asked in the last plan are forgotten). `blocked`: the legs the robot found blocked so
+// far; when they change the graph is built again (reusing the last one's edges) and what it
+// remembered is forgotten. Not thread-safe.
 class PoseGraphCache {
  public:
-  const PoseGraph& update(const frontier::EnvironmentLibrary& lib);
+  const PoseGraph& update(const frontier::EnvironmentLibrary& lib, const std::vector<BlockedLeg>& blocked = {});
 
  private:
   std::unique_ptr<PoseGraph> graph_;

@@ -77,6 +77,8 @@ struct Robot {
   std::optional<plan::RouteFile> route;
   std::optional<plan::RouteFile> previous;  // the last route planned: the next plan's warm start
   plan::PoseGraphCache graphs;          // the pose graph of `lib`, updated by each lonely plan
+  // (MMM) The legs of its routes the ground truth stopped it on: its lonely plans never take them again.
+  std::vector<plan::BlockedLeg> blocked_legs;
   std::size_t next = 1;                 // the next polyline vertex to head for
   std::optional<double> arrived;        // when it reached the end of its route (the rendezvous)
   double since_sense = 0;
@@ -345,6 +347,7 @@ class Simulation {
     // The route held (r.previous) is driven on when the plan comes back late and its rest still makes
     // the meeting (plan::LonelyRequest::hold), unless it ran into the ground truth here.
     req.hold = !blocked;
+    req.blocked = r.blocked_legs;
     req.mission_name = "mission " + std::to_string(m.id);
     const std::size_t plan_index = plans_recorded_;
     if (events_.is_open()) {
@@ -401,6 +404,15 @@ class Simulation {
         ++blocked_;
         const bool again = r.blocked_at && (*r.blocked_at - r.position).norm() < 1e-6;
         r.blocked_at = r.position;
+        if (mmm()) {
+          // The way planned again from here would be this one (the library holds it free): cut it
+          // from the robot's pose graph for good. (The baselines give their target up instead.)
+          const plan::BlockedLeg leg{r.position, target};
+          if (!std::count(r.blocked_legs.begin(), r.blocked_legs.end(), leg)) {
+            r.blocked_legs.push_back(leg);
+            if (events_.is_open()) events_ << "blocked " << r.id << " " << exact(leg.at) << " " << exact(leg.toward) << "\n";
+          }
+        }
         senseAndReplan(r, now, true, again && !mmm());
         break;
       }
