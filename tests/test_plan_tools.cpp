@@ -386,6 +386,19 @@ TEST(MmmPlan, LonelyRoutesTakeNoBlockedLeg) {
     EXPECT_NE(r.err.find("legs.txt: line "), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(route));
   }
+  {
+    std::ofstream many(legs);
+    for (int k = 0; k <= 10000; ++k) many << k << ",0,1 " << k << ",1,1\n";
+  }
+  r = lonely("25,26.5,1", "--blocked " + legs);
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("legs.txt: line 10001: more than 10000 legs"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(route));
+  // An empty file (no leg yet) plans as without one.
+  std::ofstream(legs) << "";
+  ASSERT_EQ(lonely("25,26.5,1", "--blocked " + legs).code, 0);
+  EXPECT_EQ(plan::loadRouteFile(route).polyline, first);
+  std::filesystem::remove(route);
   r = lonely("25,26.5,1", "--blocked " + (d / "missing.txt"));
   EXPECT_EQ(r.code, 66) << r.err;
   EXPECT_FALSE(std::filesystem::exists(route));

@@ -417,6 +417,8 @@ std::vector<BlockedLeg> parseBlockedLegs(const std::string& text, const std::str
       throw DataError(at, e.what());
     }
     if (leg.at == leg.toward) throw DataError(at, "the leg's two points are the same");
+    if (legs.size() == kMaxBlockedLegs)
+      throw DataError(at, "more than " + std::to_string(kMaxBlockedLegs) + " legs (each plan tests every pose graph edge against every leg)");
     legs.push_back(leg);
   }
   return legs;

@@ -111,7 +111,8 @@ struct LonelyRequest {
 // The legs a robot found blocked, as `mmm-plan lonely --blocked` reads them (formats/PLANNING.md,
 // "Blocked legs"): one a line, `AX,AY,AZ BX,BY,BZ` (where the robot stood, the point it headed for),
 // finite and distinct; blank lines and lines starting with '#' are skipped. Throws DataError naming
-// `name` and the line.
+// `name` and the line. At most kMaxBlockedLegs legs (a robot is stopped a few times a run, if at all).
+inline constexpr std::size_t kMaxBlockedLegs = 10000;
 std::vector<BlockedLeg> parseBlockedLegs(const std::string& text, const std::string& name);
 
 // How far (metres) a robot may stand from its route's polyline and still be on it, for a route held.
