@@ -696,6 +696,20 @@ TEST(Baselines, RookersTeamOfTwoIsNoSlowerThanOneRobot) {
   EXPECT_LE(t2, 1.1 * t1) << "two robots " << t2 << " s, one " << t1 << " s";
 }
 
+// Alone, a Rooker robot has no team to keep and a Burgard robot no team mate's target to discount:
+// both are the same greedy frontier explorer, and explore alike, step for step (the fairness row of
+// BENCHMARKS.md, issue 9). Before, a lone Rooker robot ended each step at its first scan, as a robot
+// with a team must (the way on was not checked against the team), and took 2-8% longer: on this
+// world 348.5 s to 99% against 336.5 s, and over the grid's single-robot runs 412 s against 394 s on
+// the small world, which put the row at 1.19.
+TEST(Baselines, ALoneRookerRobotExploresAsALoneBurgardRobot) {
+  const json rooker = presetRun("small", 3, 1, "rooker", 1500), burgard = presetRun("small", 3, 1, "burgard", 1500);
+  ASSERT_TRUE(rooker["finished"].get<bool>() && burgard["finished"].get<bool>());
+  EXPECT_EQ(rooker["exploration_time"], burgard["exploration_time"]);
+  EXPECT_EQ(rooker["robots"][0]["trajectory"], burgard["robots"][0]["trajectory"]);
+  EXPECT_EQ(rooker["coverage_over_time"], burgard["coverage_over_time"]);
+}
+
 // A baseline robot whose step the ground truth blocks twice where it stands gives its target up: the
 // way found again from there is the same (its library cannot show what stops it). The default
 // polytopes clip a corner too rarely to show it (no grid run of any method is blocked twice), so

@@ -384,8 +384,10 @@ class Simulation {
     r.alive_time += o_.dt;
     const double budget = std::min(o_.speed * o_.dt, max_step);
     double left = budget;
-    // Rooker checks the step's end before it is taken (stepAhead): the step ends at the first scan.
-    const bool one_leg = o_.method == "rooker";
+    // Rooker checks the step's end before it is taken (stepAhead): the step ends at the first scan,
+    // after which the way on was not checked. A robot with no team mate alive has no team to keep,
+    // and drives the whole step as Burgard's does.
+    const bool one_leg = o_.method == "rooker" && std::count_if(robots_.begin(), robots_.end(), [](const Robot& q) { return q.alive; }) > 1;
     const std::size_t scans_before = r.scans;
     while (left > 1e-12 && r.route && r.next < r.route->polyline.size() && !(one_leg && r.scans != scans_before)) {
       const auto& pl = r.route->polyline;
