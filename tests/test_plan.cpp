@@ -817,6 +817,12 @@ TEST(PoseGraph, BlockedLegsCutExactlyTheEdgesAndJoinsAlongThem) {
   }
   EXPECT_GE(legs.size(), 3u);
   EXPECT_GE(cut_edges, legs.size()) << "the legs cut too few edges: nothing tested";
+  // Fewer legs than the kept graph's (a caller may forget some): its edges cut by the others must
+  // come back, so the cache does not reuse them.
+  legs.erase(legs.begin());
+  const plan::PoseGraph& fewer = cache.update(lib, legs);
+  const plan::PoseGraph fresh(lib, nullptr, legs);
+  for (std::size_t i = 0; i < lib.size(); ++i) ASSERT_EQ(fewer.neighbours(i), fresh.neighbours(i)) << "fewer legs, polytope " << i;
   EXPECT_GT(cut_paths, 0u) << "no uncut path ran along a leg: nothing tested";
 }
 

@@ -111,6 +111,12 @@ bool PoseGraph::joined(std::size_t lo, std::size_t hi, double& d) const {
 
 PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* previous, std::vector<BlockedLeg> blocked)
     : lib_(lib), blocked_(std::move(blocked)) {
+  // Edges are reused only from a graph cut by no leg that this one lacks: an edge cut there and not
+  // here would be missing.
+  if (previous && !std::all_of(previous->blocked_.begin(), previous->blocked_.end(), [&](const BlockedLeg& l) {
+        return std::find(blocked_.begin(), blocked_.end(), l) != blocked_.end();
+      }))
+    previous = nullptr;
   const std::size_t n = lib.size();
   origins_.reserve(n);
   radius_.reserve(n);

@@ -78,7 +78,8 @@ class PoseGraph {
   // so a robot replanning after each scan pays for its new polytope, not for the whole library again.
   PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* previous);
   // The graph without the edges and joins that run along any of `blocked` (runsAlong): what a robot
-  // that found those legs blocked plans on. `previous` as above (its edges are reused and cut too).
+  // that found those legs blocked plans on. `previous` as above (its edges are reused and cut too,
+  // unless it was cut by a leg not in `blocked`: then it is not used).
   PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* previous, std::vector<BlockedLeg> blocked);
 
   // The polytopes containing `p` (indices in the library's order), nearest origin first (whether or
@@ -109,7 +110,6 @@ class PoseGraph {
   std::size_t searchesReused() const;
   std::size_t searchesRepaired() const;
   std::size_t edges() const;
-  const std::vector<BlockedLeg>& blocked() const { return blocked_; }
   // Polytope i's neighbours (library indices, ascending) and the distances to their origins.
   const std::vector<std::pair<std::uint32_t, double>>& neighbours(std::size_t i) const { return adjacent_[i]; }
 
