@@ -710,6 +710,17 @@ TEST(Baselines, ALoneRookerRobotExploresAsALoneBurgardRobot) {
   EXPECT_EQ(rooker["coverage_over_time"], burgard["coverage_over_time"]);
 }
 
+// Polytopes that clip corners often (16 x 3 rays a ring, no refinement, cast without their margin
+// and safety rounds): what makes robots meet the ground truth on their routes, for the tests of what
+// they do then.
+void coarsePolytopes(mmm::sim::SimOptions& o) {
+  o.star.margin = 0;
+  o.star.safety_rounds = 0;
+  o.star.rays_h = 16;
+  o.star.rays_v = 3;
+  o.star.refine_depth = 0;
+}
+
 // A baseline robot whose step the ground truth blocks twice where it stands gives its target up: the
 // way found again from there is the same (its library cannot show what stops it). The default
 // polytopes clip a corner too rarely to show it (no grid run of any method is blocked twice), so
@@ -719,13 +730,7 @@ TEST(Baselines, ALoneRookerRobotExploresAsALoneBurgardRobot) {
 TEST(Baselines, ARobotBlockedTwiceWhereItStandsGivesItsTargetUp) {
   for (std::uint64_t seed : {1, 2, 3}) {
     SCOPED_TRACE(seed);
-    const json run = presetRun("small", seed, 2, "burgard", 600, [](mmm::sim::SimOptions& o) {
-      o.star.margin = 0;
-      o.star.safety_rounds = 0;
-      o.star.rays_h = 16;
-      o.star.rays_v = 3;
-      o.star.refine_depth = 0;
-    });
+    const json run = presetRun("small", seed, 2, "burgard", 600, coarsePolytopes);
     EXPECT_TRUE(run["finished"].get<bool>()) << run["end"] << " at coverage " << run["coverage"];
     EXPECT_GT(run["blocked_moves"].get<std::uint64_t>(), 0u);  // (the runs do show what the rule is for)
     EXPECT_LT(run["blocked_moves"].get<std::uint64_t>(), 100u);
@@ -735,19 +740,13 @@ TEST(Baselines, ARobotBlockedTwiceWhereItStandsGivesItsTargetUp) {
 // An MMM robot stopped by the ground truth on a leg of its route never plans that leg again (its
 // pose graph cuts it: plan::BlockedLeg). Its library holds the leg free, so the way planned again from
 // where it stands was the same, and the robot was stopped there every step to the time limit, scanning
-// each time. With the polytopes of ARobotBlockedTwiceWhereItStandsGivesItsTargetUp, these runs were
-// blocked 1,546, 409 and 2,686 times, and the first and last did not finish in 900 s (60% and 92%);
+// each time. With coarsePolytopes, these runs were
+// blocked 1,546, 409 and 2,686 times, and the first and last did not finish in 900 s (58% and 92%);
 // with the cut, 11, 2 and 1 times, and all three finish.
 TEST(Simulator, AnMmmRobotBlockedOnItsRouteDoesNotTakeThatLegAgain) {
   for (const auto& [seed, robots] : {std::pair<std::uint64_t, std::size_t>{1, 1}, {3, 1}, {3, 2}}) {
     SCOPED_TRACE("seed " + std::to_string(seed) + ", " + std::to_string(robots) + " robots");
-    const json run = presetRun("small", seed, robots, "mmm", 900, [](mmm::sim::SimOptions& o) {
-      o.star.margin = 0;
-      o.star.safety_rounds = 0;
-      o.star.rays_h = 16;
-      o.star.rays_v = 3;
-      o.star.refine_depth = 0;
-    });
+    const json run = presetRun("small", seed, robots, "mmm", 900, coarsePolytopes);
     EXPECT_TRUE(run["finished"].get<bool>()) << run["end"] << " at coverage " << run["coverage"];
     EXPECT_GT(run["blocked_moves"].get<std::uint64_t>(), 0u);  // (the runs do show what the cut is for)
     EXPECT_LT(run["blocked_moves"].get<std::uint64_t>(), 50u);
