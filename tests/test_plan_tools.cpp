@@ -354,7 +354,7 @@ TEST(MmmPlan, LonelyRoutesTakeNoBlockedLeg) {
       if (plan::runsAlong(line[k], line[k + 1], leg)) return true;
     return false;
   };
-  std::size_t tried = 0, replanned = 0;
+  std::size_t replanned = 0;
   // Each leg of the first route in turn: the robot stopped a third of the way along it.
   for (std::size_t k = 0; k + 1 < first.size(); ++k) {
     SCOPED_TRACE("leg " + std::to_string(k));
@@ -362,7 +362,6 @@ TEST(MmmPlan, LonelyRoutesTakeNoBlockedLeg) {
     r = lonely(text(leg.at), "");
     ASSERT_EQ(r.code, 0) << r.err;
     if (!along(plan::loadRouteFile(route).polyline, leg)) continue;  // (the plan from there goes another way anyway)
-    ++tried;
     std::ofstream(legs) << "# where it stood, where it headed\n" << text(leg.at) << " " << text(leg.toward) << "\n";
     r = lonely(text(leg.at), "--blocked " + legs);
     if (r.code == 65) {

@@ -740,9 +740,8 @@ TEST(Baselines, ARobotBlockedTwiceWhereItStandsGivesItsTargetUp) {
 // An MMM robot stopped by the ground truth on a leg of its route never plans that leg again (its
 // pose graph cuts it: plan::BlockedLeg). Its library holds the leg free, so the way planned again from
 // where it stands was the same, and the robot was stopped there every step to the time limit, scanning
-// each time. With coarsePolytopes, these runs were
-// blocked 1,546, 409 and 2,686 times, and the first and last did not finish in 900 s (58% and 92%);
-// with the cut, 11, 2 and 1 times, and all three finish.
+// each time. With coarsePolytopes, these runs were blocked 1,546, 409 and 2,686 times, and the first
+// and last did not finish in 900 s (58% and 92%); with the cut, 11, 2 and 1 times, and all three finish.
 TEST(Simulator, AnMmmRobotBlockedOnItsRouteDoesNotTakeThatLegAgain) {
   for (const auto& [seed, robots] : {std::pair<std::uint64_t, std::size_t>{1, 1}, {3, 1}, {3, 2}}) {
     SCOPED_TRACE("seed " + std::to_string(seed) + ", " + std::to_string(robots) + " robots");
