@@ -1,7 +1,6 @@
 // mmm-star: star-convex free-space polytopes from a map and one or many poses (paper III-A).
 #include <chrono>
 #include <cmath>
-#include <sstream>
 
 #include "core/error.hpp"
 #include "core/file_io.hpp"
@@ -26,21 +25,10 @@ Pose poseFrom(const std::vector<double>& v) {
 // One pose a line, x,y,z[,yaw]; blank lines and '#' comments skipped.
 std::vector<Pose> readPoses(const std::string& path) {
   const mmm::Bytes b = mmm::readInput(path);
-  std::istringstream in(std::string(b.begin(), b.end()));
   std::vector<Pose> out;
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
-    const auto last = line.find_last_not_of(" \t\r");
-    try {
-      out.push_back(poseFrom(mmm::parseNumbers(line.substr(first, last - first + 1), ',', 3, 4, "pose")));
-    } catch (const mmm::UsageError& e) {
-      throw mmm::Error(mmm::ExitCode::data, path + ": line " + std::to_string(n) + ": " + e.what());
-    }
-  }
+  mmm::forEachDataLine(std::string(b.begin(), b.end()), path, [&](const std::string& line, const std::string&) {
+    out.push_back(poseFrom(mmm::parseNumbers(line, ',', 3, 4, "pose")));
+  });
   if (out.empty()) throw mmm::Error(mmm::ExitCode::data, path + ": no poses");
   return out;
 }

@@ -1,5 +1,6 @@
 #include "core/parse.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -32,6 +33,25 @@ std::vector<double> parseNumbers(const std::string& text, char sep, std::size_t 
                      text + "'");
   }
   return out;
+}
+
+void forEachDataLine(const std::string& text, const std::string& name,
+                     const std::function<void(const std::string& line, const std::string& at)>& row) {
+  std::size_t line_no = 0, start = 0;
+  while (start < text.size()) {
+    const std::size_t end = std::min(text.find('\n', start), text.size());
+    const std::string line = text.substr(start, end - start);
+    start = end + 1;
+    ++line_no;
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    const std::string at = name + ": line " + std::to_string(line_no);
+    try {
+      row(line.substr(first, line.find_last_not_of(" \t\r") - first + 1), at);
+    } catch (const UsageError& e) {
+      throw DataError(at, e.what());
+    }
+  }
 }
 
 }  // namespace mmm

@@ -393,34 +393,19 @@ MissionFile planMission(const frontier::EnvironmentLibrary& lib, const formats::
 
 std::vector<BlockedLeg> parseBlockedLegs(const std::string& text, const std::string& name) {
   std::vector<BlockedLeg> legs;
-  std::size_t line_no = 0, start = 0;
-  while (start < text.size()) {
-    const std::size_t end = std::min(text.find('\n', start), text.size());
-    std::string line = text.substr(start, end - start);
-    start = end + 1;
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const std::string at = name + ": line " + std::to_string(line_no);
-    const auto first = line.find_first_not_of(" \t");
-    if (first == std::string::npos || line[first] == '#') continue;
-    const auto a_end = line.find_first_of(" \t", first);
+  forEachDataLine(text, name, [&](const std::string& line, const std::string& at) {
+    const auto a_end = line.find_first_of(" \t");
     const auto b_begin = a_end == std::string::npos ? a_end : line.find_first_not_of(" \t", a_end);
-    const auto b_end = b_begin == std::string::npos ? b_begin : line.find_first_of(" \t", b_begin);
-    if (b_begin == std::string::npos || (b_end != std::string::npos && line.find_first_not_of(" \t", b_end) != std::string::npos))
+    if (b_begin == std::string::npos || line.find_first_of(" \t", b_begin) != std::string::npos)
       throw DataError(at, "expected two points 'AX,AY,AZ BX,BY,BZ' (where the robot stood, where it headed), got '" + line + "'");
-    BlockedLeg leg;
-    try {
-      const auto a = parseNumbers(line.substr(first, a_end - first), ',', 3, 3, "the point it stood at");
-      const auto b = parseNumbers(line.substr(b_begin, b_end == std::string::npos ? b_end : b_end - b_begin), ',', 3, 3, "the point it headed for");
-      leg = {Vec3(a[0], a[1], a[2]), Vec3(b[0], b[1], b[2])};
-    } catch (const UsageError& e) {
-      throw DataError(at, e.what());
-    }
+    const auto p = parseNumbers(line.substr(0, a_end), ',', 3, 3, "the point it stood at");
+    const auto q = parseNumbers(line.substr(b_begin), ',', 3, 3, "the point it headed for");
+    const BlockedLeg leg{Vec3(p[0], p[1], p[2]), Vec3(q[0], q[1], q[2])};
     if (leg.at == leg.toward) throw DataError(at, "the leg's two points are the same");
     if (legs.size() == kMaxBlockedLegs)
       throw DataError(at, "more than " + std::to_string(kMaxBlockedLegs) + " legs (each plan tests every pose graph edge against every leg)");
     legs.push_back(leg);
-  }
+  });
   return legs;
 }
 

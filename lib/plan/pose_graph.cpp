@@ -84,6 +84,7 @@ bool runsAlong(const Vec3& a, const Vec3& b, const BlockedLeg& leg) {
 }
 
 bool PoseGraph::cut(const Vec3& a, const Vec3& b) const {
+  // (No legs, no work: the common case, on every edge and join.)
   return std::any_of(blocked_.begin(), blocked_.end(), [&](const BlockedLeg& l) { return runsAlong(a, b, l); });
 }
 
@@ -106,7 +107,7 @@ bool PoseGraph::joined(std::size_t lo, std::size_t hi, double& d) const {
   // of any sum, a predecessor is always strictly nearer.
   d = std::max((origins_[lo] - origins_[hi]).norm(), kShortestEdge);
   return ((d <= radius_[lo] && lib_.polytopeContains(lo, origins_[hi])) || (d <= radius_[hi] && lib_.polytopeContains(hi, origins_[lo]))) &&
-         (blocked_.empty() || !cut(origins_[lo], origins_[hi]));
+         !cut(origins_[lo], origins_[hi]);
 }
 
 PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* previous, std::vector<BlockedLeg> blocked)
@@ -139,7 +140,7 @@ PoseGraph::PoseGraph(const frontier::EnvironmentLibrary& lib, const PoseGraph* p
     for (std::size_t i = 0; i < n; ++i) {
       if (old[i] < 0) continue;
       for (const auto& [k, d] : previous->adjacent_[std::size_t(old[i])])
-        if (now[k] >= 0 && (blocked_.empty() || !cut(origins_[i], origins_[std::size_t(now[k])])))
+        if (now[k] >= 0 && !cut(origins_[i], origins_[std::size_t(now[k])]))
           adjacent_[i].push_back({std::uint32_t(now[k]), d});
     }
   }
@@ -209,7 +210,7 @@ PoseGraph::Attach PoseGraph::hitsAt(const Vec3& p, std::size_t from, bool all) c
   for (const std::size_t i : lib_.polytopesNear(p, 1e-6)) {
     if (i < from || i >= origins_.size()) continue;  // (asked before; added to the library after this graph was built)
     const double d = (p - origins_[i]).norm();
-    if (d <= radius_[i] + 1e-9 && lib_.polytopeContains(i, p) && (all || blocked_.empty() || !cut(p, origins_[i]))) hits.push_back({d, i});
+    if (d <= radius_[i] + 1e-9 && lib_.polytopeContains(i, p) && (all || !cut(p, origins_[i]))) hits.push_back({d, i});
   }
   std::sort(hits.begin(), hits.end());
   return hits;
